@@ -1,0 +1,39 @@
+# The two commands a newcomer needs: `make train` and `make test`.
+# Both install what they need first (scripts/install-deps.sh).
+BUILD := $(CURDIR)/build
+VENV := .venv/bin
+export BRICKRL_BUILD := $(BUILD)
+
+.PHONY: deps firmware host arm rcx sizes train test lint bench clean
+
+deps:
+	@scripts/install-deps.sh
+
+host: deps
+	@$(MAKE) -s -C firmware host BUILD=$(BUILD)
+
+arm: deps
+	@$(MAKE) -s -C firmware arm BUILD=$(BUILD)
+
+rcx: deps
+	@$(MAKE) -s -C firmware rcx BUILD=$(BUILD)
+
+# All three targets, with text/data/bss of each.
+firmware: deps
+	@$(MAKE) -s -C firmware all BUILD=$(BUILD)
+
+# The main job: train on defaults, no hardware needed.
+train: host
+	$(VENV)/brickrl train
+
+lint: deps
+	$(VENV)/ruff check host tests bench
+
+test: firmware lint
+	$(VENV)/python -m pytest -q
+
+bench: firmware
+	$(VENV)/python -m bench.core_bench
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,97 @@
+# Firmware builds for the three targets. Called from the top-level Makefile
+# with BUILD set; `make -C firmware all` works on its own too.
+BUILD ?= ../build
+CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/crc16.c
+APP_SRC := app/tony_app.c
+INC := -Icore -Ihal -Iapp
+
+# ---- host: emulator-side tools and the shared library for the tests ----
+HOST_CC ?= gcc
+HOST_CFLAGS := -std=c99 -Wall -Wextra -Werror -O2 -g $(INC) -Iport/host -Iport/rcx
+SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+HOST_LIB_SRC := $(CORE_SRC) $(APP_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c
+HDRS := $(wildcard core/*.h hal/*.h app/*.h port/*/*.h)
+
+H := $(BUILD)/host
+host: $(H)/libqcore.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core
+
+# UBSan only: ASan in a library dlopen()ed by Python needs LD_PRELOAD.
+$(H)/libqcore.so: $(HOST_LIB_SRC) $(HDRS) | $(H)
+	$(HOST_CC) $(HOST_CFLAGS) -fPIC -shared -fsanitize=undefined \
+	  -fno-sanitize-recover=all $(HOST_LIB_SRC) -o $@
+
+$(H)/vecrun: $(CORE_SRC) tools/vecrun.c $(HDRS) | $(H)
+	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(CORE_SRC) tools/vecrun.c -o $@
+
+$(H)/tony_trace: $(CORE_SRC) $(APP_SRC) port/host/hal_stdio.c port/host/trace_main.c $(HDRS) | $(H)
+	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(CORE_SRC) $(APP_SRC) \
+	  port/host/hal_stdio.c port/host/trace_main.c -o $@
+
+# No sanitizers: callgrind counts the instructions of the real build.
+$(H)/bench_core: $(CORE_SRC) tools/bench_core.c $(HDRS) | $(H)
+	$(HOST_CC) $(HOST_CFLAGS) $(CORE_SRC) tools/bench_core.c -o $@
+
+# ---- ARM7TDMI: newlib + semihosting (rdimon), run under qemu-arm ----
+ARM_CC ?= arm-none-eabi-gcc
+ARM_CFLAGS := -std=c99 -Wall -Wextra -Werror -Os -mcpu=arm7tdmi $(INC) -Iport/host
+A := $(BUILD)/arm
+arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/core.o
+
+$(A)/vecrun.elf: $(CORE_SRC) tools/vecrun.c $(HDRS) | $(A)
+	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(CORE_SRC) tools/vecrun.c -o $@
+
+$(A)/tony_trace.elf: $(CORE_SRC) $(APP_SRC) port/host/hal_stdio.c port/host/trace_main.c $(HDRS) | $(A)
+	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(CORE_SRC) $(APP_SRC) \
+	  port/host/hal_stdio.c port/host/trace_main.c -o $@
+
+# The learner alone (PRNG + update rules), for the size budget.
+$(A)/core.o: core/qrng.c core/qcore.c $(HDRS) | $(A)
+	$(ARM_CC) $(ARM_CFLAGS) -c core/qrng.c -o $(A)/qrng.o
+	$(ARM_CC) $(ARM_CFLAGS) -c core/qcore.c -o $(A)/qcore.o
+	arm-none-eabi-ld -r $(A)/qrng.o $(A)/qcore.o -o $@
+
+# ---- RCX: brickOS with h8300-hms-gcc 3.4.6 (gnu89, 16-bit int) ----
+BRICKOS ?= /usr/lib/brickos
+RCX_CC := h8300-hms-gcc
+RCX_CFLAGS := -O2 -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
+  -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
+RCX_SRC := $(CORE_SRC) $(APP_SRC) port/rcx/rcx_sense.c port/rcx/hal_rcx.c port/rcx/main.c
+R := $(BUILD)/rcx
+RCX_OBJ := $(patsubst %.c,$(R)/%.o,$(RCX_SRC))
+rcx: $(R)/tonyq.lx $(R)/core.o
+
+$(R)/%.o: %.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(RCX_CC) $(RCX_CFLAGS) -c $< -o $@
+
+$(R)/core.o: $(R)/core/qrng.o $(R)/core/qcore.o
+	h8300-hms-ld -r $^ -o $@
+
+# The packaged archives have no index; link against indexed copies.
+$(R)/lib/.stamp: | $(R)
+	mkdir -p $(R)/lib
+	cp $(BRICKOS)/libc.a $(BRICKOS)/libmint.a $(BRICKOS)/libfloat.a $(BRICKOS)/libc++.a $(R)/lib/
+	for l in $(R)/lib/*.a; do h8300-hms-ranlib $$l; done
+	touch $@
+
+RCX_LD = h8300-hms-ld -T $(BRICKOS)/brickOS.lds -relax -L$(R)/lib $(RCX_OBJ) \
+  -lc -lmint -lfloat -lc++ --oformat coff-h8300
+$(R)/tonyq.lx: $(RCX_OBJ) $(R)/lib/.stamp
+	$(RCX_LD) -Ttext 0xb000 -o $(R)/tonyq.dc1
+	$(RCX_LD) -Ttext 0xb210 -o $(R)/tonyq.dc2
+	h8300-hms-objcopy -I coff-h8300 -O symbolsrec $(R)/tonyq.dc1 $(R)/tonyq.ds1
+	h8300-hms-objcopy -I coff-h8300 -O symbolsrec $(R)/tonyq.dc2 $(R)/tonyq.ds2
+	$(BRICKOS)/makelx $(R)/tonyq.ds1 $(R)/tonyq.ds2 $@ >/dev/null
+
+$(H) $(A) $(R):
+	mkdir -p $@
+
+sizes: arm rcx
+	@echo "target  part               text  data   bss"
+	@h8300-hms-size $(R)/core.o | awk 'NR==2{printf "rcx     core (learner)   %6d %5d %5d\n",$$1,$$2,$$3}'
+	@h8300-hms-size $(R)/tonyq.dc1 | awk 'NR==2{printf "rcx     whole program    %6d %5d %5d\n",$$1,$$2,$$3}'
+	@arm-none-eabi-size $(A)/core.o | awk 'NR==2{printf "arm     core (learner)   %6d %5d %5d\n",$$1,$$2,$$3}'
+
+all: host arm rcx sizes
+
+.PHONY: host arm rcx sizes all

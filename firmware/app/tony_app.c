@@ -1,0 +1,47 @@
+#include "tony_app.h"
+#include "hal.h"
+
+void tony_app_default_params(qc_params *p, qu32 seed)
+{
+    p->algo = QC_QLEARN;
+    p->rounding = QC_ROUND_FLOOR;
+    p->alpha = TONY_APP_ALPHA;
+    p->gamma = QC_GAMMA_ONE;
+    p->epsilon = TONY_APP_EPSILON;
+    p->seed = seed;
+}
+
+int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
+                  qu16 period_ms)
+{
+    int err = qc_init(&app->core, app->table, TONY_STATES, TONY_ACTIONS, p);
+    if (err)
+        return err;
+    qc_clear_table(&app->core);
+    tony_init(&app->task, tolerance);
+    app->steps = 0;
+    app->period_ms = period_ms;
+    app->next_ms = hal_now_ms();
+    return QC_OK;
+}
+
+int tony_app_step(tony_app *app)
+{
+    tony_sense in;
+    qs8 reward;
+    qu8 state, action = 0, explored = 0, ma, mc;
+    int err;
+    hal_sense(&in);
+    state = tony_observe(&app->task, &in, &reward);
+    err = qc_step(&app->core, state, reward, 0, &action, &explored);
+    if (err)
+        return err;
+    tony_act(&app->task, action);
+    tony_motors(action, &ma, &mc);
+    hal_drive(ma, mc);
+    hal_show(app->steps, state, action, reward, explored);
+    app->steps++;
+    app->next_ms += app->period_ms;
+    hal_wait_until(app->next_ms);
+    return QC_OK;
+}

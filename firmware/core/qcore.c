@@ -1,0 +1,183 @@
+#include "qcore.h"
+#include "qrng.h"
+
+/* alpha * delta carries 15 fraction bits (alpha: 8, gamma and the reward
+ * scale: 7). |alpha * delta| < 2^24, so adding 2^29 makes it positive and
+ * the shift below is a floor without relying on signed right shifts. */
+#define FRAC_BITS 15
+#define BIAS 0x20000000L
+#define BIAS_LSB 0x4000L
+
+int qc_check_params(const qc_params *p)
+{
+    if (!p)
+        return QC_E_NULL;
+    if (p->algo >= QC_ALGO_COUNT || p->rounding >= QC_ROUND_COUNT ||
+        p->gamma > QC_GAMMA_ONE)
+        return QC_E_PARAM;
+    return QC_OK;
+}
+
+int qc_set_params(qc_core *c, const qc_params *p)
+{
+    int err;
+    if (!c)
+        return QC_E_NULL;
+    err = qc_check_params(p);
+    if (err)
+        return err;
+    c->p = *p;
+    c->rng = qrng_seed(p->seed);
+    return QC_OK;
+}
+
+int qc_init(qc_core *c, qs8 *table, qu8 n_states, qu8 n_actions,
+            const qc_params *p)
+{
+    int err;
+    if (!c || !table)
+        return QC_E_NULL;
+    if (n_states == 0 || n_actions == 0)
+        return QC_E_SHAPE;
+    err = qc_check_params(p);
+    if (err)
+        return err;
+    c->q = table;
+    c->n_states = n_states;
+    c->n_actions = n_actions;
+    c->have_prev = 0;
+    c->prev_s = 0;
+    c->prev_a = 0;
+    return qc_set_params(c, p);
+}
+
+void qc_clear_table(qc_core *c)
+{
+    qu16 i, n = (qu16)c->n_states * c->n_actions;
+    for (i = 0; i < n; i++)
+        c->q[i] = 0;
+}
+
+void qc_episode_start(qc_core *c)
+{
+    c->have_prev = 0;
+}
+
+/* Ties go to the lowest action index: cheap, and the same on every target. */
+qu8 qc_greedy(const qc_core *c, qu8 s)
+{
+    const qs8 *row = c->q + (qu16)s * c->n_actions;
+    qu8 a, best = 0;
+    for (a = 1; a < c->n_actions; a++)
+        if (row[a] > row[best])
+            best = a;
+    return best;
+}
+
+int qc_select(qc_core *c, qu8 s, qu8 *action, qu8 *explored)
+{
+    qu32 r;
+    if (!c || !action)
+        return QC_E_NULL;
+    if (s >= c->n_states)
+        return QC_E_STATE;
+    /* One draw always decides; a second picks the random action, scaled by
+     * a multiply-high so no division (or modulo) is needed. */
+    r = qrng_next(&c->rng);
+    if ((qu8)(r >> 24) < c->p.epsilon) {
+        r = qrng_next(&c->rng);
+        *action = (qu8)(((r >> 16) * c->n_actions) >> 16);
+        if (explored)
+            *explored = 1;
+    } else {
+        *action = qc_greedy(c, s);
+        if (explored)
+            *explored = 0;
+    }
+    return QC_OK;
+}
+
+static qs8 saturate(qs32 v)
+{
+    if (v > 127)
+        return 127;
+    if (v < -128)
+        return -128;
+    return (qs8)v;
+}
+
+/* The value of the next state the target leans on. A separate function
+ * also keeps h8300-hms-gcc 3.4.6 clear of an internal compiler error
+ * (byte_reg) it hits when this branch is inlined into qc_update. */
+static qs8 bootstrap(const qc_core *c, qu8 s2, qu8 a2, qu8 terminal)
+    __attribute__((noinline));
+static qs8 bootstrap(const qc_core *c, qu8 s2, qu8 a2, qu8 terminal)
+{
+    const qs8 *next = c->q + (qu16)s2 * c->n_actions;
+    if (terminal)
+        return 0;
+    return next[c->p.algo == QC_SARSA ? a2 : qc_greedy(c, s2)];
+}
+
+int qc_update(qc_core *c, qu8 s, qu8 a, qs8 r, qu8 s2, qu8 a2, qu8 terminal)
+{
+    qs8 *cell;
+    qs32 boot, delta, scaled;
+    qu32 offset = (qu32)BIAS;
+    qu8 gamma;
+    if (!c)
+        return QC_E_NULL;
+    if (s >= c->n_states || s2 >= c->n_states)
+        return QC_E_STATE;
+    if (a >= c->n_actions || a2 >= c->n_actions)
+        return QC_E_ACTION;
+    cell = c->q + (qu16)s * c->n_actions + a;
+    gamma = c->p.algo == QC_SEED ? QC_GAMMA_ONE : c->p.gamma;
+    boot = bootstrap(c, s2, a2, terminal);
+    /* delta in 1/128 LSB: r + gamma * boot - Q(s, a) */
+    delta = (qs32)r * QC_GAMMA_ONE + (qs32)gamma * boot -
+            (qs32)*cell * QC_GAMMA_ONE;
+    scaled = (qs32)c->p.alpha * delta;
+    if (c->p.rounding == QC_ROUND_HALF_UP)
+        offset += 1UL << (FRAC_BITS - 1);
+    else if (c->p.rounding == QC_ROUND_STOCHASTIC)
+        offset += qrng_next(&c->rng) >> (32 - FRAC_BITS);
+    *cell = saturate((qs32)*cell +
+                     ((qs32)(((qu32)scaled + offset) >> FRAC_BITS) - BIAS_LSB));
+    return QC_OK;
+}
+
+int qc_step(qc_core *c, qu8 s, qs8 r, qu8 terminal, qu8 *action,
+            qu8 *explored)
+{
+    qu8 a = 0;
+    int err;
+    if (!c || !action)
+        return QC_E_NULL;
+    if (s >= c->n_states)
+        return QC_E_STATE;
+    if (terminal) {
+        if (c->have_prev)
+            qc_update(c, c->prev_s, c->prev_a, r, s, 0, 1);
+        c->have_prev = 0;
+        return QC_OK;
+    }
+    /* Textbook order: Q-learning learns before it chooses, SARSA must
+     * choose a' first because its target depends on it. */
+    if (c->p.algo == QC_SARSA) {
+        err = qc_select(c, s, &a, explored);
+        if (!err && c->have_prev)
+            qc_update(c, c->prev_s, c->prev_a, r, s, a, 0);
+    } else {
+        if (c->have_prev)
+            qc_update(c, c->prev_s, c->prev_a, r, s, 0, 0);
+        err = qc_select(c, s, &a, explored);
+    }
+    if (err)
+        return err;
+    c->prev_s = s;
+    c->prev_a = a;
+    c->have_prev = 1;
+    *action = a;
+    return QC_OK;
+}

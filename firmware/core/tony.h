@@ -1,0 +1,48 @@
+/* The Tony Tank light seeker as a learning task: sensors -> state and
+ * reward, action -> motor modes. 3 light relations x front x rear x
+ * "same action 5 times" = 24 states; 3 x 3 motor modes = 9 actions. */
+#ifndef TONY_H
+#define TONY_H
+
+#include "qtypes.h"
+
+#define TONY_STATES 24
+#define TONY_ACTIONS 9
+
+/* Light relation, the most significant part of the state index. */
+#define TONY_LIGHT_LEFT 0  /* left brighter than right by more than tol */
+#define TONY_LIGHT_RIGHT 1 /* right brighter than left by more than tol */
+#define TONY_LIGHT_EQUAL 2
+
+/* Motor modes; action = mode_a * 3 + mode_c. */
+#define TONY_FWD 0
+#define TONY_BWD 1
+#define TONY_STOP 2
+
+#define TONY_REPEAT_LIMIT 5 /* state bit at 5 in a row, penalty beyond */
+#define TONY_R_COLLISION (-2)
+#define TONY_R_REPEAT (-3)
+
+typedef struct {
+    qu8 light_left;  /* 0..100 */
+    qu8 light_right; /* 0..100 */
+    qu8 front;       /* touch closed: 1 */
+    qu8 rear;
+} tony_sense;
+
+typedef struct {
+    qu8 tolerance;
+    qu8 last_light;
+    qu8 have_last;
+    qu8 last_action;
+    qu8 run; /* how many times in a row last_action was taken, capped */
+} tony_task;
+
+void tony_init(tony_task *t, qu8 tolerance);
+/* State of the robot now; *reward is what the previous action earned. */
+qu8 tony_observe(tony_task *t, const tony_sense *in, qs8 *reward);
+/* Record the action about to be taken (for the repeat counter). */
+void tony_act(tony_task *t, qu8 action);
+void tony_motors(qu8 action, qu8 *mode_a, qu8 *mode_c);
+
+#endif

@@ -1,0 +1,21 @@
+/* The hardware abstraction every port implements (port/host, port/rcx,
+ * port/arm). The application loop sees the robot only through these. */
+#ifndef HAL_H
+#define HAL_H
+
+#include "qtypes.h"
+#include "tony.h"
+
+void hal_init(void);
+/* Read both light sensors (0..100) and both touch sensors. */
+void hal_sense(tony_sense *out);
+/* Motor A and motor C, each TONY_FWD, TONY_BWD or TONY_STOP. */
+void hal_drive(qu8 mode_a, qu8 mode_c);
+/* Milliseconds since start; a deterministic test clock on the host. */
+qu32 hal_now_ms(void);
+/* Block until hal_now_ms() >= t; the host's clock jumps there instead. */
+void hal_wait_until(qu32 t);
+/* Show one control step (LCD on the brick, a trace line on the host). */
+void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored);
+
+#endif

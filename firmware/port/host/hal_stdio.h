@@ -1,0 +1,9 @@
+#ifndef HAL_STDIO_H
+#define HAL_STDIO_H
+
+#include "tony.h"
+
+void hal_stdio_set(const tony_sense *in);
+void hal_stdio_motors(qu8 *a, qu8 *c);
+
+#endif

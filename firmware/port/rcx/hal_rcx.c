@@ -1,0 +1,67 @@
+/* The RCX's HAL on brickOS. */
+#include <conio.h>
+#include <dmotor.h>
+#include <dsensor.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "hal.h"
+#include "rcx_sense.h"
+
+/* Light pad values while the stacked touch sensor is pressed are not
+ * light: keep the last real reading so the light delta stays honest. */
+static qu8 last_left = 50, last_right = 50;
+
+void hal_init(void)
+{
+    ds_active(&SENSOR_1);
+    ds_active(&SENSOR_3);
+    motor_a_speed(MAX_SPEED);
+    motor_c_speed(MAX_SPEED);
+}
+
+void hal_sense(tony_sense *out)
+{
+    qu16 left = (qu16)ds_scale(SENSOR_1), right = (qu16)ds_scale(SENSOR_3);
+    out->front = rcx_touch_closed(left);
+    out->rear = rcx_touch_closed(right);
+    if (!out->front)
+        last_left = rcx_light_pct(left);
+    if (!out->rear)
+        last_right = rcx_light_pct(right);
+    out->light_left = last_left;
+    out->light_right = last_right;
+}
+
+static MotorDirection direction(qu8 mode)
+{
+    return mode == TONY_FWD ? fwd : (mode == TONY_BWD ? rev : brake);
+}
+
+void hal_drive(qu8 mode_a, qu8 mode_c)
+{
+    motor_a_dir(direction(mode_a));
+    motor_c_dir(direction(mode_c));
+}
+
+qu32 hal_now_ms(void)
+{
+    return (qu32)get_system_up_time();
+}
+
+void hal_wait_until(qu32 t)
+{
+    qu32 now = hal_now_ms();
+    if (t > now)
+        msleep((unsigned int)(t - now));
+}
+
+void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored)
+{
+    (void)step;
+    (void)reward;
+    (void)explored;
+    /* state and action fit four digits: SSxA */
+    lcd_int((int)state * 100 + action);
+    lcd_refresh();
+}
