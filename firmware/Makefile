@@ -9,8 +9,8 @@ INC := -Icore -Ihal -Iapp
 HOST_CC ?= gcc
 HOST_CFLAGS := -std=c99 -Wall -Wextra -Werror -O2 -g $(INC) -Iport/host -Iport/rcx
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
-HOST_LIB_SRC := $(CORE_SRC) $(APP_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c
-HDRS := $(wildcard core/*.h hal/*.h app/*.h port/*/*.h)
+HOST_LIB_SRC := $(CORE_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c
+HDRS := $(wildcard core/*.h hal/*.h app/*.h port/*/*.h) Makefile
 
 H := $(BUILD)/host
 host: $(H)/libqcore.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core
@@ -35,7 +35,7 @@ $(H)/bench_core: $(CORE_SRC) tools/bench_core.c $(HDRS) | $(H)
 ARM_CC ?= arm-none-eabi-gcc
 ARM_CFLAGS := -std=c99 -Wall -Wextra -Werror -Os -mcpu=arm7tdmi $(INC) -Iport/host
 A := $(BUILD)/arm
-arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/core.o
+arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/learner.o $(A)/core.o
 
 $(A)/vecrun.elf: $(CORE_SRC) tools/vecrun.c $(HDRS) | $(A)
 	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(CORE_SRC) tools/vecrun.c -o $@
@@ -44,11 +44,16 @@ $(A)/tony_trace.elf: $(CORE_SRC) $(APP_SRC) port/host/hal_stdio.c port/host/trac
 	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(CORE_SRC) $(APP_SRC) \
 	  port/host/hal_stdio.c port/host/trace_main.c -o $@
 
-# The learner alone (PRNG + update rules), for the size budget.
-$(A)/core.o: core/qrng.c core/qcore.c $(HDRS) | $(A)
-	$(ARM_CC) $(ARM_CFLAGS) -c core/qrng.c -o $(A)/qrng.o
-	$(ARM_CC) $(ARM_CFLAGS) -c core/qcore.c -o $(A)/qcore.o
-	arm-none-eabi-ld -r $(A)/qrng.o $(A)/qcore.o -o $@
+# For the size budget: the learner alone, and all of firmware/core.
+$(A)/%.o: %.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+
+$(A)/learner.o: $(A)/core/qrng.o $(A)/core/qcore.o
+	arm-none-eabi-ld -r $^ -o $@
+
+$(A)/core.o: $(patsubst %.c,$(A)/%.o,$(CORE_SRC))
+	arm-none-eabi-ld -r $^ -o $@
 
 # ---- RCX: brickOS with h8300-hms-gcc 3.4.6 (gnu89, 16-bit int) ----
 BRICKOS ?= /usr/lib/brickos
@@ -58,13 +63,17 @@ RCX_CFLAGS := -O2 -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
 RCX_SRC := $(CORE_SRC) $(APP_SRC) port/rcx/rcx_sense.c port/rcx/hal_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
 RCX_OBJ := $(patsubst %.c,$(R)/%.o,$(RCX_SRC))
-rcx: $(R)/tonyq.lx $(R)/core.o
+rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o
 
 $(R)/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
 	$(RCX_CC) $(RCX_CFLAGS) -c $< -o $@
 
-$(R)/core.o: $(R)/core/qrng.o $(R)/core/qcore.o
+# learner.o: PRNG and update rules; core.o: all of firmware/core.
+$(R)/learner.o: $(R)/core/qrng.o $(R)/core/qcore.o
+	h8300-hms-ld -r $^ -o $@
+
+$(R)/core.o: $(patsubst %.c,$(R)/%.o,$(CORE_SRC))
 	h8300-hms-ld -r $^ -o $@
 
 # The packaged archives have no index; link against indexed copies.
@@ -86,11 +95,15 @@ $(R)/tonyq.lx: $(RCX_OBJ) $(R)/lib/.stamp
 $(H) $(A) $(R):
 	mkdir -p $@
 
+SIZE_ROW = awk -v name="$(1)" 'NR==2{printf "%-28s %6d %5d %5d\n",name,$$1,$$2,$$3}'
 sizes: arm rcx
-	@echo "target  part               text  data   bss"
-	@h8300-hms-size $(R)/core.o | awk 'NR==2{printf "rcx     core (learner)   %6d %5d %5d\n",$$1,$$2,$$3}'
-	@h8300-hms-size $(R)/tonyq.dc1 | awk 'NR==2{printf "rcx     whole program    %6d %5d %5d\n",$$1,$$2,$$3}'
-	@arm-none-eabi-size $(A)/core.o | awk 'NR==2{printf "arm     core (learner)   %6d %5d %5d\n",$$1,$$2,$$3}'
+	@echo "target/part                    text  data   bss"
+	@h8300-hms-size $(R)/learner.o | $(call SIZE_ROW,rcx learner (qrng+qcore))
+	@h8300-hms-size $(R)/core.o | $(call SIZE_ROW,rcx firmware/core)
+	@h8300-hms-size $(R)/port/rcx/main.o | $(call SIZE_ROW,rcx app state (RAM))
+	@h8300-hms-size $(R)/tonyq.dc1 | $(call SIZE_ROW,rcx whole program)
+	@arm-none-eabi-size $(A)/learner.o | $(call SIZE_ROW,arm learner (qrng+qcore))
+	@arm-none-eabi-size $(A)/core.o | $(call SIZE_ROW,arm firmware/core)
 
 all: host arm rcx sizes
 

@@ -1,0 +1,51 @@
+"""The same vectors on the ARM7TDMI build under qemu-arm, and the RCX build
+linked against the packaged brickOS kernel within its budget."""
+
+from __future__ import annotations
+
+import random
+import re
+import subprocess
+
+from brickrl.paths import FIRMWARE
+from brickrl.vectors import random_script, run_binary, run_mirror
+
+
+def test_arm_build_gives_identical_bytes(arm_vecrun, vecrun) -> None:  # type: ignore[no-untyped-def]
+    rng = random.Random(7)
+    for i in range(12):
+        script = random_script(rng, 500, edge=i % 2 == 1)
+        arm = run_binary(["qemu-arm", arm_vecrun], script)
+        assert arm == run_binary([vecrun], script) == run_mirror(script)
+        assert arm.count("dump") >= 1
+
+
+def _sizes(obj) -> tuple[int, int, int]:  # type: ignore[no-untyped-def]
+    out = subprocess.run(["h8300-hms-size", str(obj)], capture_output=True, text=True, check=True).stdout
+    text, data, bss = (int(x) for x in out.splitlines()[1].split()[:3])
+    return text, data, bss
+
+
+def test_rcx_core_fits_2k_text_and_512_ram(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    text, data, bss = _sizes(rcx_build / "core.o")  # all of firmware/core
+    assert text <= 2048, f"core text {text} B over 2 KB"
+    # The core keeps no state of its own: RAM is the table and qc_core,
+    # both owned by the application (tony_app), plus the stack.
+    assert data + bss == 0
+    _, app_data, app_bss = _sizes(rcx_build / "port" / "rcx" / "main.o")
+    assert app_data + app_bss <= 512
+
+
+def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    lx = rcx_build / "tonyq.lx"
+    assert lx.stat().st_size > 0
+    text, data, bss = _sizes(rcx_build / "tonyq.dc1")
+    assert text + data <= 8192
+    syms = subprocess.run(["h8300-hms-nm", "-u", str(rcx_build / "tonyq.dc1")],
+                          capture_output=True, text=True, check=True).stdout
+    assert syms.strip() == ""  # every symbol resolved by the kernel or our code
+
+
+def test_rcx_sources_use_no_stdint() -> None:
+    for path in list((FIRMWARE / "core").glob("*.[ch]")) + list((FIRMWARE / "port" / "rcx").glob("*.[ch]")):
+        assert not re.search(r"#include\s*<stdint.h>", path.read_text()), path
