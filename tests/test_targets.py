@@ -39,7 +39,7 @@ def test_rcx_core_fits_2k_text_and_512_ram(rcx_build) -> None:  # type: ignore[n
 def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignore[no-untyped-def]
     lx = rcx_build / "tonyq.lx"
     assert lx.stat().st_size > 0
-    text, data, bss = _sizes(rcx_build / "tonyq.dc1")
+    text, data, _ = _sizes(rcx_build / "tonyq.dc1")
     assert text + data <= 8192
     syms = subprocess.run(["h8300-hms-nm", "-u", str(rcx_build / "tonyq.dc1")],
                           capture_output=True, text=True, check=True).stdout

@@ -23,8 +23,10 @@ def test_each_learner_matches_the_scalar_mirror(algo: int, rounding: int, seed: 
     eps = rng.integers(0, 256, n)
     seeds = rng.integers(0, 2**32, n)
     vec = VecQCore(n, ns, na, algo, rounding, alpha, gamma, eps, seeds)
-    scalars = [QCore(ns, na, fp.Params(algo, rounding, int(alpha[i]), int(gamma[i]), int(eps[i]), int(seeds[i])))
-               for i in range(n)]
+    scalars = [
+        QCore(ns, na, fp.Params(algo, rounding, int(alpha[i]), int(gamma[i]), int(eps[i]), int(seeds[i])))
+        for i in range(n)
+    ]
     for _ in range(steps):
         s = rng.integers(0, ns, n)
         r = rng.integers(-128, 128, n)

@@ -72,7 +72,8 @@ class CCore:
         self._table = (s8 * max(1, n_states * n_actions))()
         if not (0 <= n_states <= 255 and 0 <= n_actions <= 255):
             raise fp.CoreError(fp.E_SHAPE, f"shape {n_states}x{n_actions}")
-        self._check(self._lib.qc_init(self._core, self._table, n_states, n_actions, _c_params(params)), "init")
+        rc = self._lib.qc_init(self._core, self._table, n_states, n_actions, _c_params(params))
+        self._check(rc, "init")
         self._lib.qc_clear_table(self._core)
         self._a, self._e = u8(), u8()
 
