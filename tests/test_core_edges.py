@@ -32,12 +32,21 @@ def test_saturates_at_both_ends_without_wrapping(core) -> None:  # type: ignore[
 
 
 @pytest.mark.parametrize("core", CORES)
-def test_all_equal_row_picks_lowest_index(core) -> None:  # type: ignore[no-untyped-def]
+def test_ties_are_broken_uniformly_and_a_single_best_always_wins(core) -> None:  # type: ignore[no-untyped-def]
     c = core(3, 9, params())
     c.load_table(bytes([5] * 27))
-    assert [c.select(s) for s in range(3)] == [(0, False)] * 3
+    counts = [0] * 9
+    for _ in range(9000):
+        a, explored = c.select(1)
+        assert not explored
+        counts[a] += 1
+    assert all(800 < n < 1200 for n in counts), counts
     c.load_table(bytes([5] * 4 + [9, 1, 9] + [5] * 20))
-    assert c.select(0) == (4, False)
+    picks = {c.select(0)[0] for _ in range(200)}
+    assert picks == {4, 6}  # only the two best, both used
+    assert c.greedy(0) == 4  # the displayed greedy action is the first best
+    c.load_table(bytes([5] * 4 + [9] + [5] * 22))
+    assert all(c.select(0) == (4, False) for _ in range(100))
 
 
 @pytest.mark.parametrize("core", CORES)
@@ -61,7 +70,7 @@ def test_alpha_max_moves_almost_all_the_way(core) -> None:  # type: ignore[no-un
 @pytest.mark.parametrize("core", CORES)
 def test_epsilon_zero_is_greedy_and_max_nearly_always_explores(core) -> None:  # type: ignore[no-untyped-def]
     c = core(1, 9, params(epsilon=0))
-    c.load_table(bytes([0, 0, 3, 0, 0, 0, 0, 0, 0]))
+    c.load_table(bytes([0, 0, 3, 0, 0, 0, 0, 0, 0]))  # a single best: no tie draw
     assert all(c.select(0) == (2, False) for _ in range(2000))
     c.set_params(params(epsilon=255))
     picks = [c.select(0) for _ in range(4000)]

@@ -4,7 +4,7 @@
 void tony_app_default_params(qc_params *p, qu32 seed)
 {
     p->algo = QC_QLEARN;
-    p->rounding = QC_ROUND_FLOOR;
+    p->rounding = QC_ROUND_STOCHASTIC; /* unbiased; see bench/results */
     p->alpha = TONY_APP_ALPHA;
     p->gamma = QC_GAMMA_ONE;
     p->epsilon = TONY_APP_EPSILON;

@@ -63,7 +63,8 @@ void qc_episode_start(qc_core *c)
     c->have_prev = 0;
 }
 
-/* Ties go to the lowest action index: cheap, and the same on every target. */
+/* The first best action: the value of a state for the update targets, and a
+ * deterministic policy to show. Acting uses pick_greedy below. */
 qu8 qc_greedy(const qc_core *c, qu8 s)
 {
     const qs8 *row = c->q + (qu16)s * c->n_actions;
@@ -74,26 +75,47 @@ qu8 qc_greedy(const qc_core *c, qu8 s)
     return best;
 }
 
+/* Scaled by a multiply-high: a uniform index below n without a division. */
+static qu8 draw_below(qc_core *c, qu8 n)
+{
+    return (qu8)(((qrng_next(&c->rng) >> 16) * n) >> 16);
+}
+
+/* The greedy choice breaks ties uniformly with one PRNG draw (only when
+ * there is a tie): in an int8 table ties are common, and a fixed order
+ * would favour whichever action happens to have the lowest index. */
+static qu8 pick_greedy(qc_core *c, qu8 s)
+{
+    const qs8 *row = c->q + (qu16)s * c->n_actions;
+    qu8 a, first = 0, ties = 1, k;
+    for (a = 1; a < c->n_actions; a++) {
+        if (row[a] > row[first]) {
+            first = a;
+            ties = 1;
+        } else if (row[a] == row[first]) {
+            ties++;
+        }
+    }
+    if (ties == 1)
+        return first;
+    k = draw_below(c, ties);
+    for (a = first;; a++)
+        if (row[a] == row[first] && k-- == 0)
+            return a;
+}
+
 int qc_select(qc_core *c, qu8 s, qu8 *action, qu8 *explored)
 {
-    qu32 r;
+    qu8 explore;
     if (!c || !action)
         return QC_E_NULL;
     if (s >= c->n_states)
         return QC_E_STATE;
-    /* One draw always decides; a second picks the random action, scaled by
-     * a multiply-high so no division (or modulo) is needed. */
-    r = qrng_next(&c->rng);
-    if ((qu8)(r >> 24) < c->p.epsilon) {
-        r = qrng_next(&c->rng);
-        *action = (qu8)(((r >> 16) * c->n_actions) >> 16);
-        if (explored)
-            *explored = 1;
-    } else {
-        *action = qc_greedy(c, s);
-        if (explored)
-            *explored = 0;
-    }
+    /* One draw always decides; exploring takes a second for the action. */
+    explore = (qu8)((qu8)(qrng_next(&c->rng) >> 24) < c->p.epsilon);
+    *action = explore ? draw_below(c, c->n_actions) : pick_greedy(c, s);
+    if (explored)
+        *explored = explore;
     return QC_OK;
 }
 

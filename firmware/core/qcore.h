@@ -63,7 +63,9 @@ void qc_clear_table(qc_core *c);
 /* Forget the previous transition (start of an episode). */
 void qc_episode_start(qc_core *c);
 
+/* Lowest-index best action of s (no PRNG draw; s must be valid). */
 qu8 qc_greedy(const qc_core *c, qu8 s);
+/* Epsilon-greedy; ties among the best actions are broken at random. */
 int qc_select(qc_core *c, qu8 s, qu8 *action, qu8 *explored);
 /* One update of Q(s, a) for reward r and next state s2; a2 is the next
  * action (used by SARSA only). A terminal s2 has value 0. */

@@ -79,7 +79,7 @@ class Params:
     """The core's parameters, as the bytes the brick stores."""
 
     algo: int = QLEARN
-    rounding: int = ROUND_FLOOR
+    rounding: int = ROUND_STOCHASTIC  # unbiased: closest to float (bench/results/core.md)
     alpha: int = 115  # 0.449, the seed's LEARN_RATE 0.45
     gamma: int = GAMMA_ONE
     epsilon: int = 38  # 0.148, the seed's RANDOM_EXPLORATION 0.15

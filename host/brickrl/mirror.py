@@ -62,11 +62,20 @@ class QCore:
         if not 0 <= s < self.n_states:
             raise fp.CoreError(fp.E_STATE, f"state {s}")
 
+    def _draw_below(self, n: int) -> int:
+        return ((self._draw() >> 16) * n) >> 16
+
+    def _pick_greedy(self, s: int) -> int:
+        row = self.q[s * self.n_actions : (s + 1) * self.n_actions]
+        top = max(row)
+        best = [a for a, v in enumerate(row) if v == top]
+        return best[0] if len(best) == 1 else best[self._draw_below(len(best))]
+
     def select(self, s: int) -> tuple[int, bool]:
         self._check_state(s)
         if (self._draw() >> 24) < self.p.epsilon:
-            return ((self._draw() >> 16) * self.n_actions) >> 16, True
-        return self.greedy(s), False
+            return self._draw_below(self.n_actions), True
+        return self._pick_greedy(s), False
 
     def update(self, s: int, a: int, r: int, s2: int, a2: int = 0, terminal: bool = False) -> None:
         self._check_state(s)

@@ -73,9 +73,17 @@ class VecQCore:
     def select(self, s: IntArray, mask: npt.NDArray[np.bool_]) -> tuple[IntArray, npt.NDArray[np.bool_]]:
         r = self._draw(mask)
         explore = mask & ((r >> U32(24)).astype(np.int64) < self.epsilon)
-        r2 = self._draw(explore)
-        rand_a = ((r2 >> U32(16)).astype(np.int64) * self.n_actions) >> 16
-        return np.where(explore, rand_a, self.greedy(s)), explore
+        rand_a = ((self._draw(explore) >> U32(16)).astype(np.int64) * self.n_actions) >> 16
+        # Greedy with ties broken by a draw, only where there is a tie.
+        row = self.q[self._idx, s]
+        is_top = row == row.max(axis=1, keepdims=True)
+        ties = is_top.sum(axis=1)
+        tie_draw = self._draw(mask & ~explore & (ties > 1))
+        k = ((tie_draw >> U32(16)).astype(np.int64) * ties) >> 16
+        k = np.where(ties > 1, k, 0)
+        rank = np.cumsum(is_top, axis=1) - 1
+        greedy = np.argmax(is_top & (rank == k[:, None]), axis=1)
+        return np.where(explore, rand_a, greedy), explore
 
     def update(
         self,

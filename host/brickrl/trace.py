@@ -18,7 +18,7 @@ APP_PERIOD_MS = 100
 
 
 def app_params(seed: int) -> fp.Params:
-    return fp.Params(fp.QLEARN, fp.ROUND_FLOOR, APP_ALPHA, fp.GAMMA_ONE, APP_EPSILON, seed)
+    return fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, APP_ALPHA, fp.GAMMA_ONE, APP_EPSILON, seed)
 
 
 def parse_readings(text: str) -> list[Sense]:
