@@ -1,0 +1,51 @@
+"""Self-describing table files: shape, number format, version and CRC
+travel with the bytes, so a dump read back is checked before it is used."""
+
+from __future__ import annotations
+
+import binascii
+import json
+from pathlib import Path
+
+from . import fixedpoint as fp
+
+FORMAT = "int8 q7.0 (1 LSB = 1 reward unit), row-major states x actions"
+VERSION = 1
+
+
+def crc16(data: bytes) -> int:
+    return binascii.crc_hqx(data, 0xFFFF)
+
+
+def write_table(path: Path, table: bytes, n_states: int, n_actions: int, params: fp.Params,
+                extra: dict[str, object] | None = None) -> None:
+    doc = {
+        "version": VERSION,
+        "shape": [n_states, n_actions],
+        "format": FORMAT,
+        "params": {"algo": params.algo, "rounding": params.rounding, "alpha": params.alpha,
+                   "gamma": params.gamma, "epsilon": params.epsilon, "seed": params.seed},
+        "crc16": f"{crc16(table):04x}",
+        "table": table.hex(),
+    } | (extra or {})
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=1) + "\n")
+    tmp.replace(path)  # atomic: a reader never sees half a file
+
+
+def read_table(path: Path) -> tuple[bytes, int, int]:
+    try:
+        doc = json.loads(path.read_text())
+        ns, na = doc["shape"]
+        table = bytes.fromhex(doc["table"])
+        crc = int(doc["crc16"], 16)
+        version = doc["version"]
+    except (OSError, ValueError, KeyError, TypeError) as e:
+        raise ValueError(f"{path}: not a table file ({e})") from e
+    if version != VERSION:
+        raise ValueError(f"{path}: table file version {version}, this tool reads {VERSION}")
+    if len(table) != ns * na:
+        raise ValueError(f"{path}: {len(table)} table bytes for shape {ns}x{na}")
+    if crc16(table) != crc:
+        raise ValueError(f"{path}: CRC {crc16(table):04x} does not match the recorded {crc:04x}")
+    return table, ns, na

@@ -1,0 +1,56 @@
+"""The main job's command and the table files it writes."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from brickrl.cli import main
+from brickrl.tablefile import read_table
+
+
+def test_train_learns_a_greedy_path_and_writes_a_checked_table(tmp_path: Path) -> None:
+    assert main(["train", "--episodes", "150", "--out", str(tmp_path), "--quiet"]) == 0
+    (dump,) = tmp_path.glob("*/table.json")
+    table, ns, na = read_table(dump)
+    assert (ns, na, len(table)) == (48, 4, 192)
+    assert any(table)
+
+
+def test_c_core_and_mirror_train_to_the_same_table(tmp_path: Path) -> None:
+    tables = []
+    for mirror in (False, True):
+        out = tmp_path / str(mirror)
+        main(["train", "--episodes", "60", "--algo", "sarsa", "--out", str(out), "--quiet"]
+             + (["--mirror"] if mirror else []))
+        (dump,) = out.glob("*/table.json")
+        tables.append(read_table(dump)[0])
+    assert tables[0] == tables[1]
+
+
+def test_corrupt_table_files_are_named_and_refused(tmp_path: Path) -> None:
+    main(["train", "--episodes", "20", "--out", str(tmp_path), "--quiet"])
+    (dump,) = tmp_path.glob("*/table.json")
+    doc = json.loads(dump.read_text())
+    bad = tmp_path / "bad.json"
+    flipped = bytearray.fromhex(doc["table"])
+    flipped[5] ^= 1
+    bad.write_text(json.dumps(doc | {"table": flipped.hex()}))
+    with pytest.raises(ValueError, match="CRC"):
+        read_table(bad)
+    bad.write_text(json.dumps(doc | {"table": doc["table"][:-2]}))
+    with pytest.raises(ValueError, match="191 table bytes for shape 48x4"):
+        read_table(bad)
+    bad.write_text(dump.read_text()[:40])
+    with pytest.raises(ValueError, match="not a table file"):
+        read_table(bad)
+    bad.write_text(json.dumps(doc | {"version": 9}))
+    with pytest.raises(ValueError, match="version 9"):
+        read_table(bad)
+
+
+def test_out_of_range_parameters_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["train", "--alpha", "1.5", "--out", str(tmp_path)]) == 2
+    assert "alpha 1.5 outside [0, 1)" in capsys.readouterr().out
