@@ -1,19 +1,33 @@
 # Firmware builds for the three targets. Called from the top-level Makefile
 # with BUILD set; `make -C firmware all` works on its own too.
 BUILD ?= ../build
+PYTHON ?= ../.venv/bin/python
+GEN := $(BUILD)/gen
 CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/crc16.c
 APP_SRC := app/tony_app.c
-INC := -Icore -Ihal -Iapp
+PROTO_SRC := proto/hunt.c proto/stream.c proto/lnp_frame.c proto/isotp.c $(GEN)/brickrl_msgs.c
+LINK_SRC := app/store.c app/brick_link.c
+INC := -Icore -Ihal -Iapp -Iproto -I$(GEN)
+
+# The brick's codecs come from the protocol definition, never by hand.
+GEN_OUT := $(GEN)/brickrl_msgs.c $(GEN)/brickrl_msgs.h $(GEN)/proto_consts.h
+$(GEN_OUT) &: ../protocol/brickrl.dbc ../protocol/gen.py
+	$(PYTHON) ../protocol/gen.py $(GEN)
 
 # ---- host: emulator-side tools and the shared library for the tests ----
 HOST_CC ?= gcc
 HOST_CFLAGS := -std=c99 -Wall -Wextra -Werror -O2 -g $(INC) -Iport/host -Iport/rcx
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 HOST_LIB_SRC := $(CORE_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c
-HDRS := $(wildcard core/*.h hal/*.h app/*.h port/*/*.h) Makefile
+HDRS := $(wildcard core/*.h hal/*.h app/*.h proto/*.h port/*/*.h) Makefile $(GEN_OUT)
 
 H := $(BUILD)/host
-host: $(H)/libqcore.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core
+host: $(H)/libqcore.so $(H)/libbrick.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core
+
+BRICK_LIB_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c port/host/brick_shim.c
+$(H)/libbrick.so: $(BRICK_LIB_SRC) $(HDRS) | $(H)
+	$(HOST_CC) $(HOST_CFLAGS) -fPIC -shared -fsanitize=undefined \
+	  -fno-sanitize-recover=all $(BRICK_LIB_SRC) -o $@
 
 # UBSan only: ASan in a library dlopen()ed by Python needs LD_PRELOAD.
 $(H)/libqcore.so: $(HOST_LIB_SRC) $(HDRS) | $(H)
@@ -58,16 +72,24 @@ $(A)/core.o: $(patsubst %.c,$(A)/%.o,$(CORE_SRC))
 # ---- RCX: brickOS with h8300-hms-gcc 3.4.6 (gnu89, 16-bit int) ----
 BRICKOS ?= /usr/lib/brickos
 RCX_CC := h8300-hms-gcc
-RCX_CFLAGS := -O2 -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
+RCX_CFLAGS := -Os -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
   -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
-RCX_SRC := $(CORE_SRC) $(APP_SRC) port/rcx/rcx_sense.c port/rcx/hal_rcx.c port/rcx/main.c
+RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/rcx/rcx_sense.c port/rcx/hal_rcx.c \
+  port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
-RCX_OBJ := $(patsubst %.c,$(R)/%.o,$(RCX_SRC))
-rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o
+RCX_OBJ := $(patsubst $(GEN)/%.c,$(R)/gen/%.o,$(patsubst %.c,$(R)/%.o,$(RCX_SRC)))
+rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/proto.o
 
 $(R)/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
 	$(RCX_CC) $(RCX_CFLAGS) -c $< -o $@
+
+$(R)/gen/%.o: $(GEN)/%.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(RCX_CC) $(RCX_CFLAGS) -Wno-unused-parameter -c $< -o $@
+
+$(R)/proto.o: $(patsubst %.c,$(R)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC)) $(R)/gen/brickrl_msgs.o
+	h8300-hms-ld -r $^ -o $@
 
 # learner.o: PRNG and update rules; core.o: all of firmware/core.
 $(R)/learner.o: $(R)/core/qrng.o $(R)/core/qcore.o
@@ -100,6 +122,7 @@ sizes: arm rcx
 	@echo "target/part                    text  data   bss"
 	@h8300-hms-size $(R)/learner.o | $(call SIZE_ROW,rcx learner (qrng+qcore))
 	@h8300-hms-size $(R)/core.o | $(call SIZE_ROW,rcx firmware/core)
+	@h8300-hms-size $(R)/proto.o | $(call SIZE_ROW,rcx protocol (codecs+link))
 	@h8300-hms-size $(R)/port/rcx/main.o | $(call SIZE_ROW,rcx app state (RAM))
 	@h8300-hms-size $(R)/tonyq.dc1 | $(call SIZE_ROW,rcx whole program)
 	@arm-none-eabi-size $(A)/learner.o | $(call SIZE_ROW,arm learner (qrng+qcore))

@@ -20,6 +20,8 @@ int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
     qc_clear_table(&app->core);
     tony_init(&app->task, tolerance);
     app->steps = 0;
+    app->motor_a = TONY_STOP;
+    app->motor_c = TONY_STOP;
     app->period_ms = period_ms;
     app->next_ms = hal_now_ms();
     return QC_OK;
@@ -40,8 +42,14 @@ int tony_app_step(tony_app *app)
     tony_motors(action, &ma, &mc);
     hal_drive(ma, mc);
     hal_show(app->steps, state, action, reward, explored);
+    app->last_state = state;
+    app->last_action = action;
+    app->last_explored = explored;
+    app->last_reward = reward;
+    app->last_sense = in;
+    app->motor_a = ma;
+    app->motor_c = mc;
     app->steps++;
     app->next_ms += app->period_ms;
-    hal_wait_until(app->next_ms);
     return QC_OK;
 }

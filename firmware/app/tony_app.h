@@ -12,6 +12,11 @@ typedef struct {
     qu32 steps;
     qu32 next_ms;
     qu16 period_ms;
+    /* the last step, for telemetry */
+    qu8 last_state, last_action, last_explored;
+    qs8 last_reward;
+    tony_sense last_sense;
+    qu8 motor_a, motor_c;
 } tony_app;
 
 /* The seed's parameters: LEARN_RATE 0.45, RANDOM_EXPLORATION 0.15, gamma 1. */
@@ -23,7 +28,7 @@ typedef struct {
 void tony_app_default_params(qc_params *p, qu32 seed);
 int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
                   qu16 period_ms);
-/* One control period. */
+/* One control step: sense, learn, act. The caller waits until next_ms. */
 int tony_app_step(tony_app *app);
 
 #endif

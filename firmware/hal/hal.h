@@ -15,6 +15,10 @@ void hal_drive(qu8 mode_a, qu8 mode_c);
 qu32 hal_now_ms(void);
 /* Block until hal_now_ms() >= t; the host's clock jumps there instead. */
 void hal_wait_until(qu32 t);
+/* Persistent memory: one blob that survives restarts (and on the RCX,
+ * switching off). Both return 0 on success. */
+int hal_store_write(const qu8 *data, qu16 len);
+int hal_store_read(qu8 *data, qu16 len);
 /* Show one control step (LCD on the brick, a trace line on the host). */
 void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored);
 

@@ -32,6 +32,7 @@ int main(int argc, char **argv)
         hal_stdio_set(&in);
         if (tony_app_step(&app))
             return 3;
+        hal_wait_until(app.next_ms);
     }
     printf("table %04x ", (unsigned)crc16_update(CRC16_INIT,
                                                 (const qu8 *)app.table,

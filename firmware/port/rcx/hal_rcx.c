@@ -56,6 +56,34 @@ void hal_wait_until(qu32 t)
         msleep((unsigned int)(t - now));
 }
 
+/* brickOS keeps a program's memory while the brick sleeps and between runs
+ * of the program; the blob carries its own CRC, so whatever is found here
+ * is checked before use. Initialised so it lives in .data, not the .bss
+ * that is cleared at start. */
+static qu8 persist[300] = {1};
+static qu16 persist_len = 0xFFFF;
+
+int hal_store_write(const qu8 *data, qu16 len)
+{
+    qu16 i;
+    if (len > sizeof persist)
+        return -1;
+    for (i = 0; i < len; i++)
+        persist[i] = data[i];
+    persist_len = len;
+    return 0;
+}
+
+int hal_store_read(qu8 *data, qu16 len)
+{
+    qu16 i;
+    if (len != persist_len)
+        return -1;
+    for (i = 0; i < len; i++)
+        data[i] = persist[i];
+    return 0;
+}
+
 void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored)
 {
     (void)step;

@@ -1,0 +1,34 @@
+/* The brick's end of the host protocol (protocol/brickrl.dbc): commands in,
+ * acks, telemetry and table transfers out. Transport-free: the port feeds
+ * it frames and sends the frames it hands back. */
+#ifndef BRICK_LINK_H
+#define BRICK_LINK_H
+
+#include "isotp.h"
+#include "tony_app.h"
+
+#define BRICK_TXQ 8
+#define BRICK_XFER_HEAD 10 /* TableHeader's length in the DBC (checked at build) */
+
+typedef struct {
+    tony_app *app;
+    qu8 node;
+    qu8 running;
+    qu8 errors;
+    qu8 store_ok;
+    qu16 drops; /* telemetry frames not sent for lack of room */
+    qu32 next_status;
+    isotp_link tp;
+    proto_frame txq[BRICK_TXQ];
+    qu8 tx_head, tx_count;
+} brick_link;
+
+void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu32 now);
+/* A frame from the transport. */
+void brick_rx(brick_link *b, const proto_frame *f, qu32 now);
+/* Timers (ISO-TP, heartbeat) and, when running and due, one control step. */
+void brick_poll(brick_link *b, qu32 now);
+/* The next frame to send; 0 when there is none. */
+int brick_tx(brick_link *b, proto_frame *out);
+
+#endif

@@ -1,0 +1,77 @@
+#include "store.h"
+#include "brickrl_msgs.h"
+#include "crc16.h"
+#include "hal.h"
+
+#define CELLS (TONY_STATES * TONY_ACTIONS)
+
+void store_pack(const tony_app *app, qu8 node, qu8 *blob)
+{
+    const qc_params *p = &app->core.p;
+    qu16 i, crc;
+    blob[0] = STORE_MAGIC;
+    blob[1] = STORE_VERSION;
+    blob[2] = node;
+    blob[3] = p->algo;
+    blob[4] = p->rounding;
+    blob[5] = p->alpha;
+    blob[6] = p->gamma;
+    blob[7] = p->epsilon;
+    for (i = 0; i < 4; i++)
+        blob[8 + i] = (qu8)(p->seed >> (8 * i));
+    for (i = 0; i < CELLS; i++)
+        blob[STORE_HEAD + i] = (qu8)app->table[i];
+    crc = crc16_update(CRC16_INIT, blob, STORE_HEAD + CELLS);
+    blob[STORE_HEAD + CELLS] = (qu8)(crc >> 8);
+    blob[STORE_HEAD + CELLS + 1] = (qu8)crc;
+}
+
+int store_check(const qu8 *blob)
+{
+    qu16 crc = crc16_update(CRC16_INIT, blob, STORE_HEAD + CELLS);
+    if (blob[STORE_HEAD + CELLS] != (qu8)(crc >> 8) || blob[STORE_HEAD + CELLS + 1] != (qu8)crc)
+        return (int)BRICKRL_MSGS_ACK_STATUS_BAD_CRC_CHOICE;
+    if (blob[0] != STORE_MAGIC || blob[1] != STORE_VERSION)
+        return (int)BRICKRL_MSGS_ACK_STATUS_BAD_VERSION_CHOICE;
+    return QC_OK;
+}
+
+int store_apply(tony_app *app, const qu8 *blob, qu8 *node)
+{
+    qc_params p;
+    qu16 i;
+    int err = store_check(blob);
+    if (err)
+        return err;
+    p.algo = blob[3];
+    p.rounding = blob[4];
+    p.alpha = blob[5];
+    p.gamma = blob[6];
+    p.epsilon = blob[7];
+    p.seed = 0;
+    for (i = 0; i < 4; i++)
+        p.seed |= (qu32)blob[8 + i] << (8 * i);
+    err = qc_set_params(&app->core, &p);
+    if (err)
+        return err;
+    for (i = 0; i < CELLS; i++)
+        app->table[i] = (qs8)blob[STORE_HEAD + i];
+    *node = blob[2];
+    return QC_OK;
+}
+
+/* Static, not on the stack: brickOS gives a task a small stack. */
+static qu8 blob[STORE_SIZE];
+
+int store_save(const tony_app *app, qu8 node)
+{
+    store_pack(app, node, blob);
+    return hal_store_write(blob, STORE_SIZE) ? (int)BRICKRL_MSGS_ACK_STATUS_STORE_CORRUPT_CHOICE : QC_OK;
+}
+
+int store_restore(tony_app *app, qu8 *node)
+{
+    if (hal_store_read(blob, STORE_SIZE))
+        return (int)BRICKRL_MSGS_ACK_STATUS_STORE_CORRUPT_CHOICE;
+    return store_apply(app, blob, node);
+}

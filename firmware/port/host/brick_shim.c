@@ -1,0 +1,115 @@
+/* One emulated brick behind a flat C API, for the Python tests (ctypes):
+ * frames in and out directly, or as byte streams in either framing. */
+#include "brick_link.h"
+#include "hal.h"
+#include "hal_mem.h"
+#include "lnp_frame.h"
+#include "stream.h"
+
+static tony_app app;
+static brick_link link;
+static stream_rx srx;
+static lnp_rx lrx;
+
+static void to_brick(void *ctx, const proto_frame *f)
+{
+    (void)ctx;
+    brick_rx(&link, f, hal_now_ms());
+}
+
+int bs_init(unsigned node, unsigned frame_len, unsigned seed)
+{
+    qc_params p;
+    hal_init();
+    tony_app_default_params(&p, seed);
+    if (tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS))
+        return -1;
+    brick_init(&link, &app, (qu8)node, (qu8)frame_len, 0);
+    stream_rx_init(&srx, to_brick, 0);
+    lnp_rx_init(&lrx, to_brick, 0);
+    return link.store_ok;
+}
+
+void bs_set_time(unsigned long ms) { hal_mem_set_time((qu32)ms); }
+
+void bs_set_sense(unsigned l, unsigned r, unsigned f, unsigned b)
+{
+    tony_sense s;
+    s.light_left = (qu8)l;
+    s.light_right = (qu8)r;
+    s.front = (qu8)f;
+    s.rear = (qu8)b;
+    hal_mem_set_sense(&s);
+}
+
+void bs_poll(void) { brick_poll(&link, hal_now_ms()); }
+
+void bs_rx_frame(unsigned id, const unsigned char *data, unsigned len)
+{
+    proto_frame f;
+    unsigned i;
+    if (len > FRAME_MAX_DATA)
+        return; /* no transport delivers more; refusing keeps f in bounds */
+    f.id = (qu16)id;
+    f.len = (qu8)len;
+    for (i = 0; i < len; i++)
+        f.data[i] = data[i];
+    brick_rx(&link, &f, hal_now_ms());
+}
+
+/* Returns the frame's length, or -1 when nothing is queued. */
+int bs_tx_frame(unsigned *id, unsigned char *data)
+{
+    proto_frame f;
+    qu8 i;
+    if (!brick_tx(&link, &f))
+        return -1;
+    *id = f.id;
+    for (i = 0; i < f.len; i++)
+        data[i] = f.data[i];
+    return f.len;
+}
+
+void bs_stream_feed(const unsigned char *data, unsigned len) { stream_rx_feed(&srx, data, (qu16)len); }
+void bs_lnp_feed(const unsigned char *data, unsigned len) { lnp_rx_feed(&lrx, data, (qu16)len); }
+
+/* Everything queued, encoded; returns bytes written (whole frames only). */
+unsigned bs_take(unsigned char *out, unsigned cap, int lnp)
+{
+    unsigned n = 0;
+    proto_frame f;
+    while (cap - n >= LNP_MAX && brick_tx(&link, &f))
+        n += lnp ? lnp_encode(&f, out + n) : stream_encode(&f, out + n);
+    return n;
+}
+
+void bs_table(unsigned char *out)
+{
+    unsigned i;
+    for (i = 0; i < sizeof app.table; i++)
+        out[i] = (unsigned char)app.table[i];
+}
+
+unsigned long bs_steps(void) { return app.steps; }
+unsigned bs_node(void) { return link.node; }
+unsigned bs_running(void) { return link.running; }
+unsigned bs_params(unsigned char *out)
+{
+    out[0] = app.core.p.algo;
+    out[1] = app.core.p.rounding;
+    out[2] = app.core.p.alpha;
+    out[3] = app.core.p.gamma;
+    out[4] = app.core.p.epsilon;
+    return 5;
+}
+
+unsigned bs_stream_bad(void) { return srx.h.bad; }
+unsigned bs_lnp_bad(void) { return lrx.h.bad; }
+
+unsigned char *bs_store(unsigned *len)
+{
+    qu16 l;
+    qu8 *p = hal_mem_store(&l);
+    *len = l;
+    return p;
+}

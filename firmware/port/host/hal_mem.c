@@ -1,0 +1,64 @@
+/* HAL in memory, for the protocol library the tests drive and for the
+ * emulator: the caller sets sensors and the clock, reads the motors, and
+ * the persistent store is a buffer (a file is the emulator's business). */
+#include "hal.h"
+#include "hal_mem.h"
+
+static tony_sense current;
+static qu32 clock_ms;
+static qu8 motors[2] = {TONY_STOP, TONY_STOP};
+static qu8 store[HAL_MEM_STORE_MAX];
+static qu16 store_len;
+
+void hal_mem_set_sense(const tony_sense *in) { current = *in; }
+void hal_mem_set_time(qu32 ms) { clock_ms = ms; }
+qu8 hal_mem_motor(qu8 which) { return motors[which ? 1 : 0]; }
+qu8 *hal_mem_store(qu16 *len) { *len = store_len; return store; }
+void hal_mem_store_set_len(qu16 len) { store_len = len > HAL_MEM_STORE_MAX ? HAL_MEM_STORE_MAX : len; }
+
+void hal_init(void) { clock_ms = 0; }
+void hal_sense(tony_sense *out) { *out = current; }
+
+void hal_drive(qu8 mode_a, qu8 mode_c)
+{
+    motors[0] = mode_a;
+    motors[1] = mode_c;
+}
+
+qu32 hal_now_ms(void) { return clock_ms; }
+
+void hal_wait_until(qu32 t)
+{
+    if ((qs32)(t - clock_ms) > 0)
+        clock_ms = t;
+}
+
+int hal_store_write(const qu8 *data, qu16 len)
+{
+    qu16 i;
+    if (len > HAL_MEM_STORE_MAX)
+        return -1;
+    for (i = 0; i < len; i++)
+        store[i] = data[i];
+    store_len = len;
+    return 0;
+}
+
+int hal_store_read(qu8 *data, qu16 len)
+{
+    qu16 i;
+    if (len != store_len)
+        return -1;
+    for (i = 0; i < len; i++)
+        data[i] = store[i];
+    return 0;
+}
+
+void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored)
+{
+    (void)step;
+    (void)state;
+    (void)action;
+    (void)reward;
+    (void)explored;
+}

@@ -1,0 +1,47 @@
+/* ISO 15765-2 (ISO-TP), one channel, normal addressing: frames of 8 bytes
+ * (classic CAN) or up to 64 (CAN FD sizes, for byte streams). The brick
+ * receives into rx_buf and sends from tx_buf; both stay the caller's to
+ * read or fill between transfers. Tested against python can-isotp. */
+#ifndef ISOTP_H
+#define ISOTP_H
+
+#include "frame.h"
+
+#define ISOTP_MAX 240     /* largest message either way */
+#define ISOTP_TIMEOUT 1000 /* N_Bs and N_Cr, ms */
+#define ISOTP_PAD 0xCC
+
+/* isotp_on_frame results */
+#define ISOTP_NONE 0
+#define ISOTP_RX_DONE 1  /* rx_buf holds rx_len bytes */
+#define ISOTP_RX_ERROR 2 /* a transfer was abandoned: bad sequence, overflow */
+#define ISOTP_TX_DONE 3
+#define ISOTP_TX_ERROR 4
+
+typedef int (*frame_send)(void *ctx, const proto_frame *f); /* 1: accepted */
+
+typedef struct {
+    qu16 rx_id, tx_id;
+    qu8 frame_len;
+    frame_send send;
+    void *ctx;
+    qu8 rx_state, rx_sn;
+    qu16 rx_len, rx_got;
+    qu32 rx_deadline;
+    qu8 tx_state, tx_sn, tx_bs, tx_bs_left, tx_stmin;
+    qu16 tx_len, tx_pos;
+    qu32 tx_deadline, tx_next;
+    qu8 rx_buf[ISOTP_MAX];
+    qu8 tx_buf[ISOTP_MAX];
+} isotp_link;
+
+void isotp_init(isotp_link *l, qu16 rx_id, qu16 tx_id, qu8 frame_len, frame_send send, void *ctx);
+/* Starts sending tx_len bytes the caller put in tx_buf; 0 when busy or too long. */
+int isotp_start(isotp_link *l, qu16 tx_len, qu32 now);
+int isotp_tx_busy(const isotp_link *l);
+/* A frame with id rx_id; returns one of the ISOTP_ results. */
+int isotp_on_frame(isotp_link *l, const proto_frame *f, qu32 now);
+/* Sends what flow control allows and enforces timeouts. */
+int isotp_poll(isotp_link *l, qu32 now);
+
+#endif

@@ -1,0 +1,89 @@
+#include "lnp_frame.h"
+#include "crc16.h"
+
+qu8 lnp_checksum(const qu8 *data, qu8 len)
+{
+    qu8 sum = 0xFF, i;
+    for (i = 0; i < len; i++)
+        sum = (qu8)(sum + data[i]);
+    return sum;
+}
+
+qu8 lnp_payload(const proto_frame *f, qu8 *out)
+{
+    qu8 i;
+    qu16 crc;
+    if (f->len > FRAME_MAX_DATA || f->id > FRAME_MAX_ID)
+        return 0;
+    out[0] = (qu8)(f->id >> 8);
+    out[1] = (qu8)f->id;
+    for (i = 0; i < f->len; i++)
+        out[2 + i] = f->data[i];
+    crc = crc16_update(CRC16_INIT, out, (qu16)(2 + f->len));
+    out[2 + f->len] = (qu8)(crc >> 8);
+    out[3 + f->len] = (qu8)crc;
+    return (qu8)(4 + f->len);
+}
+
+int lnp_payload_decode(const qu8 *p, qu8 len, proto_frame *f)
+{
+    qu8 i, n;
+    qu16 crc;
+    if (len < 4 || len > 4 + FRAME_MAX_DATA)
+        return 0;
+    n = (qu8)(len - 4);
+    crc = crc16_update(CRC16_INIT, p, (qu16)(2 + n));
+    if (p[0] > (FRAME_MAX_ID >> 8) || p[2 + n] != (qu8)(crc >> 8) || p[3 + n] != (qu8)crc)
+        return 0;
+    f->id = (qu16)(((qu16)p[0] << 8) | p[1]);
+    f->len = n;
+    for (i = 0; i < n; i++)
+        f->data[i] = p[2 + i];
+    return 1;
+}
+
+qu8 lnp_encode(const proto_frame *f, qu8 *out)
+{
+    qu8 n = lnp_payload(f, out + 2);
+    if (!n)
+        return 0;
+    out[0] = LNP_INTEGRITY;
+    out[1] = n;
+    out[2 + n] = lnp_checksum(out, (qu8)(2 + n));
+    return (qu8)(3 + n);
+}
+
+void lnp_rx_init(lnp_rx *r, frame_sink sink, void *ctx)
+{
+    hunt_init(&r->h, r->mem, LNP_MAX, LNP_INTEGRITY, sink, ctx);
+}
+
+static void parse(hunt_buf *h)
+{
+    while (h->n >= 2) {
+        qu8 len = h->buf[1], total;
+        proto_frame f;
+        if (len < 4 || len > 4 + FRAME_MAX_DATA) {
+            hunt_resync(h);
+            continue;
+        }
+        total = (qu8)(3 + len);
+        if (h->n < total)
+            return;
+        if (lnp_checksum(h->buf, (qu8)(2 + len)) != h->buf[2 + len] ||
+            !lnp_payload_decode(h->buf + 2, len, &f)) {
+            hunt_resync(h);
+            continue;
+        }
+        hunt_drop(h, total);
+        h->sink(h->ctx, &f);
+    }
+}
+
+void lnp_rx_feed(lnp_rx *r, const qu8 *data, qu16 len)
+{
+    qu16 k;
+    for (k = 0; k < len; k++)
+        if (hunt_push(&r->h, data[k]))
+            parse(&r->h);
+}

@@ -1,0 +1,29 @@
+/* Frames inside LNP integrity packets, the only packets brickOS delivers
+ * to a program over IR:  F0 | len | payload | chk,
+ * chk = (0xFF + sum of all preceding bytes) & 0xFF, payload =
+ * id_hi id_lo data crc_hi crc_lo (CRC-16/CCITT-FALSE over id and data:
+ * the LNP sum alone misses many double errors). */
+#ifndef LNP_FRAME_H
+#define LNP_FRAME_H
+
+#include "hunt.h"
+
+#define LNP_INTEGRITY 0xF0
+#define LNP_OVERHEAD 7 /* F0, len, 2 id, 2 crc, chk */
+#define LNP_MAX (LNP_OVERHEAD + FRAME_MAX_DATA)
+
+typedef struct {
+    qu8 mem[LNP_MAX];
+    hunt_buf h;
+} lnp_rx;
+
+qu8 lnp_checksum(const qu8 *data, qu8 len);
+/* The LNP payload of a frame (what lnp_integrity_write takes on the RCX). */
+qu8 lnp_payload(const proto_frame *f, qu8 *out);
+/* Payload back to a frame; 0 if its length, id or CRC is wrong. */
+int lnp_payload_decode(const qu8 *p, qu8 len, proto_frame *f);
+qu8 lnp_encode(const proto_frame *f, qu8 *out);
+void lnp_rx_init(lnp_rx *r, frame_sink sink, void *ctx);
+void lnp_rx_feed(lnp_rx *r, const qu8 *data, qu16 len);
+
+#endif

@@ -1,0 +1,1 @@
+"""The host side of the host-brick protocol (protocol/brickrl.dbc)."""

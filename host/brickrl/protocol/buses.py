@@ -1,0 +1,121 @@
+"""python-can interfaces for byte links, so the host code above them is the
+same for a CAN adapter, a serial port, a pty, a TCP socket or the IR tower.
+
+    can.Bus(interface="brickrl-stream", channel="/dev/ttyUSB0" or "socket://host:port")
+    can.Bus(interface="brickrl-lnp", channel="/dev/ttyS0")   # RCX IR tower
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections import deque
+from typing import Any
+
+import can
+import serial
+
+from .framing import Deframer, lnp_encode, stream_encode
+
+TOWER_KEEPALIVE = b"\xff"
+
+
+class ByteStreamBus(can.BusABC):
+    """Frames over a pyserial URL; lnp=True puts them in LNP packets."""
+
+    def __init__(self, channel: str, baudrate: int = 115200, lnp: bool = False, echo: bool = False,
+                 keepalive: float | None = None, parity: str = serial.PARITY_NONE, **kwargs: Any) -> None:
+        try:
+            self._port = serial.serial_for_url(channel, baudrate=baudrate, parity=parity, timeout=0)
+        except (serial.SerialException, ValueError, OSError) as e:
+            raise can.CanInitializationError(f"cannot open {channel}: {e}") from e
+        sock = getattr(self._port, "_socket", None)
+        if isinstance(sock, socket.socket):
+            # small frames, many round trips: Nagle would stall each of them
+            sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._lnp = lnp
+        self._deframer = Deframer(lnp=lnp)
+        self._pending: deque[can.Message] = deque()
+        self._echo = bytearray() if echo else None
+        self._keepalive = keepalive
+        self._last_tx = time.monotonic()
+        self.channel_info = f"{'LNP' if lnp else 'stream'} framing on {channel}"
+        super().__init__(channel, **kwargs)
+
+    @property
+    def bad_frames(self) -> int:
+        return self._deframer.bad
+
+    def _write(self, data: bytes) -> None:
+        try:
+            self._port.write(data)
+        except (serial.SerialException, OSError) as e:
+            raise can.CanOperationError(f"write to {self.channel_info} failed: {e}") from e
+        if self._echo is not None:
+            self._echo += data
+        self._last_tx = time.monotonic()
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        data = bytes(msg.data)
+        self._write(lnp_encode(msg.arbitration_id, data) if self._lnp
+                    else stream_encode(msg.arbitration_id, data))
+
+    def _drop_echo(self, data: bytes) -> bytes:
+        """The IR tower hears everything the host sends: drop that echo."""
+        echo = self._echo
+        if not echo:
+            return data
+        i = 0
+        while i < len(data) and echo and data[i] == echo[0]:
+            del echo[0]
+            i += 1
+        if i < len(data) and echo:
+            echo.clear()  # the echo was garbled: what follows is the brick's
+        return data[i:]
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            if self._pending:
+                return self._pending.popleft(), False
+            if self._keepalive and time.monotonic() - self._last_tx > self._keepalive:
+                self._write(TOWER_KEEPALIVE)
+            try:
+                data = self._port.read(max(1, self._port.in_waiting))
+            except (serial.SerialException, OSError) as e:
+                raise can.CanOperationError(f"read from {self.channel_info} failed: {e}") from e
+            data = self._drop_echo(data)
+            for can_id, payload in self._deframer.feed(data):
+                self._pending.append(can.Message(arbitration_id=can_id, data=payload, is_extended_id=False,
+                                                 is_fd=len(payload) > 8, timestamp=time.time(),
+                                                 channel=self.channel_info))
+            if self._pending:
+                continue
+            if deadline is not None and time.monotonic() >= deadline:
+                return None, False
+            if not data:
+                time.sleep(0.0005)
+
+    def fileno(self) -> int:
+        # python-can's Notifier only tolerates NotImplementedError here
+        raise NotImplementedError
+
+    def shutdown(self) -> None:
+        super().shutdown()
+        self._port.close()
+
+
+class StreamBus(ByteStreamBus):
+    """Serial ports, ptys, `socket://` and `loop://` with the stream framing."""
+
+    def __init__(self, channel: str, **kwargs: Any) -> None:
+        super().__init__(channel, lnp=False, **kwargs)
+
+
+class LnpBus(ByteStreamBus):
+    """The RCX IR tower: 2400 baud 8O1, echo filtered, kept awake."""
+
+    def __init__(self, channel: str, baudrate: int = 2400, keepalive: float | None = 3.5,
+                 echo: bool = True, **kwargs: Any) -> None:
+        super().__init__(channel, baudrate=baudrate, lnp=True, echo=echo, keepalive=keepalive,
+                         parity=serial.PARITY_ODD, **kwargs)

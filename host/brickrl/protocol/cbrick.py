@@ -1,0 +1,170 @@
+"""The C brick (firmware app + protocol, built as build/host/libbrick.so)
+in this process, attached to a python-can bus or a byte stream by a pump
+thread: what the tests talk to through the real host code."""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import random
+import threading
+import time
+from collections.abc import Callable
+from functools import lru_cache
+
+import can
+
+from ..paths import host_binary
+
+
+@lru_cache(maxsize=1)
+def lib() -> ctypes.CDLL:
+    so = ctypes.CDLL(str(host_binary("libbrick.so")))
+    c_uint, c_buf = ctypes.c_uint, ctypes.c_char_p
+    so.bs_init.argtypes = [c_uint, c_uint, c_uint]
+    so.bs_set_time.argtypes = [ctypes.c_ulong]
+    so.bs_set_sense.argtypes = [c_uint] * 4
+    so.bs_rx_frame.argtypes = [c_uint, c_buf, c_uint]
+    so.bs_tx_frame.argtypes = [ctypes.POINTER(c_uint), ctypes.c_void_p]
+    so.bs_stream_feed.argtypes = [c_buf, c_uint]
+    so.bs_lnp_feed.argtypes = [c_buf, c_uint]
+    so.bs_take.argtypes = [ctypes.c_void_p, c_uint, ctypes.c_int]
+    so.bs_take.restype = c_uint
+    so.bs_table.argtypes = [ctypes.c_void_p]
+    so.bs_steps.restype = ctypes.c_ulong
+    so.bs_params.argtypes = [ctypes.c_void_p]
+    so.bs_store.argtypes = [ctypes.POINTER(c_uint)]
+    so.bs_store.restype = ctypes.POINTER(ctypes.c_ubyte)
+    return so
+
+
+class CBrick:
+    """The one C brick of libbrick.so (it keeps its state in statics)."""
+
+    def __init__(self, node: int = 1, frame_len: int = 8, seed: int = 1) -> None:
+        self.so = lib()
+        self.t0 = time.monotonic()
+        self.store_ok = self.so.bs_init(node, frame_len, seed) == 1
+        self.lock = threading.Lock()
+
+    def now(self) -> None:
+        self.so.bs_set_time(int((time.monotonic() - self.t0) * 1000))
+
+    def rx_frame(self, can_id: int, data: bytes) -> None:
+        self.so.bs_rx_frame(can_id, data, len(data))
+
+    def tx_frames(self) -> list[tuple[int, bytes]]:
+        out, cid, buf = [], ctypes.c_uint(), ctypes.create_string_buffer(64)
+        while (n := self.so.bs_tx_frame(ctypes.byref(cid), buf)) >= 0:
+            out.append((cid.value, buf.raw[:n]))
+        return out
+
+    def feed(self, data: bytes, lnp: bool) -> None:
+        (self.so.bs_lnp_feed if lnp else self.so.bs_stream_feed)(data, len(data))
+
+    def take(self, lnp: bool) -> bytes:
+        buf = ctypes.create_string_buffer(4096)
+        n = self.so.bs_take(buf, 4096, int(lnp))
+        return buf.raw[:n]
+
+    def table(self) -> bytes:
+        buf = ctypes.create_string_buffer(216)
+        self.so.bs_table(buf)
+        return buf.raw
+
+    def params(self) -> bytes:
+        buf = ctypes.create_string_buffer(5)
+        self.so.bs_params(buf)
+        return buf.raw
+
+    def store(self) -> bytes:
+        n = ctypes.c_uint()
+        p = self.so.bs_store(ctypes.byref(n))
+        return bytes(p[: n.value])
+
+
+class _Pump(threading.Thread):
+    def __init__(self, brick: CBrick, step: Callable[[], bool]) -> None:
+        super().__init__(daemon=True)
+        self.brick, self._step, self._halt = brick, step, threading.Event()
+
+    def run(self) -> None:
+        while not self._halt.is_set():
+            with self.brick.lock:
+                self.brick.now()
+                busy = self._step()
+                self.brick.so.bs_poll()
+            if not busy:
+                time.sleep(0.0005)
+
+    def stop(self) -> None:
+        self._halt.set()
+        self.join(2)
+
+
+def attach_bus(brick: CBrick, bus: can.BusABC) -> _Pump:
+    """Shuttle frames between a python-can bus and the C brick."""
+
+    def step() -> bool:
+        busy = False
+        while (msg := bus.recv(0)) is not None:
+            brick.rx_frame(msg.arbitration_id, bytes(msg.data))
+            busy = True
+        for can_id, data in brick.tx_frames():
+            bus.send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False, is_fd=len(data) > 8))
+            busy = True
+        return busy
+
+    pump = _Pump(brick, step)
+    pump.start()
+    return pump
+
+
+class Faults:
+    """Seeded byte damage on a link: drop, flip or duplicate at `rate`."""
+
+    def __init__(self, rate: float, seed: int) -> None:
+        self.rate, self.rng = rate, random.Random(seed)
+
+    def __call__(self, data: bytes) -> bytes:
+        if not self.rate:
+            return data
+        out = bytearray()
+        for b in data:
+            r = self.rng.random()
+            if r < self.rate / 3:
+                continue
+            if r < 2 * self.rate / 3:
+                b ^= 1 << self.rng.randrange(8)
+            elif r < self.rate:
+                out.append(b)
+            out.append(b)
+        return bytes(out)
+
+
+def attach_fd(brick: CBrick, fd: int, lnp: bool, echo: bool = False,
+              faults: Callable[[bytes], bytes] | None = None) -> _Pump:
+    """Serve the brick on a file descriptor (a pty master, a socket)."""
+    os.set_blocking(fd, False)
+    damage = faults or (lambda d: d)
+
+    def step() -> bool:
+        busy = False
+        try:
+            data = os.read(fd, 4096)
+        except BlockingIOError:
+            data = b""
+        if data:
+            busy = True
+            if echo:  # the IR tower repeats what the host says
+                os.write(fd, data)
+            brick.feed(damage(data), lnp)
+        out = brick.take(lnp)
+        if out:
+            os.write(fd, damage(out))
+            busy = True
+        return busy
+
+    pump = _Pump(brick, step)
+    pump.start()
+    return pump

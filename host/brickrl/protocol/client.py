@@ -1,0 +1,232 @@
+"""BrickClient: commands, acknowledgements and table transfers over any
+python-can bus (a CAN adapter, or one of brickrl's byte-link interfaces)."""
+
+from __future__ import annotations
+
+import queue
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import can
+import isotp
+
+from . import defs
+from .framing import crc16
+
+
+class ProtocolError(RuntimeError):
+    """The brick refused, or never answered; the message says which."""
+
+
+@dataclass(frozen=True)
+class TableDump:
+    table: bytes
+    n_states: int
+    n_actions: int
+    steps: int
+    running: bool
+
+
+def pack_table(table: bytes, n_states: int, n_actions: int, seq: int, steps: int = 0,
+               version: int | None = None, fmt: int | None = None) -> bytes:
+    head = defs.db().encode_message("TableHeader", {
+        "version": defs.PROTOCOL_VERSION if version is None else version, "seq": seq,
+        "format": defs.TABLE_FORMAT_INT8 if fmt is None else fmt, "n_states": n_states,
+        "n_actions": n_actions, "steps": steps, "flags": 0})
+    body = head + table
+    return body + crc16(body).to_bytes(2, "big")
+
+
+def unpack_table(data: bytes) -> tuple[dict[str, int], bytes]:
+    """Header and table of a transfer; ValueError naming what is wrong."""
+    n = defs.HEADER_LEN
+    if len(data) < n + 2:
+        raise ValueError(f"table transfer of {len(data)} bytes is shorter than its header")
+    head = defs.db().decode_message("TableHeader", data[:n], decode_choices=False)
+    if head["version"] != defs.PROTOCOL_VERSION:
+        raise ValueError(f"table transfer version {head['version']}, expected {defs.PROTOCOL_VERSION}")
+    if head["format"] != defs.TABLE_FORMAT_INT8:
+        raise ValueError(f"table number format {head['format']} is unknown")
+    cells = head["n_states"] * head["n_actions"]
+    if len(data) != n + cells + 2:
+        raise ValueError(f"table transfer of {len(data)} bytes for shape {head['n_states']}x{head['n_actions']}")
+    if crc16(data[:-2]) != int.from_bytes(data[-2:], "big"):
+        raise ValueError("table transfer CRC mismatch")
+    return {k: int(v) for k, v in head.items()}, data[n:-2]
+
+
+class BrickClient:
+    """One brick (node) on a bus. Every command waits for its Ack and is
+    retried when none comes; refusals raise ProtocolError with the reason."""
+
+    def __init__(self, bus: can.BusABC, node: int = 1, fd: bool = False, timeout: float = 1.0,
+                 retries: int = 3) -> None:
+        if not 0 <= node <= defs.MAX_NODE:
+            raise ValueError(f"node {node} outside 0..{defs.MAX_NODE}")
+        self.bus, self.node, self.fd = bus, node, fd
+        self.timeout, self.retries = timeout, retries
+        self._seq = 0
+        self._replies: queue.Queue[can.Message] = queue.Queue()
+        self.telemetry: queue.Queue[dict[str, Any]] = queue.Queue(maxsize=100_000)
+        self._ids = {defs.frame_id(n) for n in ("Ack", "Pong")}
+        self._tele = {defs.frame_id(n): n for n in ("Telemetry", "Status", "Sensors", "Error")}
+        self.notifier = can.Notifier(bus, [self._on_message], timeout=0.01)
+        self._open_isotp()
+
+    def _open_isotp(self) -> None:
+        addr = isotp.Address(isotp.AddressingMode.Normal_11bits, txid=defs.TO_BRICK_BASE + self.node,
+                             rxid=defs.TO_HOST_BASE + self.node)
+        params = {"tx_data_length": 64 if self.fd else 8, "can_fd": self.fd, "blocking_send": True,
+                  "rx_flowcontrol_timeout": 1000, "rx_consecutive_frame_timeout": 1000,
+                  "stmin": 0, "blocksize": 0, "tx_padding": 0xCC if self.fd else None}
+        self.stack = isotp.NotifierBasedCanStack(self.bus, self.notifier, address=addr, params=params)
+        self.stack.start()
+
+    def close(self) -> None:
+        self.stack.stop()
+        self.notifier.stop()
+
+    def __enter__(self) -> BrickClient:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def _on_message(self, msg: can.Message) -> None:
+        if msg.is_error_frame or not msg.data or msg.data[0] != self.node:
+            return
+        if msg.arbitration_id in self._ids:
+            self._replies.put(msg)
+        elif msg.arbitration_id in self._tele:
+            try:
+                sig = defs.db().decode_message(msg.arbitration_id, msg.data, decode_choices=False)
+            except Exception:  # a foreign frame on a shared bus is not ours to fail on
+                return
+            if not self.telemetry.full():
+                self.telemetry.put({"kind": self._tele[msg.arbitration_id], **sig})
+
+    def _next_seq(self) -> int:
+        self._seq = (self._seq + 1) & 0xFF
+        return self._seq
+
+    def _send(self, name: str, **signals: int) -> int:
+        seq = self._next_seq()
+        data = defs.db().encode_message(name, {"node": self.node, "seq": seq, **signals})
+        self.bus.send(can.Message(arbitration_id=defs.frame_id(name), data=data, is_extended_id=False))
+        return seq
+
+    def _wait(self, reply: str, seq: int, cmd: int | None, timeout: float) -> dict[str, int] | None:
+        deadline = time.monotonic() + timeout
+        want = defs.frame_id(reply)
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                msg = self._replies.get(timeout=left)
+            except queue.Empty:
+                return None
+            if msg.arbitration_id != want:
+                continue
+            sig = defs.db().decode_message(msg.arbitration_id, msg.data, decode_choices=False)
+            if sig["seq"] == seq and (cmd is None or sig["cmd"] == cmd):
+                return {k: int(v) for k, v in sig.items()}
+        return None
+
+    def command(self, name: str, **signals: int) -> dict[str, int]:
+        cmd = defs.frame_id(name) & 0xFF
+        for _ in range(self.retries + 1):
+            seq = self._send(name, **signals)
+            ack = self._wait("Ack", seq, cmd, self.timeout)
+            if ack is None:
+                continue
+            if ack["status"] != defs.STATUS["ok"]:
+                raise ProtocolError(self._refusal(name, ack["status"]))
+            return ack
+        raise ProtocolError(f"node {self.node} did not answer {name} ({self.retries + 1} tries, "
+                            f"{self.timeout:g} s each): is the brick on and on this node id?")
+
+    def _refusal(self, what: str, status: int) -> str:
+        name = defs.status_name(status)
+        return f"node {self.node} refused {what}: {defs.STATUS_TEXT.get(name, name)} ({name})"
+
+    def ping(self) -> dict[str, int]:
+        for _ in range(self.retries + 1):
+            seq = self._send("Ping", host_version=defs.PROTOCOL_VERSION)
+            pong = self._wait("Pong", seq, None, self.timeout)
+            if pong is not None:
+                if pong["protocol_version"] != defs.PROTOCOL_VERSION:
+                    raise ProtocolError(f"node {self.node} speaks protocol {pong['protocol_version']}, "
+                                        f"this host {defs.PROTOCOL_VERSION}")
+                return pong
+        raise ProtocolError(f"node {self.node} did not answer Ping: no brick, wrong node id or a dead link")
+
+    def control(self, op: str) -> None:
+        self.command("Control", op=defs.OPS[op])
+
+    def set_params(self, algo: int, rounding: int, alpha: int, gamma: int, epsilon: int) -> None:
+        self.command("SetParams", algo=algo, rounding=rounding, alpha=alpha, gamma=gamma, epsilon=epsilon)
+
+    def set_seed(self, seed: int) -> None:
+        self.command("SetSeed", seed=seed)
+
+    def set_node(self, new_node: int) -> None:
+        self.command("SetNode", new_node=new_node)
+
+    def _drain_isotp(self) -> None:
+        while self.stack.available():
+            self.stack.recv()
+
+    def dump_table(self) -> TableDump:
+        """A consistent snapshot; retried when a transfer arrives damaged."""
+        problems = []
+        for _ in range(self.retries + 1):
+            self._drain_isotp()
+            seq = self._send("Control", op=defs.OPS["dump"])
+            ack = self._wait("Ack", seq, defs.frame_id("Control") & 0xFF, self.timeout)
+            if ack is None:
+                problems.append("no ack")
+                continue
+            if ack["status"] != defs.STATUS["ok"]:
+                if defs.status_name(ack["status"]) == "busy":
+                    problems.append("busy")
+                    time.sleep(0.05)
+                    continue
+                raise ProtocolError(self._refusal("dump", ack["status"]))
+            data = self.stack.recv(block=True, timeout=self.timeout + 2.0)
+            if data is None:
+                problems.append("transfer timed out")
+                continue
+            try:
+                head, table = unpack_table(bytes(data))
+            except ValueError as e:
+                problems.append(str(e))
+                continue
+            if head["seq"] != seq:
+                problems.append(f"stale transfer (seq {head['seq']}, asked {seq})")
+                continue
+            return TableDump(table, head["n_states"], head["n_actions"], head["steps"], bool(head["flags"] & 1))
+        raise ProtocolError(f"table dump from node {self.node} failed {self.retries + 1} times: "
+                            + "; ".join(problems))
+
+    def upload_table(self, table: bytes, n_states: int, n_actions: int) -> None:
+        """Applied by the brick only when it arrived whole and verified."""
+        problems = []
+        for _ in range(self.retries + 1):
+            seq = self._next_seq()
+            try:
+                self.stack.send(pack_table(table, n_states, n_actions, seq), send_timeout=self.timeout + 2.0)
+            except isotp.BlockingSendFailure as e:
+                problems.append(f"send failed ({e})")
+                continue
+            ack = self._wait("Ack", seq, defs.UPLOAD_CMD, self.timeout)
+            if ack is None:
+                problems.append("no ack")
+                continue
+            name = defs.status_name(ack["status"])
+            if name == "ok":
+                return
+            if name in ("bad_crc", "bad_length", "busy"):  # damaged on the way: send again
+                problems.append(name)
+                continue
+            raise ProtocolError(self._refusal("the table upload", ack["status"]))
+        raise ProtocolError(f"table upload to node {self.node} failed {self.retries + 1} times: "
+                            + "; ".join(problems))

@@ -1,0 +1,67 @@
+"""Everything the host knows about the protocol, read from the DBC: message
+layouts, ids, status names and the global attributes. Nothing is copied."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import cantools
+from cantools.database.can import Database
+
+from ..paths import ROOT
+
+DBC_PATH = ROOT / "protocol" / "brickrl.dbc"
+
+
+@lru_cache(maxsize=1)
+def db() -> Database:
+    return cantools.database.load_file(str(DBC_PATH), strict=True)
+
+
+def attr(name: str) -> int:
+    return int(db().dbc.attributes[name].value)
+
+
+def frame_id(message: str) -> int:
+    return int(db().get_message_by_name(message).frame_id)
+
+
+def choices(message: str, signal: str) -> dict[str, int]:
+    sig = db().get_message_by_name(message).get_signal_by_name(signal)
+    return {str(name): int(value) for value, name in sig.choices.items()}
+
+
+def status_name(code: int) -> str:
+    for name, value in choices("Ack", "status").items():
+        if value == code:
+            return name
+    return f"status {code}"
+
+
+PROTOCOL_VERSION = attr("ProtocolVersion")
+BROADCAST = attr("BroadcastNode")
+MAX_NODE = attr("MaxNode")
+TABLE_FORMAT_INT8 = attr("TableFormatInt8")
+UPLOAD_CMD = attr("UploadCmd")
+TO_BRICK_BASE = attr("IsoTpToBrickBase")
+TO_HOST_BASE = attr("IsoTpToHostBase")
+HEADER_LEN = db().get_message_by_name("TableHeader").length
+OPS = choices("Control", "op")
+STATUS = choices("Ack", "status")
+
+STATUS_TEXT = {
+    "ok": "ok",
+    "bad_shape": "the table's shape does not match the brick's",
+    "bad_state": "state index out of range",
+    "bad_action": "action index out of range",
+    "bad_param": "a parameter is out of range",
+    "bad_crc": "the table's CRC does not match its bytes",
+    "bad_length": "wrong length (a message or transfer was cut short or too long)",
+    "bad_version": "protocol version mismatch",
+    "bad_format": "unknown table number format",
+    "busy": "the brick is busy with another transfer",
+    "unknown_command": "the brick does not know this command",
+    "store_corrupt": "the brick's persistent memory holds no valid table",
+    "bad_node": "node id out of range",
+    "bad_op": "unknown control operation",
+}
