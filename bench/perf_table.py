@@ -85,7 +85,7 @@ def sizes() -> list[list[str]]:
     for label, tool, obj in [
         ("RCX learner (qrng + qcore)", "h8300-hms-size", RCX_BUILD / "learner.o"),
         ("RCX firmware/core (+ tony, crc16)", "h8300-hms-size", RCX_BUILD / "core.o"),
-        ("RCX app state: table, core, task", "h8300-hms-size", RCX_BUILD / "port" / "rcx" / "main.o"),
+        ("RCX learner RAM: table, core, task", "h8300-hms-size", RCX_BUILD / "tools" / "ram_probe.o"),
         ("RCX whole program (tonyq.lx)", "h8300-hms-size", RCX_BUILD / "tonyq.dc1"),
         ("ARM7TDMI learner (qrng + qcore)", "arm-none-eabi-size", ARM_BUILD / "learner.o"),
         ("ARM7TDMI firmware/core", "arm-none-eabi-size", ARM_BUILD / "core.o"),

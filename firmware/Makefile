@@ -78,7 +78,7 @@ RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/rcx/rcx_sense.c 
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
 RCX_OBJ := $(patsubst $(GEN)/%.c,$(R)/gen/%.o,$(patsubst %.c,$(R)/%.o,$(RCX_SRC)))
-rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/proto.o
+rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/proto.o $(R)/tools/ram_probe.o
 
 $(R)/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
@@ -123,7 +123,8 @@ sizes: arm rcx
 	@h8300-hms-size $(R)/learner.o | $(call SIZE_ROW,rcx learner (qrng+qcore))
 	@h8300-hms-size $(R)/core.o | $(call SIZE_ROW,rcx firmware/core)
 	@h8300-hms-size $(R)/proto.o | $(call SIZE_ROW,rcx protocol (codecs+link))
-	@h8300-hms-size $(R)/port/rcx/main.o | $(call SIZE_ROW,rcx app state (RAM))
+	@h8300-hms-size $(R)/tools/ram_probe.o | $(call SIZE_ROW,rcx learner RAM (tony_app))
+	@h8300-hms-size $(R)/port/rcx/main.o | $(call SIZE_ROW,rcx app + link RAM)
 	@h8300-hms-size $(R)/tonyq.dc1 | $(call SIZE_ROW,rcx whole program)
 	@arm-none-eabi-size $(A)/learner.o | $(call SIZE_ROW,arm learner (qrng+qcore))
 	@arm-none-eabi-size $(A)/core.o | $(call SIZE_ROW,arm firmware/core)

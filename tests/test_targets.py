@@ -29,11 +29,11 @@ def _sizes(obj) -> tuple[int, int, int]:  # type: ignore[no-untyped-def]
 def test_rcx_core_fits_2k_text_and_512_ram(rcx_build) -> None:  # type: ignore[no-untyped-def]
     text, data, bss = _sizes(rcx_build / "core.o")  # all of firmware/core
     assert text <= 2048, f"core text {text} B over 2 KB"
-    # The core keeps no state of its own: RAM is the table and qc_core,
-    # both owned by the application (tony_app), plus the stack.
+    # The core keeps no state of its own: its RAM is the table, qc_core and
+    # the task, all in the application's tony_app (plus the stack).
     assert data + bss == 0
-    _, app_data, app_bss = _sizes(rcx_build / "port" / "rcx" / "main.o")
-    assert app_data + app_bss <= 512
+    _, app_data, app_bss = _sizes(rcx_build / "tools" / "ram_probe.o")
+    assert 216 < app_data + app_bss <= 512
 
 
 def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignore[no-untyped-def]

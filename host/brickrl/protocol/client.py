@@ -50,7 +50,8 @@ def unpack_table(data: bytes) -> tuple[dict[str, int], bytes]:
         raise ValueError(f"table number format {head['format']} is unknown")
     cells = head["n_states"] * head["n_actions"]
     if len(data) != n + cells + 2:
-        raise ValueError(f"table transfer of {len(data)} bytes for shape {head['n_states']}x{head['n_actions']}")
+        shape = f"{head['n_states']}x{head['n_actions']}"
+        raise ValueError(f"table transfer of {len(data)} bytes for shape {shape}")
     if crc16(data[:-2]) != int.from_bytes(data[-2:], "big"):
         raise ValueError("table transfer CRC mismatch")
     return {k: int(v) for k, v in head.items()}, data[n:-2]
@@ -203,7 +204,8 @@ class BrickClient:
             if head["seq"] != seq:
                 problems.append(f"stale transfer (seq {head['seq']}, asked {seq})")
                 continue
-            return TableDump(table, head["n_states"], head["n_actions"], head["steps"], bool(head["flags"] & 1))
+            return TableDump(table, head["n_states"], head["n_actions"], head["steps"],
+                             bool(head["flags"] & 1))
         raise ProtocolError(f"table dump from node {self.node} failed {self.retries + 1} times: "
                             + "; ".join(problems))
 
