@@ -5,7 +5,9 @@ PYTHON ?= ../.venv/bin/python
 GEN := $(BUILD)/gen
 CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/crc16.c
 APP_SRC := app/tony_app.c
-PROTO_SRC := proto/hunt.c proto/stream.c proto/lnp_frame.c proto/isotp.c $(GEN)/brickrl_msgs.c
+PROTO_SRC := proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_rx.c proto/isotp.c $(GEN)/brickrl_msgs.c
+# brickOS parses LNP itself: the RCX needs only the payload codec
+RCX_PROTO_SRC := proto/lnp_frame.c proto/isotp.c $(GEN)/brickrl_msgs.c
 LINK_SRC := app/store.c app/brick_link.c
 INC := -Icore -Ihal -Iapp -Iproto -I$(GEN)
 
@@ -74,7 +76,7 @@ BRICKOS ?= /usr/lib/brickos
 RCX_CC := h8300-hms-gcc
 RCX_CFLAGS := -Os -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
   -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
-RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/rcx/rcx_sense.c port/rcx/hal_rcx.c \
+RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) port/rcx/rcx_sense.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
 RCX_OBJ := $(patsubst $(GEN)/%.c,$(R)/gen/%.o,$(patsubst %.c,$(R)/%.o,$(RCX_SRC)))
@@ -88,7 +90,7 @@ $(R)/gen/%.o: $(GEN)/%.c $(HDRS)
 	@mkdir -p $(dir $@)
 	$(RCX_CC) $(RCX_CFLAGS) -Wno-unused-parameter -c $< -o $@
 
-$(R)/proto.o: $(patsubst %.c,$(R)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC)) $(R)/gen/brickrl_msgs.o
+$(R)/proto.o: $(patsubst %.c,$(R)/%.o,$(filter proto/%,$(RCX_PROTO_SRC)) $(LINK_SRC)) $(R)/gen/brickrl_msgs.o
 	h8300-hms-ld -r $^ -o $@
 
 # learner.o: PRNG and update rules; core.o: all of firmware/core.

@@ -2,4 +2,9 @@
  * (table, core, task and the loop's state). */
 #include "tony_app.h"
 
-tony_app ram_probe;
+static tony_app ram_probe;
+
+tony_app *ram_probe_get(void)
+{
+    return &ram_probe;
+}

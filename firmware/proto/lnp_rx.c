@@ -1,0 +1,39 @@
+#include "lnp_frame.h"
+
+/* The LNP byte parser: what brickOS does on the brick, done here for the
+ * emulator's IR link and the tests. */
+
+void lnp_rx_init(lnp_rx *r, frame_sink sink, void *ctx)
+{
+    hunt_init(&r->h, r->mem, LNP_MAX, LNP_INTEGRITY, sink, ctx);
+}
+
+static void parse(hunt_buf *h)
+{
+    while (h->n >= 2) {
+        qu8 len = h->buf[1], total;
+        proto_frame f;
+        if (len < 4 || len > 4 + FRAME_MAX_DATA) {
+            hunt_resync(h);
+            continue;
+        }
+        total = (qu8)(3 + len);
+        if (h->n < total)
+            return;
+        if (lnp_checksum(h->buf, (qu8)(2 + len)) != h->buf[2 + len] ||
+            !lnp_payload_decode(h->buf + 2, len, &f)) {
+            hunt_resync(h);
+            continue;
+        }
+        hunt_drop(h, total);
+        h->sink(h->ctx, &f);
+    }
+}
+
+void lnp_rx_feed(lnp_rx *r, const qu8 *data, qu16 len)
+{
+    qu16 k;
+    for (k = 0; k < len; k++)
+        if (hunt_push(&r->h, data[k]))
+            parse(&r->h);
+}
