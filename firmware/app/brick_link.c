@@ -61,13 +61,13 @@ static void ack(brick_link *b, qu8 seq, qu8 cmd, int status, qu8 detail)
         b->errors++;
 }
 
-static void set_isotp(brick_link *b, qu8 frame_len)
+static void set_isotp(brick_link *b, qu8 frame_len, qu8 pad)
 {
     isotp_init(&b->tp, (qu16)(PROTO_ISO_TP_TO_BRICK_BASE + b->node),
-               (qu16)(PROTO_ISO_TP_TO_HOST_BASE + b->node), frame_len, isotp_out, b);
+               (qu16)(PROTO_ISO_TP_TO_HOST_BASE + b->node), frame_len, pad, isotp_out, b);
 }
 
-void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu32 now)
+void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, qu32 now)
 {
     b->app = app;
     b->node = node <= PROTO_MAX_NODE ? node : 1;
@@ -80,7 +80,7 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu32 now)
     b->store_ok = (qu8)(store_restore(app, &b->node) == QC_OK);
     if (b->node > PROTO_MAX_NODE)
         b->node = 1;
-    set_isotp(b, frame_len);
+    set_isotp(b, frame_len, pad);
 }
 
 /* A consistent snapshot: the table is copied before the first frame goes. */
@@ -197,6 +197,9 @@ static void command(brick_link *b, const proto_frame *f, qu32 now)
     case BRICKRL_MSGS_CONTROL_FRAME_ID: {
         struct brickrl_msgs_control_t m;
         st = brickrl_msgs_control_unpack(&m, f->data, f->len) ? ST(BAD_LENGTH) : control(b, m.op, seq, now);
+        /* a dump under way is its own answer: no ack spends the link's time */
+        if (st == QC_OK && m.op == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
+            return;
         break;
     }
     case BRICKRL_MSGS_SET_PARAMS_FRAME_ID: {
@@ -232,9 +235,11 @@ static void command(brick_link *b, const proto_frame *f, qu32 now)
         } else if (m.new_node > PROTO_MAX_NODE) {
             st = ST(BAD_NODE);
         } else {
+            /* answered from the id the host addressed, then renamed */
+            ack(b, seq, cmd, store_save(b->app, m.new_node), 0);
             b->node = m.new_node;
-            set_isotp(b, b->tp.frame_len);
-            st = store_save(b->app, b->node);
+            set_isotp(b, b->tp.frame_len, b->tp.pad);
+            return;
         }
         break;
     }

@@ -23,7 +23,8 @@ typedef struct {
     qu8 tx_head, tx_count;
 } brick_link;
 
-void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu32 now);
+/* frame_len 8 (classic CAN) or 64; pad: pad long frames to CAN FD sizes. */
+void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, qu32 now);
 /* A frame from the transport. */
 void brick_rx(brick_link *b, const proto_frame *f, qu32 now);
 /* Timers (ISO-TP, heartbeat) and, when running and due, one control step. */

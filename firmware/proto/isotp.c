@@ -18,15 +18,17 @@ static qu8 fd_length(qu8 n)
 
 static int emit(isotp_link *l, proto_frame *f)
 {
-    qu8 want = l->frame_len > 8 ? fd_length(f->len) : f->len;
+    qu8 want = l->pad && l->frame_len > 8 ? fd_length(f->len) : f->len;
     while (f->len < want)
         f->data[f->len++] = ISOTP_PAD;
     f->id = l->tx_id;
     return l->send(l->ctx, f);
 }
 
-void isotp_init(isotp_link *l, qu16 rx_id, qu16 tx_id, qu8 frame_len, frame_send send, void *ctx)
+void isotp_init(isotp_link *l, qu16 rx_id, qu16 tx_id, qu8 frame_len, qu8 pad, frame_send send,
+                void *ctx)
 {
+    l->pad = pad;
     l->rx_id = rx_id;
     l->tx_id = tx_id;
     l->frame_len = frame_len > 8 ? FRAME_MAX_DATA : 8;

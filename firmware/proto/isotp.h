@@ -23,6 +23,7 @@ typedef int (*frame_send)(void *ctx, const proto_frame *f); /* 1: accepted */
 typedef struct {
     qu16 rx_id, tx_id;
     qu8 frame_len;
+    qu8 pad; /* pad frames over 8 bytes to CAN FD sizes (a real CAN FD bus) */
     frame_send send;
     void *ctx;
     qu8 rx_state, rx_sn;
@@ -35,7 +36,10 @@ typedef struct {
     qu8 tx_buf[ISOTP_MAX];
 } isotp_link;
 
-void isotp_init(isotp_link *l, qu16 rx_id, qu16 tx_id, qu8 frame_len, frame_send send, void *ctx);
+/* frame_len 8: classic CAN; 64: CAN FD sizes, padded when pad is set
+ * (byte links carry any length, so they send no padding). */
+void isotp_init(isotp_link *l, qu16 rx_id, qu16 tx_id, qu8 frame_len, qu8 pad, frame_send send,
+                void *ctx);
 /* Starts sending tx_len bytes the caller put in tx_buf; 0 when busy or too long. */
 int isotp_start(isotp_link *l, qu16 tx_len, qu32 now);
 int isotp_tx_busy(const isotp_link *l);

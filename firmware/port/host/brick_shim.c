@@ -17,14 +17,14 @@ static void to_brick(void *ctx, const proto_frame *f)
     brick_rx(&link, f, hal_now_ms());
 }
 
-int bs_init(unsigned node, unsigned frame_len, unsigned seed)
+int bs_init(unsigned node, unsigned frame_len, unsigned pad, unsigned seed)
 {
     qc_params p;
     hal_init();
     tony_app_default_params(&p, seed);
     if (tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS))
         return -1;
-    brick_init(&link, &app, (qu8)node, (qu8)frame_len, 0);
+    brick_init(&link, &app, (qu8)node, (qu8)frame_len, (qu8)pad, 0);
     stream_rx_init(&srx, to_brick, 0);
     lnp_rx_init(&lrx, to_brick, 0);
     return link.store_ok;
@@ -105,6 +105,9 @@ unsigned bs_params(unsigned char *out)
 
 unsigned bs_stream_bad(void) { return srx.h.bad; }
 unsigned bs_lnp_bad(void) { return lrx.h.bad; }
+
+/* Forget the persistent store: the next bs_init starts like a new brick. */
+void bs_store_clear(void) { hal_mem_store_set_len(0); }
 
 unsigned char *bs_store(unsigned *len)
 {

@@ -20,7 +20,7 @@ int main(int argc, char **argv)
     if (tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS))
         return 1;
     /* 64-byte frames: fewer LNP packets, so fewer echo turnarounds on IR. */
-    brick_init(&link, &app, 1, 64, hal_now_ms());
+    brick_init(&link, &app, 1, 64, 0, hal_now_ms());
     link_rcx_init();
     while (!shutdown_requested()) {
         while (link_rcx_recv(&f))

@@ -21,7 +21,7 @@ from ..paths import host_binary
 def lib() -> ctypes.CDLL:
     so = ctypes.CDLL(str(host_binary("libbrick.so")))
     c_uint, c_buf = ctypes.c_uint, ctypes.c_char_p
-    so.bs_init.argtypes = [c_uint, c_uint, c_uint]
+    so.bs_init.argtypes = [c_uint, c_uint, c_uint, c_uint]
     so.bs_set_time.argtypes = [ctypes.c_ulong]
     so.bs_set_sense.argtypes = [c_uint] * 4
     so.bs_rx_frame.argtypes = [c_uint, c_buf, c_uint]
@@ -41,10 +41,13 @@ def lib() -> ctypes.CDLL:
 class CBrick:
     """The one C brick of libbrick.so (it keeps its state in statics)."""
 
-    def __init__(self, node: int = 1, frame_len: int = 8, seed: int = 1) -> None:
+    def __init__(self, node: int = 1, frame_len: int = 8, seed: int = 1, pad: bool = False,
+                 keep_store: bool = False) -> None:
         self.so = lib()
         self.t0 = time.monotonic()
-        self.store_ok = self.so.bs_init(node, frame_len, seed) == 1
+        if not keep_store:  # a new brick, not one restarted with its memory
+            self.so.bs_store_clear()
+        self.store_ok = self.so.bs_init(node, frame_len, int(pad), seed) == 1
         self.lock = threading.Lock()
 
     def now(self) -> None:
@@ -143,10 +146,13 @@ class Faults:
 
 
 def attach_fd(brick: CBrick, fd: int, lnp: bool, echo: bool = False,
-              faults: Callable[[bytes], bytes] | None = None) -> _Pump:
-    """Serve the brick on a file descriptor (a pty master, a socket)."""
+              faults: Callable[[bytes], bytes] | None = None,
+              counters: dict[str, int] | None = None) -> _Pump:
+    """Serve the brick on a file descriptor (a pty master, a socket).
+    faults damages bytes both ways; counters gets the bytes each side sent."""
     os.set_blocking(fd, False)
     damage = faults or (lambda d: d)
+    count = counters if counters is not None else {"host_bytes": 0, "brick_bytes": 0}
 
     def step() -> bool:
         busy = False
@@ -156,11 +162,13 @@ def attach_fd(brick: CBrick, fd: int, lnp: bool, echo: bool = False,
             data = b""
         if data:
             busy = True
+            count["host_bytes"] = count.get("host_bytes", 0) + len(data)
             if echo:  # the IR tower repeats what the host says
                 os.write(fd, data)
             brick.feed(damage(data), lnp)
         out = brick.take(lnp)
         if out:
+            count["brick_bytes"] = count.get("brick_bytes", 0) + len(out)
             os.write(fd, damage(out))
             busy = True
         return busy

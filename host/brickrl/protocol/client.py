@@ -177,24 +177,26 @@ class BrickClient:
             self.stack.recv()
 
     def dump_table(self) -> TableDump:
-        """A consistent snapshot; retried when a transfer arrives damaged."""
+        """A consistent snapshot; retried when a transfer arrives damaged.
+        The transfer itself answers the request; an Ack only refuses it."""
         problems = []
+        control = defs.frame_id("Control") & 0xFF
         for _ in range(self.retries + 1):
             self._drain_isotp()
             seq = self._send("Control", op=defs.OPS["dump"])
-            ack = self._wait("Ack", seq, defs.frame_id("Control") & 0xFF, self.timeout)
-            if ack is None:
-                problems.append("no ack")
-                continue
-            if ack["status"] != defs.STATUS["ok"]:
-                if defs.status_name(ack["status"]) == "busy":
+            deadline = time.monotonic() + self.timeout + 2.0
+            data = None
+            while data is None and time.monotonic() < deadline:
+                data = self.stack.recv(block=True, timeout=0.01)
+                ack = self._wait("Ack", seq, control, 0)
+                if ack is not None and ack["status"] != defs.STATUS["ok"]:
+                    if defs.status_name(ack["status"]) != "busy":
+                        raise ProtocolError(self._refusal("dump", ack["status"]))
                     problems.append("busy")
                     time.sleep(0.05)
-                    continue
-                raise ProtocolError(self._refusal("dump", ack["status"]))
-            data = self.stack.recv(block=True, timeout=self.timeout + 2.0)
+                    break
             if data is None:
-                problems.append("transfer timed out")
+                problems.append("no transfer")
                 continue
             try:
                 head, table = unpack_table(bytes(data))

@@ -1,0 +1,204 @@
+/* Protocol vectors through the brick's C code: framings both ways and the
+ * generated message codecs. Lines in, lines out; the Python tests compare
+ * them with protocol/vectors.json.
+ *   frame ID HEX        -> stream HEX / lnp HEX / parsed-stream ID HEX / parsed-lnp ID HEX
+ *   unpack NAME HEX     -> unpack NAME RC k=v ...   (messages the brick receives)
+ *   pack NAME V V ...   -> pack NAME HEX            (messages the brick sends)
+ *   feed HEX            -> raw bytes into both framings' parsers: parsed-* lines
+ *   tp ID HEX           -> one frame into an ISO-TP receiver (64-byte frames): tp EVENT LEN
+ *   brick ID HEX        -> one frame into the whole brick: out ID HEX lines
+ * Built with ASan and UBSan, so the tests' random input exercises every
+ * parser under the sanitizers. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "brick_link.h"
+#include "brickrl_msgs.h"
+#include "hal.h"
+#include "hal_mem.h"
+#include "isotp.h"
+#include "lnp_frame.h"
+#include "stream.h"
+
+static unsigned char buf[512];
+
+static int hex_in(const char *s, unsigned char *out, int cap)
+{
+    int n = 0;
+    while (s[0] && s[1] && s[0] != '\n' && n < cap) {
+        unsigned v;
+        if (sscanf(s, "%2x", &v) != 1)
+            break;
+        out[n++] = (unsigned char)v;
+        s += 2;
+    }
+    return n;
+}
+
+static void hex_out(const char *tag, const unsigned char *p, int n)
+{
+    int i;
+    printf("%s ", tag);
+    for (i = 0; i < n; i++)
+        printf("%02x", p[i]);
+    printf("\n");
+}
+
+static const char *tag;
+static void parsed(void *ctx, const proto_frame *f)
+{
+    (void)ctx;
+    printf("%s %u ", tag, (unsigned)f->id);
+    hex_out("", f->data, f->len);
+}
+
+static void frame(char *args)
+{
+    proto_frame f;
+    stream_rx s;
+    lnp_rx l;
+    unsigned char out[LNP_MAX + STREAM_MAX];
+    qu8 n;
+    char *rest;
+    f.id = (qu16)strtoul(args, &rest, 0);
+    while (*rest == ' ')
+        rest++;
+    f.len = (qu8)hex_in(rest, f.data, FRAME_MAX_DATA);
+    n = stream_encode(&f, out);
+    hex_out("stream", out, n);
+    stream_rx_init(&s, parsed, 0);
+    tag = "parsed-stream";
+    stream_rx_feed(&s, out, n);
+    n = lnp_encode(&f, out);
+    hex_out("lnp", out, n);
+    lnp_rx_init(&l, parsed, 0);
+    tag = "parsed-lnp";
+    lnp_rx_feed(&l, out, n);
+}
+
+#define F(f) printf(" %s=%ld", #f, (long)m.f)
+#define UNPACK(Name, lname, FIELDS)                                      \
+    if (!strcmp(name, #Name)) {                                          \
+        struct brickrl_msgs_##lname##_t m;                               \
+        int rc = brickrl_msgs_##lname##_unpack(&m, buf, (size_t)n);     \
+        printf("unpack %s %d", #Name, rc);                               \
+        if (!rc) {                                                       \
+            FIELDS                                                       \
+        }                                                                \
+        printf("\n");                                                    \
+        return;                                                          \
+    }
+
+static void unpack(const char *name, char *hex)
+{
+    int n = hex_in(hex, buf, sizeof buf);
+    UNPACK(Ping, ping, F(node); F(seq); F(host_version);)
+    UNPACK(Control, control, F(node); F(seq); F(op);)
+    UNPACK(SetParams, set_params, F(node); F(seq); F(algo); F(rounding); F(alpha); F(gamma); F(epsilon);)
+    UNPACK(SetSeed, set_seed, F(node); F(seq); F(seed);)
+    UNPACK(SetNode, set_node, F(node); F(seq); F(new_node);)
+    UNPACK(TableHeader, table_header,
+           F(version); F(seq); F(format); F(n_states); F(n_actions); F(steps); F(flags);)
+    printf("unpack %s none\n", name);
+}
+
+#define V(f) m.f = strtol(cur, &cur, 0)
+#define PACK(Name, lname, FIELDS)                                        \
+    if (!strcmp(name, #Name)) {                                          \
+        struct brickrl_msgs_##lname##_t m;                               \
+        int n;                                                           \
+        FIELDS                                                           \
+        n = brickrl_msgs_##lname##_pack(buf, &m, sizeof buf);           \
+        hex_out("pack", buf, n < 0 ? 0 : n);                             \
+        return;                                                          \
+    }
+
+static void pack(const char *name, char *cur)
+{
+    PACK(Ack, ack, V(node); V(seq); V(cmd); V(status); V(detail);)
+    PACK(Pong, pong, V(node); V(seq); V(protocol_version); V(firmware_version); V(n_states);
+         V(n_actions); V(running); V(host_version_seen);)
+    PACK(Telemetry, telemetry, V(node); V(step); V(state); V(action); V(reward); V(explored);)
+    PACK(Status, status, V(node); V(running); m.steps = strtoul(cur, &cur, 0); V(errors); V(table_crc_ok);)
+    PACK(Sensors, sensors, V(node); V(light_left); V(light_right); V(front); V(rear); V(motor_a); V(motor_c);)
+    PACK(Error, error, V(node); V(code); V(detail);)
+    PACK(TableHeader, table_header, V(version); V(seq); V(format); V(n_states); V(n_actions);
+         m.steps = strtoul(cur, &cur, 0); V(flags);)
+    printf("pack %s none\n", name);
+}
+
+static stream_rx fs;
+static lnp_rx fl;
+static isotp_link tp;
+static tony_app app;
+static brick_link brick;
+
+static int tp_out(void *ctx, const proto_frame *f)
+{
+    (void)ctx;
+    printf("tp-out %u ", (unsigned)f->id);
+    hex_out("", f->data, f->len);
+    return 1;
+}
+
+static void feed(char *hex)
+{
+    int n = hex_in(hex, buf, sizeof buf);
+    tag = "parsed-stream";
+    stream_rx_feed(&fs, buf, (qu16)n);
+    tag = "parsed-lnp";
+    lnp_rx_feed(&fl, buf, (qu16)n);
+}
+
+static void one_frame(char *args, int to_brick)
+{
+    proto_frame f, out;
+    char *rest;
+    unsigned long id = strtoul(args, &rest, 0);
+    f.id = (qu16)(id & FRAME_MAX_ID);
+    f.len = (qu8)hex_in(rest + (*rest == ' '), f.data, FRAME_MAX_DATA);
+    if (!to_brick) {
+        int ev = isotp_on_frame(&tp, &f, 0);
+        printf("tp %d %u\n", ev, (unsigned)tp.rx_len);
+        return;
+    }
+    brick_rx(&brick, &f, hal_now_ms());
+    brick_poll(&brick, hal_now_ms());
+    while (brick_tx(&brick, &out)) {
+        printf("out %u ", (unsigned)out.id);
+        hex_out("", out.data, out.len);
+    }
+}
+
+int main(void)
+{
+    qc_params p;
+    stream_rx_init(&fs, parsed, 0);
+    lnp_rx_init(&fl, parsed, 0);
+    isotp_init(&tp, 0x601, 0x681, 64, 0, tp_out, 0);
+    hal_init();
+    tony_app_default_params(&p, 1);
+    tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS);
+    brick_init(&brick, &app, 1, 64, 0, 0);
+    static char line[1024];
+    while (fgets(line, sizeof line, stdin)) {
+        char cmd[16], name[32];
+        int used = 0;
+        if (sscanf(line, "%15s %31s %n", cmd, name, &used) < 1)
+            continue;
+        if (!strcmp(cmd, "frame"))
+            frame(line + 6);
+        else if (!strcmp(cmd, "unpack"))
+            unpack(name, line + used);
+        else if (!strcmp(cmd, "pack"))
+            pack(name, line + used);
+        else if (!strcmp(cmd, "feed"))
+            feed(line + 5);
+        else if (!strcmp(cmd, "tp"))
+            one_frame(line + 3, 0);
+        else if (!strcmp(cmd, "brick"))
+            one_frame(line + 6, 1);
+    }
+    return 0;
+}

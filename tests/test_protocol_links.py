@@ -1,0 +1,126 @@
+"""Every command and both table transfers on every transport, between the
+host code (python-can, can-isotp) and the brick's C implementation."""
+
+from __future__ import annotations
+
+import time
+
+import can
+import isotp
+import pytest
+
+from brickrl.protocol import defs
+from brickrl.protocol.client import ProtocolError, pack_table
+from brickrl.protocol.loopback import KINDS, open_link
+
+TABLE = bytes((i * 37 + 5) & 0xFF for i in range(216))
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_commands_and_table_round_trip(kind: str) -> None:
+    with open_link(kind, node=3) as link:
+        c, b = link.client, link.brick
+        pong = c.ping()
+        assert (pong["node"], pong["n_states"], pong["n_actions"]) == (3, 24, 9)
+        c.set_params(algo=1, rounding=0, alpha=64, gamma=100, epsilon=10)
+        assert b.params() == bytes([1, 0, 64, 100, 10])
+        c.set_seed(12345)
+        c.upload_table(TABLE, 24, 9)
+        assert b.table() == TABLE
+        dump = c.dump_table()
+        assert (dump.table, dump.n_states, dump.n_actions) == (TABLE, 24, 9)
+        c.control("save")
+        c.control("reset_table")
+        assert b.table() == bytes(216)
+        c.control("restore")
+        assert b.table() == TABLE
+        c.control("start")
+        deadline = time.monotonic() + 5
+        while b.so.bs_steps() < 3 and time.monotonic() < deadline:
+            time.sleep(0.02)
+        c.control("stop")
+        assert b.so.bs_steps() >= 3
+        kinds = set()
+        deadline = time.monotonic() + 2.5  # the heartbeat comes once a second
+        while not {"Telemetry", "Status", "Sensors"} <= kinds and time.monotonic() < deadline:
+            try:
+                kinds.add(c.telemetry.get(timeout=0.1)["kind"])
+            except Exception:
+                pass
+        assert {"Telemetry", "Status", "Sensors"} <= kinds
+
+
+@pytest.mark.parametrize("kind", ["vcan", "lnp-fd"])
+def test_bad_uploads_are_refused_and_the_live_table_is_kept(kind: str) -> None:
+    with open_link(kind) as link:
+        c, b = link.client, link.brick
+        c.upload_table(TABLE, 24, 9)
+        cases = {
+            "bad_shape": pack_table(bytes(24 * 8), 24, 8, seq=200),
+            "bad_version": pack_table(TABLE, 24, 9, seq=201, version=defs.PROTOCOL_VERSION + 1),
+            "bad_format": pack_table(TABLE, 24, 9, seq=202, fmt=9),
+            "bad_length": pack_table(TABLE, 24, 9, seq=203)[:-5],
+        }
+        crc_broken = bytearray(pack_table(bytes(216), 24, 9, seq=204))
+        crc_broken[50] ^= 0x40
+        cases["bad_crc"] = bytes(crc_broken)
+        for status, payload in cases.items():
+            seq = payload[1]
+            c.stack.send(payload, send_timeout=3)
+            ack = c._wait("Ack", seq, defs.UPLOAD_CMD, 2.0)
+            assert ack is not None, status
+            assert defs.status_name(ack["status"]) == status
+            assert b.table() == TABLE, f"{status} changed the live table"
+        with pytest.raises(ProtocolError, match="shape does not match"):
+            c.upload_table(bytes(24 * 8), 24, 8)
+
+
+def test_bricks_act_only_on_their_own_node() -> None:
+    with open_link("vcan", node=5, client_node=6, timeout=0.2, retries=1) as link:
+        with pytest.raises(ProtocolError, match="node 6 did not answer Ping"):
+            link.client.ping()
+        with pytest.raises(ProtocolError, match="did not answer Control"):
+            link.client.control("start")
+        time.sleep(0.2)
+        assert link.brick.so.bs_running() == 0
+        # broadcast reaches every brick
+        link.client.node = defs.BROADCAST
+        seq = link.client._send("Control", op=defs.OPS["start"])
+        deadline = time.monotonic() + 2
+        while link.brick.so.bs_running() == 0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert link.brick.so.bs_running() == 1 and seq
+
+
+def test_node_id_can_be_changed_and_is_kept() -> None:
+    with open_link("pty", node=2) as link:
+        link.client.set_node(9)
+        assert link.brick.so.bs_node() == 9
+        with pytest.raises(ProtocolError, match="node id out of range"):
+            link.client.node = 9
+            link.client.set_node(defs.MAX_NODE + 1)
+        store = link.brick.store()
+        assert store[2] == 9  # persisted with the table
+
+
+def test_refusals_name_the_reason() -> None:
+    with open_link("vcan") as link:
+        with pytest.raises(ProtocolError, match="a parameter is out of range"):
+            link.client.set_params(algo=7, rounding=0, alpha=1, gamma=1, epsilon=1)
+        with pytest.raises(ProtocolError, match="unknown control operation"):
+            link.client.command("Control", op=99)
+        with pytest.raises(ProtocolError, match="no valid table"):
+            link.client.control("restore")
+
+
+def test_missing_device_is_a_clear_error() -> None:
+    with pytest.raises(can.CanInitializationError, match="cannot open /dev/does-not-exist"):
+        can.Bus(interface="brickrl-stream", channel="/dev/does-not-exist")
+
+
+def test_isotp_overflow_is_refused_by_the_brick() -> None:
+    with open_link("vcan") as link:
+        with pytest.raises(isotp.BlockingSendFailure):
+            link.client.stack.send(bytes(600), send_timeout=2)
+        ack = link.client._wait("Ack", 0, defs.UPLOAD_CMD, 1.0)
+        assert ack is not None and defs.status_name(ack["status"]) == "bad_length"
