@@ -3,6 +3,8 @@ host code (python-can, can-isotp) and the brick's C implementation."""
 
 from __future__ import annotations
 
+import contextlib
+import queue
 import time
 
 import can
@@ -43,10 +45,8 @@ def test_commands_and_table_round_trip(kind: str) -> None:
         kinds = set()
         deadline = time.monotonic() + 2.5  # the heartbeat comes once a second
         while not {"Telemetry", "Status", "Sensors"} <= kinds and time.monotonic() < deadline:
-            try:
+            with contextlib.suppress(queue.Empty):
                 kinds.add(c.telemetry.get(timeout=0.1)["kind"])
-            except Exception:
-                pass
         assert {"Telemetry", "Status", "Sensors"} <= kinds
 
 

@@ -21,7 +21,7 @@ BRICK_SENDS = {"Ack", "Pong", "Telemetry", "Status", "Sensors", "Error", "TableH
 
 def test_every_message_has_vectors() -> None:
     assert {v["name"] for v in VECTORS} == {m.name for m in defs.db().messages}
-    assert BRICK_RECEIVES | BRICK_SENDS == {m.name for m in defs.db().messages}
+    assert {m.name for m in defs.db().messages} == BRICK_RECEIVES | BRICK_SENDS
 
 
 @pytest.mark.parametrize("v", VECTORS, ids=lambda v: f"{v['name']}-{v['data'][:6]}")
