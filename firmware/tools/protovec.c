@@ -7,13 +7,16 @@
  *   feed HEX            -> raw bytes into both framings' parsers: parsed-* lines
  *   tp ID HEX           -> one frame into an ISO-TP receiver (64-byte frames): tp EVENT LEN
  *   brick ID HEX        -> one frame into the whole brick: out ID HEX lines
+ *   state               -> state CRC-of-table node running algo rounding alpha gamma epsilon
  * Built with ASan and UBSan, so the tests' random input exercises every
  * parser under the sanitizers. */
+#include <ctype.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "brick_link.h"
+#include "crc16.h"
 #include "brickrl_msgs.h"
 #include "hal.h"
 #include "hal_mem.h"
@@ -26,7 +29,7 @@ static unsigned char buf[512];
 static int hex_in(const char *s, unsigned char *out, int cap)
 {
     int n = 0;
-    while (s[0] && s[1] && s[0] != '\n' && n < cap) {
+    while (isxdigit((unsigned char)s[0]) && isxdigit((unsigned char)s[1]) && n < cap) {
         unsigned v;
         if (sscanf(s, "%2x", &v) != 1)
             break;
@@ -185,6 +188,7 @@ int main(void)
     while (fgets(line, sizeof line, stdin)) {
         char cmd[16], name[32];
         int used = 0;
+        name[0] = 0;
         if (sscanf(line, "%15s %31s %n", cmd, name, &used) < 1)
             continue;
         if (!strcmp(cmd, "frame"))
@@ -199,6 +203,12 @@ int main(void)
             one_frame(line + 3, 0);
         else if (!strcmp(cmd, "brick"))
             one_frame(line + 6, 1);
+        else if (!strcmp(cmd, "state"))
+            printf("state %04x %u %u %u %u %u %u %u\n",
+                   (unsigned)crc16_update(CRC16_INIT, (const qu8 *)app.table, sizeof app.table),
+                   (unsigned)brick.node, (unsigned)brick.running, (unsigned)app.core.p.algo,
+                   (unsigned)app.core.p.rounding, (unsigned)app.core.p.alpha, (unsigned)app.core.p.gamma,
+                   (unsigned)app.core.p.epsilon);
     }
     return 0;
 }

@@ -184,7 +184,7 @@ class BrickClient:
         for _ in range(self.retries + 1):
             self._drain_isotp()
             seq = self._send("Control", op=defs.OPS["dump"])
-            deadline = time.monotonic() + self.timeout + 2.0
+            deadline = time.monotonic() + 3 * self.timeout  # 230 bytes take 1.3 s on IR
             data = None
             while data is None and time.monotonic() < deadline:
                 data = self.stack.recv(block=True, timeout=0.01)
@@ -217,7 +217,7 @@ class BrickClient:
         for _ in range(self.retries + 1):
             seq = self._next_seq()
             try:
-                self.stack.send(pack_table(table, n_states, n_actions, seq), send_timeout=self.timeout + 2.0)
+                self.stack.send(pack_table(table, n_states, n_actions, seq), send_timeout=3 * self.timeout)
             except isotp.BlockingSendFailure as e:
                 problems.append(f"send failed ({e})")
                 continue
