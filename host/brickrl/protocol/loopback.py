@@ -12,11 +12,13 @@ import threading
 import tty
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from pathlib import Path
 
 import can
 
 from .cbrick import CBrick, attach_bus, attach_fd
 from .client import BrickClient
+from .traffic import TeeBus
 
 KINDS = ["vcan", "vcan-fd", "pty", "pty-fd", "lnp", "lnp-fd", "tcp-fd"]
 _channels = itertools.count()
@@ -53,7 +55,7 @@ class _CountingBus(can.BusABC):
 @contextlib.contextmanager
 def open_link(kind: str, node: int = 1, client_node: int | None = None, seed: int = 1,
               faults: Callable[[bytes], bytes] | None = None, timeout: float = 0.5,
-              retries: int = 3) -> Iterator[Link]:
+              retries: int = 3, log: Path | None = None, keepalive: float | None = None) -> Iterator[Link]:
     if kind not in KINDS:
         raise ValueError(f"unknown link {kind!r}; one of {', '.join(KINDS)}")
     fd = kind.endswith("-fd")
@@ -75,7 +77,7 @@ def open_link(kind: str, node: int = 1, client_node: int | None = None, seed: in
             pump = attach_fd(brick, master, lnp=lnp, echo=lnp, faults=faults, counters=counters)
             cleanup += [lambda: os.close(slave), lambda: os.close(master), pump.stop]
             bus = _CountingBus(can.Bus(interface="brickrl-lnp" if lnp else "brickrl-stream",
-                                       channel=os.ttyname(slave), **({"keepalive": None} if lnp else {})),
+                                       channel=os.ttyname(slave), **({"keepalive": keepalive} if lnp else {})),
                                counters)
         else:
             server = socket.create_server(("127.0.0.1", 0))
@@ -90,6 +92,8 @@ def open_link(kind: str, node: int = 1, client_node: int | None = None, seed: in
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             pump = attach_fd(brick, conn.fileno(), lnp=False, faults=faults, counters=counters)
             cleanup += [server.close, conn.close, pump.stop]
+        if log is not None:
+            bus = TeeBus(bus, log)
         client = BrickClient(bus, node=node if client_node is None else client_node, fd=fd,
                              timeout=timeout, retries=retries)
         cleanup += [bus.shutdown, client.close]

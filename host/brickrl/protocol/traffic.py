@@ -1,0 +1,68 @@
+"""Traffic logs in python-can's standard formats (candump .log, .asc, .blf,
+chosen by the file's suffix), and their decoding with the protocol's DBC."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import can
+
+from . import defs
+
+
+class TeeBus(can.BusABC):
+    """A bus that writes every frame it sends or receives to a log."""
+
+    def __init__(self, inner: can.BusABC, path: Path | str) -> None:
+        self.inner = inner
+        self.logger = can.Logger(str(path))
+        super().__init__(channel=getattr(inner, "channel_info", "bus"))
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        self.inner.send(msg, timeout)
+        self.logger.on_message_received(msg)
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        msg = self.inner.recv(timeout)
+        if msg is not None:
+            msg.is_rx = True
+            self.logger.on_message_received(msg)
+        return msg, False
+
+    def shutdown(self) -> None:
+        super().shutdown()
+        self.logger.stop()
+        self.inner.shutdown()
+
+
+@dataclass(frozen=True)
+class Decoded:
+    timestamp: float
+    can_id: int
+    name: str
+    signals: dict[str, Any]
+
+
+def decode_log(path: Path | str) -> Iterator[Decoded]:
+    """Each frame of a log, named and decoded; ISO-TP frames of table
+    transfers are named by direction and node, their bytes kept raw."""
+    names = {m.frame_id: m.name for m in defs.db().messages}
+    for msg in can.LogReader(str(path)):
+        cid, data = msg.arbitration_id, bytes(msg.data)
+        if cid in names:
+            try:
+                sig = defs.db().decode_message(cid, data, decode_choices=True)
+            except Exception as e:  # a damaged frame in a log is reported, not fatal
+                yield Decoded(msg.timestamp, cid, names[cid], {"error": str(e), "data": data.hex()})
+                continue
+            yield Decoded(msg.timestamp, cid, names[cid], {k: str(v) if not isinstance(v, int | float) else v
+                                                           for k, v in sig.items()})
+        elif defs.TO_BRICK_BASE <= cid < defs.TO_BRICK_BASE + 128:
+            yield Decoded(msg.timestamp, cid, f"isotp-to-brick-{cid - defs.TO_BRICK_BASE}", {"data": data.hex()})
+        elif defs.TO_HOST_BASE <= cid < defs.TO_HOST_BASE + 128:
+            yield Decoded(msg.timestamp, cid, f"isotp-to-host-{cid - defs.TO_HOST_BASE}", {"data": data.hex()})
+        else:
+            yield Decoded(msg.timestamp, cid, "unknown", {"data": data.hex()})

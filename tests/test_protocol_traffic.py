@@ -1,0 +1,38 @@
+"""Traffic logs in python-can's formats, decoded with the DBC; the IR
+tower kept awake by the host."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from brickrl.protocol.loopback import open_link
+from brickrl.protocol.traffic import decode_log
+
+
+@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf"])
+def test_traffic_is_logged_and_decoded(tmp_path: Path, suffix: str) -> None:
+    path = tmp_path / f"traffic{suffix}"
+    with open_link("vcan", log=path) as link:
+        link.client.ping()
+        link.client.set_params(algo=1, rounding=1, alpha=9, gamma=128, epsilon=3)
+        link.client.dump_table()
+    rows = list(decode_log(path))
+    names = [r.name for r in rows]
+    assert {"Ping", "Pong", "SetParams", "Ack", "Control"} <= set(names)
+    assert any(n.startswith("isotp-to-host-1") for n in names)
+    assert any(n.startswith("isotp-to-brick-1") for n in names)  # the flow control frame
+    sp = next(r for r in rows if r.name == "SetParams")
+    assert sp.signals["algo"] == "sarsa" and sp.signals["alpha"] == 9
+    assert all(r.name != "unknown" for r in rows)
+
+
+def test_ir_tower_is_kept_awake(tmp_path: Path) -> None:
+    with open_link("lnp-fd", keepalive=0.1) as link:
+        link.client.ping()
+        before = link.counters["host_bytes"]
+        time.sleep(0.5)
+        link.client.ping()  # still answered: the brick skips the keepalive bytes
+        assert link.counters["host_bytes"] - before > 10 + 2
