@@ -76,9 +76,9 @@ def open_link(kind: str, node: int = 1, client_node: int | None = None, seed: in
             tty.setraw(slave)
             pump = attach_fd(brick, master, lnp=lnp, echo=lnp, faults=faults, counters=counters)
             cleanup += [lambda: os.close(slave), lambda: os.close(master), pump.stop]
+            extra = {"keepalive": keepalive} if lnp else {}
             bus = _CountingBus(can.Bus(interface="brickrl-lnp" if lnp else "brickrl-stream",
-                                       channel=os.ttyname(slave), **({"keepalive": keepalive} if lnp else {})),
-                               counters)
+                                       channel=os.ttyname(slave), **extra), counters)
         else:
             server = socket.create_server(("127.0.0.1", 0))
             port = server.getsockname()[1]

@@ -61,8 +61,10 @@ def decode_log(path: Path | str) -> Iterator[Decoded]:
             yield Decoded(msg.timestamp, cid, names[cid], {k: str(v) if not isinstance(v, int | float) else v
                                                            for k, v in sig.items()})
         elif defs.TO_BRICK_BASE <= cid < defs.TO_BRICK_BASE + 128:
-            yield Decoded(msg.timestamp, cid, f"isotp-to-brick-{cid - defs.TO_BRICK_BASE}", {"data": data.hex()})
+            name = f"isotp-to-brick-{cid - defs.TO_BRICK_BASE}"
+            yield Decoded(msg.timestamp, cid, name, {"data": data.hex()})
         elif defs.TO_HOST_BASE <= cid < defs.TO_HOST_BASE + 128:
-            yield Decoded(msg.timestamp, cid, f"isotp-to-host-{cid - defs.TO_HOST_BASE}", {"data": data.hex()})
+            name = f"isotp-to-host-{cid - defs.TO_HOST_BASE}"
+            yield Decoded(msg.timestamp, cid, name, {"data": data.hex()})
         else:
             yield Decoded(msg.timestamp, cid, "unknown", {"data": data.hex()})
