@@ -1,9 +1,11 @@
-"""`make bench`: the core's benchmark. Prints the tables and writes them to
-bench/results/core.md (the README quotes that file)."""
+"""`make bench`: the core's and the protocol's benchmarks. Prints the tables
+and writes them to bench/results/core.md and protocol.md (the README quotes
+those files). `python -m bench.core_bench protocol` runs one part."""
 
 from __future__ import annotations
 
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -11,9 +13,11 @@ from rich.console import Console
 from rich.table import Table
 
 from .cliff_table import cliff_rows
-from .perf_table import instructions_per_step, sizes, throughput
+from .perf_table import instructions_per_step, protocol_sizes, sizes, throughput
+from .protocol_bench import HEAD as PROTO_HEAD
+from .protocol_bench import rows as protocol_rows
 
-OUT = Path(__file__).parent / "results" / "core.md"
+RESULTS = Path(__file__).parent / "results"
 
 
 def markdown(title: str, head: list[str], rows: list[list[str]]) -> str:
@@ -31,8 +35,21 @@ def show(console: Console, title: str, head: list[str], rows: list[list[str]]) -
     console.print(t)
 
 
-def main() -> None:
-    console = Console()
+def write(console: Console, name: str, title: str, sections: list, notes: list[str], t0: float) -> None:
+    text = [f"# {title}\n\nMade by `make bench` on {time.strftime('%Y-%m-%d')}, "
+            f"{platform.machine()}, Python {platform.python_version()}, in {time.time() - t0:.0f} s.\n"]
+    for sec_title, h, r in sections:
+        show(console, sec_title, h, r)
+        text.append(markdown(sec_title, h, r))
+    text += [f"- {n}\n" for n in notes]
+    for n in notes:
+        console.print(n)
+    out = RESULTS / name
+    out.write_text("\n".join(text))
+    console.print(f"written to {out}")
+
+
+def core(console: Console) -> None:
     t0 = time.time()
     sections = []
     rows, notes, diag = cliff_rows()
@@ -47,16 +64,25 @@ def main() -> None:
     sections.append(("Steps per second (this machine, one run)",
                      ["learner", "learners", "steps/s"], throughput()))
     sections.append(("Code and RAM size (bytes)", ["part", "text", "data", "bss"], sizes()))
-    text = [f"# Core benchmark\n\nMade by `make bench` on {time.strftime('%Y-%m-%d')}, "
-            f"{platform.machine()}, Python {platform.python_version()}, in {time.time() - t0:.0f} s.\n"]
-    for title, h, r in sections:
-        show(console, title, h, r)
-        text.append(markdown(title, h, r))
-    text += [f"- {n}\n" for n in notes]
-    for n in notes:
-        console.print(n)
-    OUT.write_text("\n".join(text))
-    console.print(f"written to {OUT}")
+    write(console, "core.md", "Core benchmark", sections, notes, t0)
+
+
+def protocol(console: Console) -> None:
+    t0 = time.time()
+    sections = [("One 216-byte table dump: request, ISO-TP transfer and flow control", PROTO_HEAD,
+                 protocol_rows()),
+                ("Brick protocol code and RAM (bytes)", ["part", "text", "data", "bss"], protocol_sizes())]
+    notes = ["Wire bytes count every byte of the dump request, the brick's ISO-TP frames and the host's "
+             "flow control, with each transport's framing; CAN bits are counted without stuff bits.",
+             "The IR goal is 1.25 x the wire's time for 216 bytes (0.99 s at 218 B/s)."]
+    write(console, "protocol.md", "Protocol benchmark", sections, notes, t0)
+
+
+def main() -> None:
+    console = Console()
+    parts = sys.argv[1:] or ["core", "protocol"]
+    for part in parts:
+        {"core": core, "protocol": protocol}[part](console)
 
 
 if __name__ == "__main__":

@@ -55,7 +55,7 @@ $(H)/bench_core: $(CORE_SRC) tools/bench_core.c $(HDRS) | $(H)
 ARM_CC ?= arm-none-eabi-gcc
 ARM_CFLAGS := -std=c99 -Wall -Wextra -Werror -Os -mcpu=arm7tdmi $(INC) -Iport/host
 A := $(BUILD)/arm
-arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/learner.o $(A)/core.o
+arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/learner.o $(A)/core.o $(A)/proto.o
 
 $(A)/vecrun.elf: $(CORE_SRC) tools/vecrun.c $(HDRS) | $(A)
 	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(CORE_SRC) tools/vecrun.c -o $@
@@ -73,6 +73,14 @@ $(A)/learner.o: $(A)/core/qrng.o $(A)/core/qcore.o
 	arm-none-eabi-ld -r $^ -o $@
 
 $(A)/core.o: $(patsubst %.c,$(A)/%.o,$(CORE_SRC))
+	arm-none-eabi-ld -r $^ -o $@
+
+$(A)/gen/%.o: $(GEN)/%.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
+
+# What a bare ARM brick would carry: every framing, ISO-TP, codecs, the link.
+$(A)/proto.o: $(patsubst %.c,$(A)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC)) $(A)/gen/brickrl_msgs.o
 	arm-none-eabi-ld -r $^ -o $@
 
 # ---- RCX: brickOS with h8300-hms-gcc 3.4.6 (gnu89, 16-bit int) ----
@@ -134,6 +142,7 @@ sizes: arm rcx
 	@h8300-hms-size $(R)/tonyq.dc1 | $(call SIZE_ROW,rcx whole program)
 	@arm-none-eabi-size $(A)/learner.o | $(call SIZE_ROW,arm learner (qrng+qcore))
 	@arm-none-eabi-size $(A)/core.o | $(call SIZE_ROW,arm firmware/core)
+	@arm-none-eabi-size $(A)/proto.o | $(call SIZE_ROW,arm protocol (codecs+link))
 
 all: host arm rcx sizes
 

@@ -16,9 +16,9 @@ from . import defs
 class TeeBus(can.BusABC):
     """A bus that writes every frame it sends or receives to a log."""
 
-    def __init__(self, inner: can.BusABC, path: Path | str) -> None:
+    def __init__(self, inner: can.BusABC, path: Path | str | can.Listener) -> None:
         self.inner = inner
-        self.logger = can.Logger(str(path))
+        self.logger = path if isinstance(path, can.Listener) else can.Logger(str(path))
         super().__init__(channel=getattr(inner, "channel_info", "bus"))
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
