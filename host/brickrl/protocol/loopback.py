@@ -55,7 +55,8 @@ class _CountingBus(can.BusABC):
 @contextlib.contextmanager
 def open_link(kind: str, node: int = 1, client_node: int | None = None, seed: int = 1,
               faults: Callable[[bytes], bytes] | None = None, timeout: float = 0.5,
-              retries: int = 3, log: Path | can.Listener | None = None, keepalive: float | None = None) -> Iterator[Link]:
+              retries: int = 3, log: Path | can.Listener | None = None,
+              keepalive: float | None = None) -> Iterator[Link]:
     if kind not in KINDS:
         raise ValueError(f"unknown link {kind!r}; one of {', '.join(KINDS)}")
     fd = kind.endswith("-fd")
