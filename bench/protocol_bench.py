@@ -34,7 +34,7 @@ def can_bits(n: int, fd: bool) -> tuple[float, float]:
 
 def dump_frames(kind: str) -> list[tuple[int, int]]:
     log = Collect()
-    with open_link(kind, log=log) as link:
+    with open_link(kind, log=log, timeout=3.0) as link:  # no retry in the count
         link.client.ping()
         time.sleep(0.05)
         log.frames.clear()
