@@ -44,7 +44,7 @@ def test_corrupt_table_files_are_named_and_refused(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="191 table bytes for shape 48x4"):
         read_table(bad)
     bad.write_text(dump.read_text()[:40])
-    with pytest.raises(ValueError, match="not a table file"):
+    with pytest.raises(ValueError, match="invalid JSON at byte 40"):
         read_table(bad)
     bad.write_text(json.dumps(doc | {"version": 9}))
     with pytest.raises(ValueError, match="version 9"):

@@ -142,3 +142,21 @@ def test_no_traceback_from_the_command_itself(tmp_path: Path) -> None:
                          text=True, check=False)
     assert res.returncode == 1
     assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+
+
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(i=st.integers(0, 10_000), flip=st.integers(1, 255), cut=st.booleans())
+def test_damaged_table_files_are_refused_with_an_offset(tmp_path: Path, capsys, i, flip, cut) -> None:  # type: ignore[no-untyped-def]
+    raw = bytearray((DATA / "tony_a.json").read_bytes())
+    i %= len(raw)
+    if cut:
+        raw = raw[:i]
+    else:
+        raw[i] ^= flip
+    p = tmp_path / "t.json"
+    p.write_bytes(bytes(raw))
+    rc = main(["inspect", str(p)])
+    err = capsys.readouterr().err
+    if rc == 0:  # a flip in whitespace or in a name the reader does not need
+        return
+    assert rc == 1 and len(err.strip().splitlines()) == 1 and "byte" in err

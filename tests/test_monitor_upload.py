@@ -1,0 +1,68 @@
+"""`monitor` and `upload` against the C brick served on a pty, the way a
+user points them at a serial port."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tty
+from collections.abc import Iterator
+
+import pytest
+
+from brickrl.cli import main
+from brickrl.paths import ROOT
+from brickrl.protocol import defs
+from brickrl.protocol.cbrick import CBrick, attach_fd
+from brickrl.snapshot import load
+
+
+@contextlib.contextmanager
+def brick_on_pty() -> Iterator[tuple[CBrick, str]]:
+    master, slave = os.openpty()
+    tty.setraw(slave)
+    brick = CBrick(node=1, frame_len=64)
+    pump = attach_fd(brick, master, lnp=False)
+    try:
+        yield brick, os.ttyname(slave)
+    finally:
+        pump.stop()
+        os.close(slave)
+        os.close(master)
+
+
+def test_upload_applies_a_table_file(monkeypatch: pytest.MonkeyPatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.chdir(ROOT)
+    want = load("tests/data/tony.qlog:2400").table
+    with brick_on_pty() as (brick, pty):
+        assert main(["upload", "tests/data/tony.qlog", "--step", "2400", "--channel", pty, "--fd"]) == 0
+        assert brick.table() == want
+    assert "verified and applied" in capsys.readouterr().out
+
+
+def test_monitor_shows_steps_and_the_table(capsys) -> None:  # type: ignore[no-untyped-def]
+    with brick_on_pty() as (brick, pty):
+        with brick.lock:
+            brick.rx_frame(defs.frame_id("Control"),
+                           defs.db().encode_message("Control", {"node": 1, "seq": 9, "op": 0}))
+        assert main(["monitor", "--channel", pty, "--fd", "--duration", "1.5", "--dump-every", "0.5",
+                     "--plain"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("\nstep ") + out.startswith("step ") >= 5
+    assert "table at step" in out
+
+
+def test_missing_port_is_one_clear_line(capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(["monitor", "--channel", "/dev/no-such-tty", "--duration", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "cannot open brickrl-stream /dev/no-such-tty" in err and len(err.strip().splitlines()) == 1
+
+
+def test_silent_port_is_one_clear_line(capsys) -> None:  # type: ignore[no-untyped-def]
+    master, slave = os.openpty()
+    try:
+        assert main(["monitor", "--channel", os.ttyname(slave), "--duration", "1"]) == 1
+    finally:
+        os.close(slave)
+        os.close(master)
+    assert "did not answer Ping" in capsys.readouterr().err
