@@ -24,13 +24,19 @@ HOST_LIB_SRC := $(CORE_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c
 HDRS := $(wildcard core/*.h hal/*.h app/*.h proto/*.h port/*/*.h) Makefile $(GEN_OUT)
 
 H := $(BUILD)/host
-host: $(H)/libqcore.so $(H)/libbrick.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core $(H)/protovec
+host: $(H)/libqcore.so $(H)/libbrick.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core $(H)/protovec \
+  $(H)/brick_emu
+
+EMU_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c port/host/emu_main.c
+$(H)/brick_emu: $(EMU_SRC) $(HDRS) | $(H)
+	$(HOST_CC) $(HOST_CFLAGS) $(EMU_SRC) -o $@
 
 PROTOVEC_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c tools/protovec.c
 $(H)/protovec: $(PROTOVEC_SRC) $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(PROTOVEC_SRC) -o $@
 
-BRICK_LIB_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c port/host/brick_shim.c
+BRICK_LIB_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c port/host/brick_shim.c \
+  port/host/tony_batch.c
 $(H)/libbrick.so: $(BRICK_LIB_SRC) $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) -fPIC -shared -fsanitize=undefined \
 	  -fno-sanitize-recover=all $(BRICK_LIB_SRC) -o $@

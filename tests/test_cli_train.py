@@ -12,7 +12,7 @@ from brickrl.tablefile import read_table
 
 
 def test_train_learns_a_greedy_path_and_writes_a_checked_table(tmp_path: Path) -> None:
-    assert main(["train", "--episodes", "150", "--out", str(tmp_path), "--quiet"]) == 0
+    assert main(["train", "--task", "cliff", "--episodes", "150", "--out", str(tmp_path), "--quiet"]) == 0
     (dump,) = tmp_path.glob("*/table.json")
     table, ns, na = read_table(dump)
     assert (ns, na, len(table)) == (48, 4, 192)
@@ -23,7 +23,7 @@ def test_c_core_and_mirror_train_to_the_same_table(tmp_path: Path) -> None:
     tables = []
     for mirror in (False, True):
         out = tmp_path / str(mirror)
-        main(["train", "--episodes", "60", "--algo", "sarsa", "--out", str(out), "--quiet"]
+        main(["train", "--task", "cliff", "--episodes", "60", "--algo", "sarsa", "--out", str(out), "--quiet"]
              + (["--mirror"] if mirror else []))
         (dump,) = out.glob("*/table.json")
         tables.append(read_table(dump)[0])
@@ -31,7 +31,7 @@ def test_c_core_and_mirror_train_to_the_same_table(tmp_path: Path) -> None:
 
 
 def test_corrupt_table_files_are_named_and_refused(tmp_path: Path) -> None:
-    main(["train", "--episodes", "20", "--out", str(tmp_path), "--quiet"])
+    main(["train", "--task", "cliff", "--episodes", "20", "--out", str(tmp_path), "--quiet"])
     (dump,) = tmp_path.glob("*/table.json")
     doc = json.loads(dump.read_text())
     bad = tmp_path / "bad.json"
@@ -52,5 +52,5 @@ def test_corrupt_table_files_are_named_and_refused(tmp_path: Path) -> None:
 
 
 def test_out_of_range_parameters_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["train", "--alpha", "1.5", "--out", str(tmp_path)]) == 2
+    assert main(["train", "--task", "cliff", "--alpha", "1.5", "--out", str(tmp_path)]) == 2
     assert "alpha 1.5 outside [0, 1)" in capsys.readouterr().out

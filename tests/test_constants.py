@@ -40,6 +40,7 @@ def test_task_constants_match_tony_h() -> None:
         "TONY_LIGHT_EQUAL": tony.LIGHT_EQUAL, "TONY_FWD": tony.FWD, "TONY_BWD": tony.BWD,
         "TONY_STOP": tony.STOP, "TONY_REPEAT_LIMIT": tony.REPEAT_LIMIT,
         "TONY_R_COLLISION": tony.R_COLLISION, "TONY_R_REPEAT": tony.R_REPEAT,
+        "TONY_REWARD_SCALE": tony.REWARD_SCALE,
         "TONY_APP_ALPHA": trace.APP_ALPHA, "TONY_APP_EPSILON": trace.APP_EPSILON,
         "TONY_APP_TOLERANCE": trace.APP_TOLERANCE, "TONY_APP_PERIOD_MS": trace.APP_PERIOD_MS,
     }

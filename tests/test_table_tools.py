@@ -78,7 +78,7 @@ def test_pictures(tmp_path: Path) -> None:
 
 
 def test_training_run_leaves_a_log_a_table_and_a_curve(tmp_path: Path) -> None:
-    assert main(["train", "--episodes", "100", "--log-every", "20", "--out", str(tmp_path), "--quiet"]) == 0
+    assert main(["train", "--task", "cliff", "--episodes", "100", "--log-every", "20", "--out", str(tmp_path), "--quiet"]) == 0
     (run,) = tmp_path.iterdir()
     snap = load(str(run / "tables.qlog"))
     assert snap.visits is not None and sum(snap.visits) > 0

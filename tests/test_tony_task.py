@@ -34,17 +34,22 @@ def test_c_task_matches_python(tol: int, seq: list) -> None:
 
 
 def test_state_layout_and_rewards() -> None:
+    k = tony.REWARD_SCALE
     t = tony.TonyTask(3)
     assert t.observe(tony.Sense(50, 40)) == (0 * 8, 0)  # left brighter, first reading: no reward
-    assert t.observe(tony.Sense(50, 60, front=True)) == (1 * 8 + 4, 10 - 2)
-    assert t.observe(tony.Sense(52, 50, rear=True)) == (2 * 8 + 2, -4 - 2)  # within tolerance: equal
+    assert t.observe(tony.Sense(50, 60, front=True)) == (1 * 8 + 4, (10 - 2) * k)
+    assert t.observe(tony.Sense(52, 50, rear=True)) == (2 * 8 + 2, (-4 - 2) * k)  # within tolerance
     for _ in range(5):
         t.act(4)
     assert t.observe(tony.Sense(51, 51)) == (2 * 8 + 1, 0)  # 5 in a row: state bit, no penalty yet
     t.act(4)
-    assert t.observe(tony.Sense(51, 51)) == (2 * 8 + 1, -3)  # 6 in a row: penalty
+    assert t.observe(tony.Sense(51, 51)) == (2 * 8 + 1, -3 * k)  # 6 in a row: penalty
     t.act(0)
     assert t.observe(tony.Sense(51, 51)) == (2 * 8, 0)
+    assert tony.TonyTask(3).observe(tony.Sense(0, 0)) == (16, 0)
+    t = tony.TonyTask(3)
+    t.observe(tony.Sense(0, 0))
+    assert t.observe(tony.Sense(100, 100))[1] == 127  # 400 saturates
 
 
 def test_names() -> None:

@@ -27,29 +27,45 @@ int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
     return QC_OK;
 }
 
-int tony_app_step(tony_app *app)
+int tony_app_decide(tony_app *app, const tony_sense *in, qu8 *mode_a, qu8 *mode_c)
 {
-    tony_sense in;
     qs8 reward;
-    qu8 state, action = 0, explored = 0, ma, mc;
+    qu8 state, action = 0, explored = 0;
     int err;
-    hal_sense(&in);
-    state = tony_observe(&app->task, &in, &reward);
+    state = tony_observe(&app->task, in, &reward);
     err = qc_step(&app->core, state, reward, 0, &action, &explored);
     if (err)
         return err;
     tony_act(&app->task, action);
-    tony_motors(action, &ma, &mc);
-    hal_drive(ma, mc);
-    hal_show(app->steps, state, action, reward, explored);
+    tony_motors(action, mode_a, mode_c);
     app->last_state = state;
     app->last_action = action;
     app->last_explored = explored;
     app->last_reward = reward;
-    app->last_sense = in;
-    app->motor_a = ma;
-    app->motor_c = mc;
+    app->last_sense = *in;
+    app->motor_a = *mode_a;
+    app->motor_c = *mode_c;
     app->steps++;
     app->next_ms += app->period_ms;
+    return QC_OK;
+}
+
+void tony_app_new_episode(tony_app *app)
+{
+    tony_init(&app->task, app->task.tolerance);
+    qc_episode_start(&app->core);
+}
+
+int tony_app_step(tony_app *app)
+{
+    tony_sense in;
+    qu8 ma, mc;
+    int err;
+    hal_sense(&in);
+    err = tony_app_decide(app, &in, &ma, &mc);
+    if (err)
+        return err;
+    hal_drive(ma, mc);
+    hal_show(app->steps - 1, app->last_state, app->last_action, app->last_reward, app->last_explored);
     return QC_OK;
 }

@@ -30,5 +30,9 @@ int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
                   qu16 period_ms);
 /* One control step: sense, learn, act. The caller waits until next_ms. */
 int tony_app_step(tony_app *app);
+/* The step without the hardware: readings in, motor modes out. */
+int tony_app_decide(tony_app *app, const tony_sense *in, qu8 *mode_a, qu8 *mode_c);
+/* A new episode (the robot was carried elsewhere): no reward for the jump. */
+void tony_app_new_episode(tony_app *app);
 
 #endif

@@ -33,6 +33,7 @@ qu8 tony_observe(tony_task *t, const tony_sense *in, qs8 *reward)
         r += TONY_R_REPEAT;
     t->last_light = light;
     t->have_last = 1;
+    r = (qs16)(r * TONY_REWARD_SCALE);
     if (reward)
         *reward = (qs8)(r > 127 ? 127 : (r < -128 ? -128 : r));
     return (qu8)(light_relation(t, in) * 8 + (in->front ? 4 : 0) +

@@ -22,6 +22,10 @@
 #define TONY_REPEAT_LIMIT 5 /* state bit at 5 in a row, penalty beyond */
 #define TONY_R_COLLISION (-2)
 #define TONY_R_REPEAT (-3)
+/* Rewards reach the core in quarter units: a step's light change is one or
+ * two units, which the int8 table (1 LSB = 1 unit) could barely resolve.
+ * Every term is scaled alike, so the seed's proportions are kept. */
+#define TONY_REWARD_SCALE 4
 
 typedef struct {
     qu8 light_left;  /* 0..100 */

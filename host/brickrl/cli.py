@@ -18,6 +18,7 @@ from .corelib import CCore
 from .mirror import QCore
 from .tablefile import write_table
 from .tablelog import LogError, TableLog, read_log
+from .train_light import train_light
 
 ALGOS = {"qlearn": fp.QLEARN, "sarsa": fp.SARSA, "seed": fp.SEED}
 ROUNDINGS = {"stochastic": fp.ROUND_STOCHASTIC, "floor": fp.ROUND_FLOOR, "half-up": fp.ROUND_HALF_UP}
@@ -183,14 +184,20 @@ def _pick_args(p: argparse.ArgumentParser) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="brickrl", description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    t = sub.add_parser("train", help="train a learner (built-in task: cliff walking)")
-    t.add_argument("--task", choices=["cliff"], default="cliff")
+    t = sub.add_parser("train", help="train the light seeker in the simulator (or --task cliff)")
+    t.add_argument("--task", choices=["lightroom", "cliff"], default="lightroom")
+    t.add_argument("--room", default="default", help="a shipped room's name or a TOML file")
+    t.add_argument("--backend", choices=["emulator", "in-process", "mirror"], default="emulator",
+                   help="the firmware as a process over a pty, the same C in-process, or the Python mirror")
+    t.add_argument("--steps", type=int, default=20000, help="control steps (10 per second of robot time)")
+    t.add_argument("--dump-every", type=int, default=2000, help="steps between table dumps into the log")
+    t.add_argument("--eval-starts", type=int, default=200)
     t.add_argument("--algo", choices=list(ALGOS), default="qlearn")
     t.add_argument("--rounding", choices=list(ROUNDINGS), default="stochastic")
-    t.add_argument("--alpha", type=float, default=0.5)
-    t.add_argument("--gamma", type=float, default=1.0)
-    t.add_argument("--epsilon", type=float, default=0.1)
-    t.add_argument("--episodes", type=int, default=500)
+    t.add_argument("--alpha", type=float, help="default 0.45 (lightroom), 0.5 (cliff)")
+    t.add_argument("--gamma", type=float, help="default 0.9 (lightroom), 1.0 (cliff)")
+    t.add_argument("--epsilon", type=float, help="default 0.15 (lightroom), 0.1 (cliff)")
+    t.add_argument("--episodes", type=int, default=500, help="cliff only")
     t.add_argument("--seed", type=int, default=1)
     t.add_argument("--mirror", action="store_true", help="use the Python mirror instead of the C core")
     t.add_argument("--out", default="runs", help="folder for the run's files")
@@ -225,6 +232,12 @@ def main(argv: list[str] | None = None) -> int:
     commands = {"train": train_cliff, "inspect": cmd_inspect, "diff": cmd_diff, "export": cmd_export,
                 "plot": cmd_plot, "upload": cmd_upload, "monitor": cmd_monitor}
     if args.cmd == "train":
+        light = args.task == "lightroom"
+        args.alpha = args.alpha if args.alpha is not None else (0.45 if light else 0.5)
+        args.gamma = args.gamma if args.gamma is not None else (0.9 if light else 1.0)
+        args.epsilon = args.epsilon if args.epsilon is not None else (0.15 if light else 0.1)
+        if light:
+            commands["train"] = train_light
         try:
             fp.alpha_byte(args.alpha), fp.epsilon_byte(args.epsilon), fp.gamma_byte(args.gamma)
         except ValueError as e:

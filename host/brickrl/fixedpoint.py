@@ -19,6 +19,8 @@ ROUND_FLOOR = 0
 ROUND_STOCHASTIC = 1
 ROUND_HALF_UP = 2
 ROUND_NAMES = {ROUND_FLOOR: "floor", ROUND_STOCHASTIC: "stochastic", ROUND_HALF_UP: "half-up"}
+ALGOS_BY_NAME = {v: k for k, v in ALGO_NAMES.items()}
+ROUNDINGS_BY_NAME = {v: k for k, v in ROUND_NAMES.items()}
 
 GAMMA_ONE = 128  # gamma byte for 1.0 (gamma = byte / 128)
 FRAC_BITS = 15  # fraction bits of alpha * delta

@@ -11,6 +11,7 @@ FWD, BWD, STOP = 0, 1, 2
 REPEAT_LIMIT = 5
 R_COLLISION = -2
 R_REPEAT = -3
+REWARD_SCALE = 4  # rewards reach the core in quarter units (tony.h)
 MODE_NAMES = {FWD: "fwd", BWD: "bwd", STOP: "stop"}
 LIGHT_NAMES = {LIGHT_LEFT: "L>R", LIGHT_RIGHT: "L<R", LIGHT_EQUAL: "L=R"}
 
@@ -48,6 +49,7 @@ class TonyTask:
         if self.run > REPEAT_LIMIT:
             r += R_REPEAT
         self.last_light, self.have_last = light, True
+        r *= REWARD_SCALE
         state = self.relation(s) * 8 + (4 if s.front else 0) + (2 if s.rear else 0)
         state += 1 if self.run >= REPEAT_LIMIT else 0
         return state, max(-128, min(127, r))

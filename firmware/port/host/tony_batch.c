@@ -1,0 +1,54 @@
+/* Many Tony Tank apps stepped in lockstep with the simulator, in-process:
+ * the fast path for training the real C code. Each app is the brick's own
+ * tony_app; only the sensors and motors go through arrays, not the HAL. */
+#include "tony_app.h"
+
+unsigned tb_app_size(void)
+{
+    return (unsigned)sizeof(tony_app);
+}
+
+int tb_init(tony_app *apps, unsigned n, unsigned algo, unsigned rounding, unsigned alpha,
+            unsigned gamma, unsigned epsilon, const unsigned *seeds, unsigned tolerance)
+{
+    unsigned i;
+    for (i = 0; i < n; i++) {
+        qc_params p;
+        int err;
+        p.algo = (qu8)algo;
+        p.rounding = (qu8)rounding;
+        p.alpha = (qu8)alpha;
+        p.gamma = (qu8)gamma;
+        p.epsilon = (qu8)epsilon;
+        p.seed = seeds[i];
+        if (algo > 255 || rounding > 255 || alpha > 255 || gamma > 255 || epsilon > 255)
+            return QC_E_PARAM;
+        err = tony_app_init(&apps[i], &p, (qu8)tolerance, TONY_APP_PERIOD_MS);
+        if (err)
+            return err;
+    }
+    return QC_OK;
+}
+
+void tb_step(tony_app *apps, unsigned n, const qu8 *left, const qu8 *right, const qu8 *front,
+             const qu8 *rear, const qu8 *reset, qu8 *mode_a, qu8 *mode_c)
+{
+    unsigned i;
+    for (i = 0; i < n; i++) {
+        tony_sense in;
+        in.light_left = left[i];
+        in.light_right = right[i];
+        in.front = front[i];
+        in.rear = rear[i];
+        if (reset[i])
+            tony_app_new_episode(&apps[i]);
+        tony_app_decide(&apps[i], &in, &mode_a[i], &mode_c[i]);
+    }
+}
+
+void tb_table(const tony_app *apps, unsigned i, qs8 *out)
+{
+    unsigned k;
+    for (k = 0; k < sizeof apps[i].table; k++)
+        out[k] = apps[i].table[k];
+}

@@ -1,0 +1,112 @@
+"""Training and evaluation runs in the light room: a brain drives N robots
+on simulated time; a robot that finds a light, or runs out of time, is
+carried to a new random start (a new episode)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from lightroom import Room, World
+from lightroom.world import Sense
+
+B = npt.NDArray[np.bool_]
+I = npt.NDArray[np.int64]
+
+
+class Brain(Protocol):
+    def decide(self, s: Sense, new_episode: B) -> tuple[I, I]: ...
+
+
+@dataclass
+class Tracker:
+    """Episode bookkeeping shared by every way of running the robots."""
+
+    n: int
+    limit: int  # control steps per episode
+    steps: int = 0
+    ep_steps: I = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    episodes: int = 0
+    successes: int = 0
+    times: list[int] = field(default_factory=list)
+    window: list[tuple[int, bool]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.ep_steps = np.zeros(self.n, dtype=np.int64)
+
+    def after_step(self, world: World) -> B:
+        self.steps += self.n
+        self.ep_steps += 1
+        found = world.found()
+        done = found | (self.ep_steps >= self.limit)
+        for i in np.flatnonzero(done):
+            ok = bool(found[i])
+            self.episodes += 1
+            self.successes += ok
+            if ok:
+                self.times.append(int(self.ep_steps[i]))
+            self.window.append((int(self.ep_steps[i]), ok))
+        self.window = self.window[-200:]
+        self.ep_steps[done] = 0
+        world.reset(done)
+        return done
+
+    def recent_success(self) -> float | None:
+        return None if not self.window else float(np.mean([ok for _, ok in self.window]))
+
+
+def episode_limit(room: Room) -> int:
+    return max(1, round(room.time_limit / room.robot.period))
+
+
+def train(brain: Brain, room: Room, n: int, steps: int, seed: int,
+          every: int = 0, on_every: Callable[[Tracker, float], None] | None = None) -> Tracker:
+    """steps: control steps per robot. on_every(tracker, mean reward proxy)
+    is called every `every` steps (for progress and snapshots)."""
+    world = World(room, n, seed)
+    tr = Tracker(n, episode_limit(room))
+    new = np.zeros(n, dtype=bool)
+    light_sum = 0.0
+    for t in range(steps):
+        s = world.sense()
+        light_sum += float(np.mean(s.left + s.right)) / 2
+        a, c = brain.decide(s, new)
+        world.step(a, c)
+        new = tr.after_step(world)
+        if every and on_every and (t + 1) % every == 0:
+            on_every(tr, light_sum / every)
+            light_sum = 0.0
+    return tr
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    success_rate: float
+    median_time: float | None  # s of robot time to the light, successes only
+    starts: int
+
+
+def evaluate(brain: Brain, room: Room, starts: int = 200, seed: int = 1000) -> Evaluation:
+    """Each of `starts` seeded random starts runs once, until the light or
+    the time limit; the same seed gives every brain the same starts."""
+    world = World(room, starts, seed)
+    limit = episode_limit(room)
+    done = np.zeros(starts, dtype=bool)
+    found_at = np.full(starts, -1)
+    new = np.zeros(starts, dtype=bool)
+    for t in range(limit):
+        s = world.sense()
+        a, c = brain.decide(s, new)
+        world.step(np.where(done, 2, a), np.where(done, 2, c))
+        hit = world.found() & ~done
+        found_at[hit] = t + 1
+        done |= hit
+        if done.all():
+            break
+    ok = found_at > 0
+    med = float(np.median(found_at[ok]) * room.robot.period) if ok.any() else None
+    return Evaluation(float(ok.mean()), med, starts)
