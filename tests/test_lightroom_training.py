@@ -1,0 +1,104 @@
+"""The real firmware learning in the simulated room: in the emulator over
+the protocol, in-process, and in the mirror, with the same bytes."""
+
+from __future__ import annotations
+
+import time
+
+import can
+import numpy as np
+
+from brickrl import fixedpoint as fp
+from brickrl.emulator import Emulator
+from brickrl.episodes import Tracker, episode_limit, evaluate, train
+from brickrl.protocol.client import BrickClient
+from brickrl.seeker import CBrain, GreedyBrain, MirrorBrain, RandomBrain
+from lightroom import World, load_room
+
+from .conftest import DATA
+
+PARAMS = fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 7)
+
+
+def emulator_table(room_name: str, steps: int, params: fp.Params, telemetry: list | None = None) -> bytes:
+    room = load_room(room_name)
+    with Emulator(room, steps, seed=params.seed) as emu:
+        bus = can.Bus(interface="brickrl-stream", channel=emu.link)
+        try:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+                brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon)
+                brick.set_seed(params.seed)
+                brick.control("reset_table")
+                brick.control("start")
+                assert emu.finished.wait(120), "the emulator did not finish"
+                time.sleep(0.2)
+                dump = brick.dump_table()
+                assert dump.steps == steps
+                if telemetry is not None:
+                    while not brick.telemetry.empty():
+                        m = brick.telemetry.get()
+                        if m["kind"] == "Telemetry":
+                            telemetry.append(m)
+                return dump.table
+        finally:
+            bus.shutdown()
+
+
+def test_emulator_in_process_and_mirror_learn_the_same_bytes() -> None:
+    room = load_room("default")
+    steps = 3000
+    mirror = MirrorBrain(1, PARAMS, [PARAMS.seed])
+    train(mirror, room, 1, steps, PARAMS.seed)
+    c = CBrain(1, PARAMS, [PARAMS.seed])
+    train(c, room, 1, steps, PARAMS.seed)
+    assert c.table(0) == mirror.table(0)
+    assert emulator_table("default", steps, PARAMS) == mirror.table(0)
+    assert any(mirror.table(0))
+
+
+def _trace(rows: list[tuple[int, int, int, int, int]]) -> str:
+    return "".join(f"step {a} state {b} action {c} reward {d} {'explore' if e else 'greedy'}\n"
+                   for a, b, c, d, e in rows)
+
+
+def test_emulator_golden_trace() -> None:
+    """The first 80 steps of an emulator run in the small room, as its
+    telemetry reports them, diffed with the golden file and with the
+    mirror's own decisions on the same simulated readings."""
+    got: list = []
+    emulator_table("small", 80, PARAMS, telemetry=got)
+    got_rows = [(m["step"], m["state"], m["action"], m["reward"], m["explored"]) for m in got]
+    golden = (DATA / "emulator_trace.golden").read_text()
+    assert _trace(got_rows) == golden
+
+    room = load_room("small")
+    world = World(room, 1, PARAMS.seed)
+    brain = MirrorBrain(1, PARAMS, [PARAMS.seed])
+    tr = Tracker(1, episode_limit(room))
+    rows = []
+    new = np.zeros(1, dtype=bool)
+    for step in range(80):
+        s = world.sense()
+        brain.task.new_episode(new)
+        brain.core.have_prev[new] = False
+        st, rw = brain.task.observe(s.left, s.right, s.front, s.rear)
+        a, explored = brain.core.step(st, rw)
+        brain.task.act(a)
+        rows.append((step, int(st[0]), int(a[0]), int(rw[0]), int(explored[0])))
+        world.step(a // 3, a % 3)
+        new = tr.after_step(world)
+    assert _trace(rows) == golden
+
+
+def test_ci_training_beats_random_on_the_small_room() -> None:
+    """Train the C firmware in the emulator, in rounds, until its greedy
+    policy clearly beats a random robot (or the budget runs out)."""
+    room = load_room("small")
+    rand = evaluate(RandomBrain(150, 3), room, 150, seed=99).success_rate
+    best = 0.0
+    for rounds in range(1, 5):
+        table = emulator_table("small", 4000 * rounds, fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 11))
+        best = evaluate(GreedyBrain(150, table, 1), room, 150, seed=99).success_rate
+        if best >= rand + 0.3:
+            break
+    assert best >= rand + 0.3, f"greedy {best:.2f} vs random {rand:.2f}"
