@@ -66,3 +66,23 @@ def test_silent_port_is_one_clear_line(capsys) -> None:  # type: ignore[no-untyp
         os.close(slave)
         os.close(master)
     assert "did not answer Ping" in capsys.readouterr().err
+
+
+def test_run_against_a_brick_logs_its_tables(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    with brick_on_pty() as (brick, pty):
+        brick.so.bs_set_sense(40, 20, 0, 0)
+        assert main(["run", "--channel", pty, "--fd", "--steps", "12", "--dump-every", "0.5", "--reset",
+                     "--out", str(tmp_path), "--quiet"]) == 0
+        assert brick.so.bs_running() == 0
+    (log,) = tmp_path.glob("*/tables.qlog")
+    snap = load(str(log))
+    assert snap.step is not None and snap.step >= 12
+    assert snap.table == brick.table()
+    assert "brick stopped at step" in capsys.readouterr().out
+
+
+def test_evaluate_command(monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
+    monkeypatch.chdir(ROOT)
+    assert main(["evaluate", "tests/data/tony.qlog", "--room", "small", "--starts", "40"]) == 0
+    out = capsys.readouterr().out
+    assert "Braitenberg" in out and "random" in out and "success rate" in out

@@ -167,6 +167,41 @@ def cmd_monitor(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
+def cmd_run(args: argparse.Namespace, console: Console) -> int:
+    from .run_brick import run_brick
+
+    bus = _bus(args)
+    try:
+        return run_brick(args, console, bus)
+    finally:
+        bus.shutdown()
+
+
+def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
+    from rich.table import Table
+
+    from lightroom import load_room
+
+    from .episodes import evaluate
+    from .seeker import BraitenbergBrain, GreedyBrain, RandomBrain
+    from .snapshot import load
+
+    snap = load(args.file, args.step, args.salvage)
+    if (snap.n_states, snap.n_actions) != (24, 9):
+        raise ValueError(f"{snap.label}: a {snap.n_states}x{snap.n_actions} table is not a Tony Tank table (24x9)")
+    room = load_room(args.room)
+    t = Table(title=f"room '{room.name}': {args.starts} seeded random starts, {room.time_limit:.0f} s limit")
+    for col in ("policy", "success rate", "median time to the light"):
+        t.add_column(col)
+    for name, brain in [(snap.label, GreedyBrain(args.starts, snap.table, args.seed)),
+                        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.starts)),
+                        ("random", RandomBrain(args.starts, args.seed))]:
+        ev = evaluate(brain, room, args.starts, seed=args.seed)
+        t.add_row(name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s")
+    console.print(t)
+    return 0
+
+
 def _link_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--interface", default="brickrl-stream",
                    help="python-can interface: brickrl-stream, brickrl-lnp, socketcan, ...")
@@ -222,6 +257,26 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("file")
     _pick_args(p)
     _link_args(p)
+    p = sub.add_parser("run", help="train on a real brick: start it, log its tables, stop it")
+    _link_args(p)
+    p.add_argument("--steps", type=int, default=3000)
+    p.add_argument("--dump-every", type=float, default=30.0, help="seconds between table dumps")
+    p.add_argument("--algo", choices=list(ALGOS), default="qlearn")
+    p.add_argument("--rounding", choices=list(ROUNDINGS), default="stochastic")
+    p.add_argument("--alpha", type=float, default=0.45)
+    p.add_argument("--gamma", type=float, default=0.9)
+    p.add_argument("--epsilon", type=float, default=0.15)
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--reset", action="store_true", help="start from an empty table")
+    p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for each answer")
+    p.add_argument("--out", default="runs")
+    p.add_argument("--quiet", action="store_true")
+    p = sub.add_parser("evaluate", help="a table's greedy success rate beside random and Braitenberg")
+    p.add_argument("file")
+    p.add_argument("--room", default="default")
+    p.add_argument("--starts", type=int, default=200)
+    p.add_argument("--seed", type=int, default=1000)
+    _pick_args(p)
     p = sub.add_parser("monitor", help="live view of a running brick or emulator")
     _link_args(p)
     p.add_argument("--duration", type=float, help="stop after this many seconds")
@@ -230,7 +285,8 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     console = Console()
     commands = {"train": train_cliff, "inspect": cmd_inspect, "diff": cmd_diff, "export": cmd_export,
-                "plot": cmd_plot, "upload": cmd_upload, "monitor": cmd_monitor}
+                "plot": cmd_plot, "upload": cmd_upload, "monitor": cmd_monitor, "run": cmd_run,
+                "evaluate": cmd_evaluate}
     if args.cmd == "train":
         light = args.task == "lightroom"
         args.alpha = args.alpha if args.alpha is not None else (0.45 if light else 0.5)

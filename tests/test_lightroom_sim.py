@@ -1,0 +1,97 @@
+"""The simulated room: rooms from files, physics, sensors, the Gymnasium env."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+from lightroom import World, load_room, room_names
+from lightroom.gym import LightRoomEnv
+
+
+def test_shipped_rooms_load() -> None:
+    assert {"default", "small", "two_lamps"} <= set(room_names())
+    for name in room_names():
+        room = load_room(name)
+        World(room, 5, seed=1)  # every room has free starts
+
+
+def test_bad_room_files_are_named(tmp_path: Path) -> None:
+    p = tmp_path / "r.toml"
+    p.write_text("width = 3\nheigth = 2\n")
+    with pytest.raises(ValueError, match="unknown key.*heigth"):
+        load_room(str(p))
+    p.write_text("width = = 3")
+    with pytest.raises(ValueError, match="not valid TOML"):
+        load_room(str(p))
+    p.write_text("[[lights]]\nx = 9\ny = 1\n")
+    with pytest.raises(ValueError, match="outside the room"):
+        load_room(str(p))
+    with pytest.raises(ValueError, match="no room named 'nope'"):
+        load_room("nope")
+
+
+def test_same_seed_same_run_different_seed_different_run() -> None:
+    room = load_room("default")
+    runs = []
+    for seed in (1, 1, 2):
+        w = World(room, 3, seed)
+        for _ in range(50):
+            s = w.sense()
+            w.step(np.array([0, 2, 1]), np.array([0, 0, 1]))
+        runs.append((w.x.copy(), s.left.copy()))
+    assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][1], runs[1][1])
+    assert not np.array_equal(runs[0][0], runs[2][0])
+
+
+def test_robot_drives_turns_and_bumps() -> None:
+    room = load_room("small")
+    w = World(room, 1, 1)
+    w.x[:], w.y[:], w.th[:] = 0.5, 0.6, 0.0
+    w.step(np.array([0]), np.array([0]))
+    assert 0.51 < w.x[0] < 0.54 and abs(w.y[0] - 0.6) < 0.01  # 2.5 cm forward
+    th = w.th[0]
+    w.step(np.array([2]), np.array([0]))  # right wheel only: turn left
+    assert w.th[0] > th
+    w.th[:] = np.pi  # face the west wall and drive into it
+    hits = 0
+    for _ in range(40):
+        w.step(np.array([0]), np.array([0]))
+        hits += int(w.front[0])
+    assert hits > 10 and w.x[0] >= room.robot.radius - 1e-9
+    assert w.rear[0] == 0
+    w.step(np.array([1]), np.array([1]))  # backing away: no contact
+    assert w.front[0] == 0
+
+
+def test_light_sensors_see_the_light_side_and_distance() -> None:
+    room = load_room("small")  # lamp at (1.4, 1.0)
+    w = World(room, 2, 1)
+    w.x[:] = [0.3, 1.1]
+    w.y[:] = [1.0, 1.0]
+    w.th[:] = [0.0, 0.0]
+    s = w.sense()
+    assert s.left[1] > s.left[0] and s.right[1] > s.right[0]  # nearer is brighter
+    w.th[:] = [np.pi / 2, np.pi / 2]  # facing north: the lamp is to the right
+    s = w.sense()
+    assert s.right[1] > s.left[1]
+    assert np.all((s.left >= 0) & (s.left <= 100))
+
+
+def test_gymnasium_env() -> None:
+    env = LightRoomEnv("small")
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=3)
+    total, steps = 0.0, 0
+    for _ in range(1000):
+        obs, r, term, trunc, info = env.step(int(env.action_space.sample()))
+        total += r
+        steps += 1
+        if term or trunc:
+            break
+    assert steps <= env._limit
+    with pytest.raises(ValueError, match="not one of 0..8"):
+        env.step(12)
