@@ -27,7 +27,7 @@ train: host
 	$(VENV)/brickrl train
 
 lint: deps
-	$(VENV)/ruff check host sim tests bench
+	$(VENV)/ruff check host sim tests bench protocol
 
 test: firmware lint
 	$(VENV)/python -m pytest -q

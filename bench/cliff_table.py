@@ -36,14 +36,17 @@ def diagnosis(c: Curve) -> str:
 
 
 def int8_curve(algo: int, rounding: int, alpha: int, seed0: int = 1) -> Curve:
-    v = VecQCore(RUNS, N_STATES, N_ACTIONS, algo, rounding, alpha, fp.GAMMA_ONE, EPS_BYTE,
-                 np.arange(RUNS) + seed0)
+    v = VecQCore(
+        RUNS, N_STATES, N_ACTIONS, algo, rounding, alpha, fp.GAMMA_ONE, EPS_BYTE, np.arange(RUNS) + seed0
+    )
     return run_episodes(lambda s, r, t: v.step(s, r, t)[0], RUNS, EPISODES, max_steps=STALL_STEPS)
 
 
 def c_core_curve(algo: int, rounding: int, alpha: int, seed0: int = 1) -> Curve:
-    cores = [CCore(N_STATES, N_ACTIONS, fp.Params(algo, rounding, alpha, fp.GAMMA_ONE, EPS_BYTE, seed0 + i))
-             for i in range(RUNS)]
+    cores = [
+        CCore(N_STATES, N_ACTIONS, fp.Params(algo, rounding, alpha, fp.GAMMA_ONE, EPS_BYTE, seed0 + i))
+        for i in range(RUNS)
+    ]
 
     def step(s, r, t):  # type: ignore[no-untyped-def]
         out = [c.step(int(s[i]), int(r[i]), bool(t[i])) for i, c in enumerate(cores)]
@@ -65,24 +68,40 @@ def cliff_rows() -> tuple[list[list[str]], list[str], list[list[str]]]:
     for name, algo in ALGOS:
         for alabel, abyte in ALPHAS:
             ref_curve = run_episodes(FloatLearner(RUNS, name, abyte / 256, 0.1, 1.0, 1).step, RUNS, EPISODES)
-            curves = [int8_curve(algo, rnd, abyte) for rnd in
-                      (fp.ROUND_STOCHASTIC, fp.ROUND_FLOOR, fp.ROUND_HALF_UP)]
+            curves = [
+                int8_curve(algo, rnd, abyte)
+                for rnd in (fp.ROUND_STOCHASTIC, fp.ROUND_FLOOR, fp.ROUND_HALF_UP)
+            ]
             ref, cells = summary(ref_curve), [summary(c) for c in curves]
             diag.append([name, alabel, diagnosis(ref_curve), diagnosis(curves[0]), diagnosis(curves[1])])
             gap = cells[0][0] - ref[0]
             if abyte in (128, 115):
                 met = abs(gap) <= 3.0
-                notes.append(f"{name} alpha {alabel}: int8 (stochastic) within 3 of float64: "
-                             f"{'met' if met else 'MISSED'} ({gap:+.1f}); floor {cells[1][0] - ref[0]:+.1f}")
+                notes.append(
+                    f"{name} alpha {alabel}: int8 (stochastic) within 3 of float64: "
+                    f"{'met' if met else 'MISSED'} ({gap:+.1f}); floor {cells[1][0] - ref[0]:+.1f}"
+                )
             if abyte == 128:
                 notes.append(f"{name} float64 at 1/2: {ref[0]:.1f} (the book: about {book[name]:.0f})")
-            rows.append([name, f"{alabel} ({abyte}/256)", fmt(ref), fmt(cells[0]), f"{gap:+.1f}",
-                         fmt(cells[1]), f"{cells[1][0] - ref[0]:+.1f}", fmt(cells[2])])
+            rows.append(
+                [
+                    name,
+                    f"{alabel} ({abyte}/256)",
+                    fmt(ref),
+                    fmt(cells[0]),
+                    f"{gap:+.1f}",
+                    fmt(cells[1]),
+                    f"{cells[1][0] - ref[0]:+.1f}",
+                    fmt(cells[2]),
+                ]
+            )
     vec = int8_curve(fp.QLEARN, fp.ROUND_STOCHASTIC, 115)
     c = c_core_curve(fp.QLEARN, fp.ROUND_STOCHASTIC, 115)
     same = np.array_equal(vec.returns, c.returns)
-    notes.append(f"C core through libqcore.so, qlearn 0.45 stochastic, 50 runs: per-episode returns "
-                 f"{'identical to' if same else 'DIFFERENT FROM'} the vectorised mirror's.")
+    notes.append(
+        f"C core through libqcore.so, qlearn 0.45 stochastic, 50 runs: per-episode returns "
+        f"{'identical to' if same else 'DIFFERENT FROM'} the vectorised mirror's."
+    )
     if not same:
         raise SystemExit("the C core and the mirror disagree: " + notes[-1])
     return rows, notes, diag

@@ -36,8 +36,10 @@ def show(console: Console, title: str, head: list[str], rows: list[list[str]]) -
 
 
 def write(console: Console, name: str, title: str, sections: list, notes: list[str], t0: float) -> None:
-    text = [f"# {title}\n\nMade by `make bench` on {time.strftime('%Y-%m-%d')}, "
-            f"{platform.machine()}, Python {platform.python_version()}, in {time.time() - t0:.0f} s.\n"]
+    text = [
+        f"# {title}\n\nMade by `make bench` on {time.strftime('%Y-%m-%d')}, "
+        f"{platform.machine()}, Python {platform.python_version()}, in {time.time() - t0:.0f} s.\n"
+    ]
     for sec_title, h, r in sections:
         show(console, sec_title, h, r)
         text.append(markdown(sec_title, h, r))
@@ -54,27 +56,42 @@ def core(console: Console) -> None:
     sections = []
     rows, notes, diag = cliff_rows()
     head = ["algorithm", "alpha", "float64", "int8 stochastic", "gap", "int8 floor", "gap", "int8 half-up"]
-    sections.append(("Cliff walking, mean online return of episodes 401-500 (50 runs, ± standard error)",
-                     head, rows))
-    sections.append(("What the returns are made of (episodes 401-500): usual return and share of episodes "
-                     "with a fall into the cliff", ["algorithm", "alpha", "float64", "int8 stochastic",
-                                                    "int8 floor"], diag))
-    sections.append(("Instructions per select+update (host build, valgrind callgrind)",
-                     ["rule / rounding", "instructions per step"], instructions_per_step()))
-    sections.append(("Steps per second (this machine, one run)",
-                     ["learner", "learners", "steps/s"], throughput()))
+    sections.append(
+        ("Cliff walking, mean online return of episodes 401-500 (50 runs, ± standard error)", head, rows)
+    )
+    sections.append(
+        (
+            "What the returns are made of (episodes 401-500): usual return and share of episodes "
+            "with a fall into the cliff",
+            ["algorithm", "alpha", "float64", "int8 stochastic", "int8 floor"],
+            diag,
+        )
+    )
+    sections.append(
+        (
+            "Instructions per select+update (host build, valgrind callgrind)",
+            ["rule / rounding", "instructions per step"],
+            instructions_per_step(),
+        )
+    )
+    sections.append(
+        ("Steps per second (this machine, one run)", ["learner", "learners", "steps/s"], throughput())
+    )
     sections.append(("Code and RAM size (bytes)", ["part", "text", "data", "bss"], sizes()))
     write(console, "core.md", "Core benchmark", sections, notes, t0)
 
 
 def protocol(console: Console) -> None:
     t0 = time.time()
-    sections = [("One 216-byte table dump: request, ISO-TP transfer and flow control", PROTO_HEAD,
-                 protocol_rows()),
-                ("Brick protocol code and RAM (bytes)", ["part", "text", "data", "bss"], protocol_sizes())]
-    notes = ["Wire bytes count every byte of the dump request, the brick's ISO-TP frames and the host's "
-             "flow control, with each transport's framing; CAN bits are counted without stuff bits.",
-             "The IR goal is 1.25 x the wire's time for 216 bytes (0.99 s at 218 B/s)."]
+    sections = [
+        ("One 216-byte table dump: request, ISO-TP transfer and flow control", PROTO_HEAD, protocol_rows()),
+        ("Brick protocol code and RAM (bytes)", ["part", "text", "data", "bss"], protocol_sizes()),
+    ]
+    notes = [
+        "Wire bytes count every byte of the dump request, the brick's ISO-TP frames and the host's "
+        "flow control, with each transport's framing; CAN bits are counted without stuff bits.",
+        "The IR goal is 1.25 x the wire's time for 216 bytes (0.99 s at 218 B/s).",
+    ]
     write(console, "protocol.md", "Protocol benchmark", sections, notes, t0)
 
 

@@ -21,8 +21,12 @@ from brickrl.paths import ARM_BUILD, RCX_BUILD, host_binary
 def callgrind_total(args: list[str]) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "cg.out"
-        res = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *args],
-                             capture_output=True, text=True, check=True)
+        res = subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *args],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         m = re.search(r"Collected : (\d+)", res.stderr)
         if not m:
             raise RuntimeError("callgrind printed no total")
@@ -33,8 +37,12 @@ def instructions_per_step() -> list[list[str]]:
     exe = str(host_binary("bench_core"))
     n = 200_000
     rows = []
-    for algo, rnd in [(fp.QLEARN, fp.ROUND_STOCHASTIC), (fp.QLEARN, fp.ROUND_FLOOR),
-                      (fp.SARSA, fp.ROUND_STOCHASTIC), (fp.SEED, fp.ROUND_STOCHASTIC)]:
+    for algo, rnd in [
+        (fp.QLEARN, fp.ROUND_STOCHASTIC),
+        (fp.QLEARN, fp.ROUND_FLOOR),
+        (fp.SARSA, fp.ROUND_STOCHASTIC),
+        (fp.SEED, fp.ROUND_STOCHASTIC),
+    ]:
         base = callgrind_total([exe, "0", str(algo), str(rnd)])
         full = callgrind_total([exe, str(n), str(algo), str(rnd)])
         # The loop also draws one environment number a step (xorshift, ~10 instr).
@@ -98,8 +106,11 @@ def sizes() -> list[list[str]]:
 def protocol_sizes() -> list[list[str]]:
     rows = []
     for label, tool, obj in [
-        ("RCX: LNP payload codec, ISO-TP, generated codecs, brick link", "h8300-hms-size",
-         RCX_BUILD / "proto.o"),
+        (
+            "RCX: LNP payload codec, ISO-TP, generated codecs, brick link",
+            "h8300-hms-size",
+            RCX_BUILD / "proto.o",
+        ),
         ("RCX: whole program (core, app, protocol, HAL)", "h8300-hms-size", RCX_BUILD / "tonyq.dc1"),
         ("ARM7TDMI: all framings, ISO-TP, codecs, brick link", "arm-none-eabi-size", ARM_BUILD / "proto.o"),
     ]:

@@ -47,9 +47,14 @@ def dump_frames(kind: str) -> list[tuple[int, int]]:
 def rows() -> list[list[str]]:
     out = []
     table_ir = 216 / IR_BYTES_PER_S
-    for kind, label in [("lnp-fd", "RCX IR, LNP, 64-byte frames"), ("lnp", "RCX IR, LNP, 8-byte frames"),
-                        ("pty-fd", "serial/pty/TCP stream, 64-byte"), ("pty", "serial/pty stream, 8-byte"),
-                        ("vcan", "CAN 2.0 (virtual bus)"), ("vcan-fd", "CAN FD (virtual bus)")]:
+    for kind, label in [
+        ("lnp-fd", "RCX IR, LNP, 64-byte frames"),
+        ("lnp", "RCX IR, LNP, 8-byte frames"),
+        ("pty-fd", "serial/pty/TCP stream, 64-byte"),
+        ("pty", "serial/pty stream, 8-byte"),
+        ("vcan", "CAN 2.0 (virtual bus)"),
+        ("vcan-fd", "CAN FD (virtual bus)"),
+    ]:
         frames = dump_frames(kind)
         transfer = [f for f in frames if f[0] != defs.frame_id("Control")]
         data = sum(n for _, n in frames)
@@ -58,16 +63,32 @@ def rows() -> list[list[str]]:
             wire = sum(per + n for _, n in frames)
             wire_t = sum(per + n for _, n in transfer)
             secs, secs_t = wire / IR_BYTES_PER_S, wire_t / IR_BYTES_PER_S
-            out.append([label, str(len(frames)), str(data), str(wire), f"{secs:.2f} s at 2400 8O1",
-                        f"{secs / table_ir:.2f} (transfer alone {secs_t / table_ir:.2f})"])
+            out.append(
+                [
+                    label,
+                    str(len(frames)),
+                    str(data),
+                    str(wire),
+                    f"{secs:.2f} s at 2400 8O1",
+                    f"{secs / table_ir:.2f} (transfer alone {secs_t / table_ir:.2f})",
+                ]
+            )
         else:
             fd = kind.endswith("fd")
             bits = [can_bits(n, fd) for _, n in frames]
             secs = sum(a / CAN_BPS + d / CAN_FD_DATA_BPS for a, d in bits)
             raw = 216 * 8 / (CAN_FD_DATA_BPS if fd else CAN_BPS)
             rate = "500k/2M" if fd else "500 kbit/s"
-            out.append([label, str(len(frames)), str(data), f"{sum(a + d for a, d in bits) / 8:.0f}",
-                        f"{secs * 1000:.2f} ms at {rate}", f"{secs / raw:.2f}"])
+            out.append(
+                [
+                    label,
+                    str(len(frames)),
+                    str(data),
+                    f"{sum(a + d for a, d in bits) / 8:.0f}",
+                    f"{secs * 1000:.2f} ms at {rate}",
+                    f"{secs / raw:.2f}",
+                ]
+            )
     return out
 
 

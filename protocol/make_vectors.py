@@ -11,8 +11,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
-from brickrl.protocol import defs  # noqa: E402
-from brickrl.protocol.framing import lnp_encode, stream_encode  # noqa: E402
+from brickrl.protocol import defs
+from brickrl.protocol.framing import lnp_encode, stream_encode
 
 
 def samples(msg):  # type: ignore[no-untyped-def]
@@ -21,7 +21,7 @@ def samples(msg):  # type: ignore[no-untyped-def]
     mid = {s.name: (i * 37 + 11) % (int(s.maximum or 1) + 1) for i, s in enumerate(msg.signals)}
     for s in msg.signals:
         if s.is_signed:
-            mid[s.name] = -((i := mid[s.name]) % 100) - 1
+            mid[s.name] = -(mid[s.name] % 100) - 1
         if s.name == "node":
             mid[s.name] = 5
     return [lo, hi, mid]
@@ -32,10 +32,16 @@ def main() -> None:
     for msg in defs.db().messages:
         for sig in samples(msg):
             data = msg.encode(sig)
-            out["messages"].append({
-                "name": msg.name, "id": msg.frame_id, "signals": sig, "data": data.hex(),
-                "stream": stream_encode(msg.frame_id, data).hex(), "lnp": lnp_encode(msg.frame_id, data).hex(),
-            })
+            out["messages"].append(
+                {
+                    "name": msg.name,
+                    "id": msg.frame_id,
+                    "signals": sig,
+                    "data": data.hex(),
+                    "stream": stream_encode(msg.frame_id, data).hex(),
+                    "lnp": lnp_encode(msg.frame_id, data).hex(),
+                }
+            )
     path = Path(__file__).with_name("vectors.json")
     path.write_text(json.dumps(out, indent=1) + "\n")
     print(f"{len(out['messages'])} vectors written to {path}")

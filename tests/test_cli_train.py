@@ -23,8 +23,10 @@ def test_c_core_and_mirror_train_to_the_same_table(tmp_path: Path) -> None:
     tables = []
     for mirror in (False, True):
         out = tmp_path / str(mirror)
-        main(["train", "--task", "cliff", "--episodes", "60", "--algo", "sarsa", "--out", str(out), "--quiet"]
-             + (["--mirror"] if mirror else []))
+        main(
+            ["train", "--task", "cliff", "--episodes", "60", "--algo", "sarsa", "--out", str(out), "--quiet"]
+            + (["--mirror"] if mirror else [])
+        )
         (dump,) = out.glob("*/table.json")
         tables.append(read_table(dump)[0])
     assert tables[0] == tables[1]

@@ -20,13 +20,22 @@ def defines(header: str) -> dict[str, int]:
 def test_core_constants_match_qcore_h() -> None:
     d = defines("core/qcore.h") | defines("core/qrng.h")
     expected = {
-        "QC_QLEARN": fp.QLEARN, "QC_SARSA": fp.SARSA, "QC_SEED": fp.SEED,
+        "QC_QLEARN": fp.QLEARN,
+        "QC_SARSA": fp.SARSA,
+        "QC_SEED": fp.SEED,
         "QC_ALGO_COUNT": len(fp.ALGO_NAMES),
-        "QC_ROUND_FLOOR": fp.ROUND_FLOOR, "QC_ROUND_STOCHASTIC": fp.ROUND_STOCHASTIC,
-        "QC_ROUND_HALF_UP": fp.ROUND_HALF_UP, "QC_ROUND_COUNT": len(fp.ROUND_NAMES),
-        "QC_GAMMA_ONE": fp.GAMMA_ONE, "QC_OK": fp.OK, "QC_E_NULL": fp.E_NULL,
-        "QC_E_SHAPE": fp.E_SHAPE, "QC_E_STATE": fp.E_STATE, "QC_E_ACTION": fp.E_ACTION,
-        "QC_E_PARAM": fp.E_PARAM, "QRNG_ZERO_SEED": fp.RNG_ZERO_SEED,
+        "QC_ROUND_FLOOR": fp.ROUND_FLOOR,
+        "QC_ROUND_STOCHASTIC": fp.ROUND_STOCHASTIC,
+        "QC_ROUND_HALF_UP": fp.ROUND_HALF_UP,
+        "QC_ROUND_COUNT": len(fp.ROUND_NAMES),
+        "QC_GAMMA_ONE": fp.GAMMA_ONE,
+        "QC_OK": fp.OK,
+        "QC_E_NULL": fp.E_NULL,
+        "QC_E_SHAPE": fp.E_SHAPE,
+        "QC_E_STATE": fp.E_STATE,
+        "QC_E_ACTION": fp.E_ACTION,
+        "QC_E_PARAM": fp.E_PARAM,
+        "QRNG_ZERO_SEED": fp.RNG_ZERO_SEED,
     }
     assert {k: d[k] for k in expected} == expected
     assert defines("core/qcore.c")["FRAC_BITS"] == fp.FRAC_BITS
@@ -35,13 +44,21 @@ def test_core_constants_match_qcore_h() -> None:
 def test_task_constants_match_tony_h() -> None:
     d = defines("core/tony.h") | defines("app/tony_app.h")
     expected = {
-        "TONY_STATES": tony.STATES, "TONY_ACTIONS": tony.ACTIONS,
-        "TONY_LIGHT_LEFT": tony.LIGHT_LEFT, "TONY_LIGHT_RIGHT": tony.LIGHT_RIGHT,
-        "TONY_LIGHT_EQUAL": tony.LIGHT_EQUAL, "TONY_FWD": tony.FWD, "TONY_BWD": tony.BWD,
-        "TONY_STOP": tony.STOP, "TONY_REPEAT_LIMIT": tony.REPEAT_LIMIT,
-        "TONY_R_COLLISION": tony.R_COLLISION, "TONY_R_REPEAT": tony.R_REPEAT,
+        "TONY_STATES": tony.STATES,
+        "TONY_ACTIONS": tony.ACTIONS,
+        "TONY_LIGHT_LEFT": tony.LIGHT_LEFT,
+        "TONY_LIGHT_RIGHT": tony.LIGHT_RIGHT,
+        "TONY_LIGHT_EQUAL": tony.LIGHT_EQUAL,
+        "TONY_FWD": tony.FWD,
+        "TONY_BWD": tony.BWD,
+        "TONY_STOP": tony.STOP,
+        "TONY_REPEAT_LIMIT": tony.REPEAT_LIMIT,
+        "TONY_R_COLLISION": tony.R_COLLISION,
+        "TONY_R_REPEAT": tony.R_REPEAT,
         "TONY_REWARD_SCALE": tony.REWARD_SCALE,
-        "TONY_APP_ALPHA": trace.APP_ALPHA, "TONY_APP_EPSILON": trace.APP_EPSILON,
-        "TONY_APP_TOLERANCE": trace.APP_TOLERANCE, "TONY_APP_PERIOD_MS": trace.APP_PERIOD_MS,
+        "TONY_APP_ALPHA": trace.APP_ALPHA,
+        "TONY_APP_EPSILON": trace.APP_EPSILON,
+        "TONY_APP_TOLERANCE": trace.APP_TOLERANCE,
+        "TONY_APP_PERIOD_MS": trace.APP_PERIOD_MS,
     }
     assert {k: d[k] for k in expected} == expected

@@ -13,8 +13,14 @@ CORES = [CCore, QCore]
 
 
 def params(**kw: int) -> fp.Params:
-    base = {"algo": fp.QLEARN, "rounding": fp.ROUND_FLOOR, "alpha": 128, "gamma": 128,
-            "epsilon": 0, "seed": 7}
+    base = {
+        "algo": fp.QLEARN,
+        "rounding": fp.ROUND_FLOOR,
+        "alpha": 128,
+        "gamma": 128,
+        "epsilon": 0,
+        "seed": 7,
+    }
     return fp.Params(**(base | kw))
 
 

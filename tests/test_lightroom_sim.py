@@ -22,7 +22,7 @@ def test_shipped_rooms_load() -> None:
 def test_bad_room_files_are_named(tmp_path: Path) -> None:
     p = tmp_path / "r.toml"
     p.write_text("width = 3\nheigth = 2\n")
-    with pytest.raises(ValueError, match="unknown key.*heigth"):
+    with pytest.raises(ValueError, match=r"unknown key.*heigth"):
         load_room(str(p))
     p.write_text("width = = 3")
     with pytest.raises(ValueError, match="not valid TOML"):
@@ -85,13 +85,14 @@ def test_gymnasium_env() -> None:
     env = LightRoomEnv("small")
     check_env(env, skip_render_check=True)
     obs, _ = env.reset(seed=3)
+    assert env.observation_space.contains(obs)
     total, steps = 0.0, 0
     for _ in range(1000):
-        obs, r, term, trunc, info = env.step(int(env.action_space.sample()))
+        _, r, term, trunc, _ = env.step(int(env.action_space.sample()))
         total += r
         steps += 1
         if term or trunc:
             break
     assert steps <= env._limit
-    with pytest.raises(ValueError, match="not one of 0..8"):
+    with pytest.raises(ValueError, match=r"not one of 0\.\.8"):
         env.step(12)

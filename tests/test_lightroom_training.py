@@ -57,8 +57,9 @@ def test_emulator_in_process_and_mirror_learn_the_same_bytes() -> None:
 
 
 def _trace(rows: list[tuple[int, int, int, int, int]]) -> str:
-    return "".join(f"step {a} state {b} action {c} reward {d} {'explore' if e else 'greedy'}\n"
-                   for a, b, c, d, e in rows)
+    return "".join(
+        f"step {a} state {b} action {c} reward {d} {'explore' if e else 'greedy'}\n" for a, b, c, d, e in rows
+    )
 
 
 def test_emulator_golden_trace() -> None:
@@ -97,7 +98,9 @@ def test_ci_training_beats_random_on_the_small_room() -> None:
     rand = evaluate(RandomBrain(150, 3), room, 150, seed=99).success_rate
     best = 0.0
     for rounds in range(1, 5):
-        table = emulator_table("small", 4000 * rounds, fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 11))
+        table = emulator_table(
+            "small", 4000 * rounds, fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 11)
+        )
         best = evaluate(GreedyBrain(150, table, 1), room, 150, seed=99).success_rate
         if best >= rand + 0.3:
             break

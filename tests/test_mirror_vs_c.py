@@ -44,10 +44,23 @@ def test_step_stream_identical(ns: int, na: int, params: fp.Params, steps: list)
 
 
 @settings(max_examples=150, deadline=None)
-@given(ns=st.integers(1, 30), na=st.integers(1, 10), params=params_st,
-       fill=st.sampled_from([-128, -127, -1, 0, 1, 126, 127]),
-       ops=st.lists(st.tuples(st.integers(0, 255), st.integers(0, 255), st.integers(-128, 127),
-                              st.integers(0, 255), st.integers(0, 255), st.booleans()), max_size=200))
+@given(
+    ns=st.integers(1, 30),
+    na=st.integers(1, 10),
+    params=params_st,
+    fill=st.sampled_from([-128, -127, -1, 0, 1, 126, 127]),
+    ops=st.lists(
+        st.tuples(
+            st.integers(0, 255),
+            st.integers(0, 255),
+            st.integers(-128, 127),
+            st.integers(0, 255),
+            st.integers(0, 255),
+            st.booleans(),
+        ),
+        max_size=200,
+    ),
+)
 def test_update_identical_from_saturated_tables(ns, na, params, fill, ops) -> None:  # type: ignore[no-untyped-def]
     c, m = CCore(ns, na, params), QCore(ns, na, params)
     start = bytes([fill & 0xFF]) * (ns * na)

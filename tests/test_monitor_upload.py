@@ -43,10 +43,13 @@ def test_upload_applies_a_table_file(monkeypatch: pytest.MonkeyPatch, capsys) ->
 def test_monitor_shows_steps_and_the_table(capsys) -> None:  # type: ignore[no-untyped-def]
     with brick_on_pty() as (brick, pty):
         with brick.lock:
-            brick.rx_frame(defs.frame_id("Control"),
-                           defs.db().encode_message("Control", {"node": 1, "seq": 9, "op": 0}))
-        assert main(["monitor", "--channel", pty, "--fd", "--duration", "1.5", "--dump-every", "0.5",
-                     "--plain"]) == 0
+            brick.rx_frame(
+                defs.frame_id("Control"), defs.db().encode_message("Control", {"node": 1, "seq": 9, "op": 0})
+            )
+        assert (
+            main(["monitor", "--channel", pty, "--fd", "--duration", "1.5", "--dump-every", "0.5", "--plain"])
+            == 0
+        )
     out = capsys.readouterr().out
     assert out.count("\nstep ") + out.startswith("step ") >= 5
     assert "table at step" in out
@@ -71,8 +74,25 @@ def test_silent_port_is_one_clear_line(capsys) -> None:  # type: ignore[no-untyp
 def test_run_against_a_brick_logs_its_tables(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     with brick_on_pty() as (brick, pty):
         brick.so.bs_set_sense(40, 20, 0, 0)
-        assert main(["run", "--channel", pty, "--fd", "--steps", "12", "--dump-every", "0.5", "--reset",
-                     "--out", str(tmp_path), "--quiet"]) == 0
+        assert (
+            main(
+                [
+                    "run",
+                    "--channel",
+                    pty,
+                    "--fd",
+                    "--steps",
+                    "12",
+                    "--dump-every",
+                    "0.5",
+                    "--reset",
+                    "--out",
+                    str(tmp_path),
+                    "--quiet",
+                ]
+            )
+            == 0
+        )
         assert brick.so.bs_running() == 0
     (log,) = tmp_path.glob("*/tables.qlog")
     snap = load(str(log))

@@ -76,8 +76,13 @@ COMMAND_IDS = [defs.frame_id(n) for n in ("Ping", "Control", "SetParams", "SetSe
 
 
 @settings(max_examples=150, deadline=None)
-@given(cmds=st.lists(st.tuples(st.sampled_from([*COMMAND_IDS, 0x105, 0x17F, 0x181, 0x601, 0x6FF]),
-                               st.binary(max_size=64)), min_size=1, max_size=20))
+@given(
+    cmds=st.lists(
+        st.tuples(st.sampled_from([*COMMAND_IDS, 0x105, 0x17F, 0x181, 0x601, 0x6FF]), st.binary(max_size=64)),
+        min_size=1,
+        max_size=20,
+    )
+)
 def test_brick_is_unmoved_by_malformed_commands(cmds: list[tuple[int, bytes]]) -> None:
     """Commands of the wrong length, for other nodes, or unknown: refused or
     ignored, and the brick's state stays as it was."""

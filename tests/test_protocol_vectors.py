@@ -76,5 +76,10 @@ def test_generated_constants_follow_the_dbc() -> None:
 def test_core_error_codes_are_the_protocol_status_codes() -> None:
     s = defs.STATUS
     assert (s["null"], s["bad_shape"], s["bad_state"], s["bad_action"], s["bad_param"]) == (
-        fp.E_NULL, fp.E_SHAPE, fp.E_STATE, fp.E_ACTION, fp.E_PARAM)
+        fp.E_NULL,
+        fp.E_SHAPE,
+        fp.E_STATE,
+        fp.E_ACTION,
+        fp.E_PARAM,
+    )
     assert set(defs.STATUS_TEXT) <= set(s)

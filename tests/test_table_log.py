@@ -27,8 +27,9 @@ def _log(tmp_path: Path, n: int) -> tuple[Path, list[int]]:
     ends = []
     with TableLog(path) as log:
         for i in range(n):
-            log.append(bytes([i]) * 216, (24, 9), i * 100, "test",
-                       stats={"reward": float(i), "success": None})
+            log.append(
+                bytes([i]) * 216, (24, 9), i * 100, "test", stats={"reward": float(i), "success": None}
+            )
             ends.append(path.stat().st_size)
     return path, ends
 
@@ -89,13 +90,16 @@ def _cli(path: Path, capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]
     return rc, out.out, out.err
 
 
-@pytest.mark.parametrize("content, message", [
-    (b"", "too short for a table log header"),
-    (b"BRQLOG\x00\x09" + GOOD[8:], "table log version 9"),
-    (b"hello world, not a log", "not a brickrl table log"),
-    (GOOD[:-7], "truncated record"),
-    (GOOD[:40] + bytes([GOOD[40] ^ 0x10]) + GOOD[41:], "record CRC-32 mismatch"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        (b"", "too short for a table log header"),
+        (b"BRQLOG\x00\x09" + GOOD[8:], "table log version 9"),
+        (b"hello world, not a log", "not a brickrl table log"),
+        (GOOD[:-7], "truncated record"),
+        (GOOD[:40] + bytes([GOOD[40] ^ 0x10]) + GOOD[41:], "record CRC-32 mismatch"),
+    ],
+)
 def test_damage_gets_one_line_with_an_offset(tmp_path: Path, capsys, content: bytes, message: str) -> None:  # type: ignore[no-untyped-def]
     p = tmp_path / "bad.qlog"
     p.write_bytes(content)
@@ -138,8 +142,9 @@ def test_random_damage_is_always_rejected_cleanly(tmp_path: Path, capsys, data) 
 def test_no_traceback_from_the_command_itself(tmp_path: Path) -> None:
     p = tmp_path / "bad.qlog"
     p.write_bytes(GOOD[:100])
-    res = subprocess.run([sys.executable, "-m", "brickrl.cli", "inspect", str(p)], capture_output=True,
-                         text=True, check=False)
+    res = subprocess.run(
+        [sys.executable, "-m", "brickrl.cli", "inspect", str(p)], capture_output=True, text=True, check=False
+    )
     assert res.returncode == 1
     assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
 

@@ -21,12 +21,15 @@ def at_root(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(ROOT)  # the golden files name the fixtures by relative path
 
 
-@pytest.mark.parametrize("args, golden", [
-    (["inspect", "tests/data/tony.qlog"], "inspect_tony.golden"),
-    (["inspect", "tests/data/tony.qlog", "--last"], "inspect_tony.golden"),
-    (["inspect", "tests/data/tony_a.json"], "inspect_tony_json.golden"),
-    (["diff", "tests/data/tony.qlog:1200", "tests/data/tony.qlog:2400"], "diff_tony.golden"),
-])
+@pytest.mark.parametrize(
+    "args, golden",
+    [
+        (["inspect", "tests/data/tony.qlog"], "inspect_tony.golden"),
+        (["inspect", "tests/data/tony.qlog", "--last"], "inspect_tony.golden"),
+        (["inspect", "tests/data/tony_a.json"], "inspect_tony_json.golden"),
+        (["diff", "tests/data/tony.qlog:1200", "tests/data/tony.qlog:2400"], "diff_tony.golden"),
+    ],
+)
 def test_golden_output(args: list[str], golden: str, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(args) == 0
     assert capsys.readouterr().out == (DATA / golden).read_text()
@@ -57,8 +60,11 @@ def test_imports_refuse_tables_that_do_not_fit(tmp_path: Path, capsys: pytest.Ca
     np.save(tmp_path / "big.npy", np.full((24, 9), 300))
     (tmp_path / "bad.csv").write_text("1,2,x\n")
     np.save(tmp_path / "flat.npy", np.zeros(216))
-    for name, msg in [("big.npy", "whole numbers in -128..127"), ("bad.csv", "whole numbers"),
-                      ("flat.npy", "must be 2-D")]:
+    for name, msg in [
+        ("big.npy", "whole numbers in -128..127"),
+        ("bad.csv", "whole numbers"),
+        ("flat.npy", "must be 2-D"),
+    ]:
         assert main(["inspect", str(tmp_path / name)]) == 1
         assert msg in capsys.readouterr().err
 
@@ -78,7 +84,23 @@ def test_pictures(tmp_path: Path) -> None:
 
 
 def test_training_run_leaves_a_log_a_table_and_a_curve(tmp_path: Path) -> None:
-    assert main(["train", "--task", "cliff", "--episodes", "100", "--log-every", "20", "--out", str(tmp_path), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "train",
+                "--task",
+                "cliff",
+                "--episodes",
+                "100",
+                "--log-every",
+                "20",
+                "--out",
+                str(tmp_path),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     (run,) = tmp_path.iterdir()
     snap = load(str(run / "tables.qlog"))
     assert snap.visits is not None and sum(snap.visits) > 0

@@ -42,8 +42,9 @@ def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignor
     text, data, _ = _sizes(rcx_build / "tonyq.dc1")
     # brickOS leaves programs about 14 KB; issue 5 asks for 8 KB (not met yet)
     assert 0 < text + data <= 14 * 1024
-    syms = subprocess.run(["h8300-hms-nm", "-u", str(rcx_build / "tonyq.dc1")],
-                          capture_output=True, text=True, check=True).stdout
+    syms = subprocess.run(
+        ["h8300-hms-nm", "-u", str(rcx_build / "tonyq.dc1")], capture_output=True, text=True, check=True
+    ).stdout
     assert syms.strip() == ""  # every symbol resolved by the kernel or our code
 
 

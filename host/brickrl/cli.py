@@ -27,23 +27,43 @@ ROUNDINGS = {"stochastic": fp.ROUND_STOCHASTIC, "floor": fp.ROUND_FLOOR, "half-u
 def train_cliff(args: argparse.Namespace, console: Console) -> int:
     """Built-in task until the light-room simulator lands: cliff walking,
     learned by the real C core (or the mirror with --mirror)."""
-    params = fp.Params(ALGOS[args.algo], ROUNDINGS[args.rounding], fp.alpha_byte(args.alpha),
-                       fp.gamma_byte(args.gamma), fp.epsilon_byte(args.epsilon), args.seed)
+    params = fp.Params(
+        ALGOS[args.algo],
+        ROUNDINGS[args.rounding],
+        fp.alpha_byte(args.alpha),
+        fp.gamma_byte(args.gamma),
+        fp.epsilon_byte(args.epsilon),
+        args.seed,
+    )
     core = (QCore if args.mirror else CCore)(cliff.N_STATES, cliff.N_ACTIONS, params)
-    console.print(f"[bold]training[/] on cliff walking (4x12) with the "
-                  f"{'Python mirror' if args.mirror else 'C core'}: {params.describe()}")
+    console.print(
+        f"[bold]training[/] on cliff walking (4x12) with the "
+        f"{'Python mirror' if args.mirror else 'C core'}: {params.describe()}"
+    )
     returns: list[int] = []
     steps = 0
     out_dir = Path(args.out) / time.strftime("cliff-%Y%m%d-%H%M%S")
     out_dir.mkdir(parents=True, exist_ok=True)
     log = TableLog(out_dir / "tables.qlog")
     visits = [0] * cliff.N_STATES
-    pdict = {"algo": params.algo, "rounding": params.rounding, "alpha": params.alpha,
-             "gamma": params.gamma, "epsilon": params.epsilon, "seed": params.seed}
+    pdict = {
+        "algo": params.algo,
+        "rounding": params.rounding,
+        "alpha": params.alpha,
+        "gamma": params.gamma,
+        "epsilon": params.epsilon,
+        "seed": params.seed,
+    }
     source = f"{'mirror' if args.mirror else 'c-core'}:cliff"
-    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-                  TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console,
-                  disable=not console.is_terminal and args.quiet) as bar:
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=not console.is_terminal and args.quiet,
+    ) as bar:
         job = bar.add_task("episodes", total=args.episodes, info="")
         for ep in range(args.episodes):
             s, r, total = cliff.START, 0, 0
@@ -59,10 +79,19 @@ def train_cliff(args: argparse.Namespace, console: Console) -> int:
                 steps += 1
             returns.append(total)
             if ep % args.log_every == args.log_every - 1 or ep == args.episodes - 1:
-                recent = returns[-args.log_every:]
-                log.append(core.table_bytes(), (cliff.N_STATES, cliff.N_ACTIONS), steps, source, pdict,
-                           visits=visits, stats={"reward": float(np.mean(recent)),
-                                                 "success": float(np.mean([x > -100 for x in recent]))})
+                recent = returns[-args.log_every :]
+                log.append(
+                    core.table_bytes(),
+                    (cliff.N_STATES, cliff.N_ACTIONS),
+                    steps,
+                    source,
+                    pdict,
+                    visits=visits,
+                    stats={
+                        "reward": float(np.mean(recent)),
+                        "success": float(np.mean([x > -100 for x in recent])),
+                    },
+                )
             if ep % 10 == 9 or ep == args.episodes - 1:
                 recent = np.mean(returns[-50:])
                 bar.update(job, completed=ep + 1, info=f"steps {steps}  mean return (last 50) {recent:.1f}")
@@ -72,10 +101,18 @@ def train_cliff(args: argparse.Namespace, console: Console) -> int:
     reached = path[-1] == cliff.GOAL
     log.close()
     dump = out_dir / "table.json"
-    write_table(dump, table, cliff.N_STATES, cliff.N_ACTIONS, params,
-                {"task": "cliff", "steps": steps, "episodes": args.episodes})
-    console.print(f"mean online return, last 100 episodes: {np.mean(returns[-100:]):.1f} "
-                  f"(float64 reference about -26 for SARSA, -50 for Q-learning at alpha 1/2)")
+    write_table(
+        dump,
+        table,
+        cliff.N_STATES,
+        cliff.N_ACTIONS,
+        params,
+        {"task": "cliff", "steps": steps, "episodes": args.episodes},
+    )
+    console.print(
+        f"mean online return, last 100 episodes: {np.mean(returns[-100:]):.1f} "
+        f"(float64 reference about -26 for SARSA, -50 for Q-learning at alpha 1/2)"
+    )
     verdict = f"reaches the goal in {len(path) - 1} steps" if reached else "does not reach the goal"
     console.print(f"greedy policy: {verdict} (shortest path: 13)")
     from .tableplots import learning_curve
@@ -188,23 +225,32 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
 
     snap = load(args.file, args.step, args.salvage)
     if (snap.n_states, snap.n_actions) != (24, 9):
-        raise ValueError(f"{snap.label}: a {snap.n_states}x{snap.n_actions} table is not a Tony Tank table (24x9)")
+        raise ValueError(
+            f"{snap.label}: a {snap.n_states}x{snap.n_actions} table is not a Tony Tank table (24x9)"
+        )
     room = load_room(args.room)
     t = Table(title=f"room '{room.name}': {args.starts} seeded random starts, {room.time_limit:.0f} s limit")
     for col in ("policy", "success rate", "median time to the light"):
         t.add_column(col)
-    for name, brain in [(snap.label, GreedyBrain(args.starts, snap.table, args.seed)),
-                        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.starts)),
-                        ("random", RandomBrain(args.starts, args.seed))]:
+    for name, brain in [
+        (snap.label, GreedyBrain(args.starts, snap.table, args.seed)),
+        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.starts)),
+        ("random", RandomBrain(args.starts, args.seed)),
+    ]:
         ev = evaluate(brain, room, args.starts, seed=args.seed)
-        t.add_row(name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s")
+        t.add_row(
+            name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s"
+        )
     console.print(t)
     return 0
 
 
 def _link_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--interface", default="brickrl-stream",
-                   help="python-can interface: brickrl-stream, brickrl-lnp, socketcan, ...")
+    p.add_argument(
+        "--interface",
+        default="brickrl-stream",
+        help="python-can interface: brickrl-stream, brickrl-lnp, socketcan, ...",
+    )
     p.add_argument("--channel", required=True, help="device, socket:// URL or CAN channel")
     p.add_argument("--node", type=int, default=1)
     p.add_argument("--fd", action="store_true", help="64-byte frames (byte links, CAN FD)")
@@ -222,8 +268,12 @@ def main(argv: list[str] | None = None) -> int:
     t = sub.add_parser("train", help="train the light seeker in the simulator (or --task cliff)")
     t.add_argument("--task", choices=["lightroom", "cliff"], default="lightroom")
     t.add_argument("--room", default="default", help="a shipped room's name or a TOML file")
-    t.add_argument("--backend", choices=["emulator", "in-process", "mirror"], default="emulator",
-                   help="the firmware as a process over a pty, the same C in-process, or the Python mirror")
+    t.add_argument(
+        "--backend",
+        choices=["emulator", "in-process", "mirror"],
+        default="emulator",
+        help="the firmware as a process over a pty, the same C in-process, or the Python mirror",
+    )
     t.add_argument("--steps", type=int, default=20000, help="control steps (10 per second of robot time)")
     t.add_argument("--dump-every", type=int, default=2000, help="steps between table dumps into the log")
     t.add_argument("--eval-starts", type=int, default=200)
@@ -284,9 +334,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--plain", action="store_true", help="lines instead of a live screen")
     args = ap.parse_args(argv)
     console = Console()
-    commands = {"train": train_cliff, "inspect": cmd_inspect, "diff": cmd_diff, "export": cmd_export,
-                "plot": cmd_plot, "upload": cmd_upload, "monitor": cmd_monitor, "run": cmd_run,
-                "evaluate": cmd_evaluate}
+    commands = {
+        "train": train_cliff,
+        "inspect": cmd_inspect,
+        "diff": cmd_diff,
+        "export": cmd_export,
+        "plot": cmd_plot,
+        "upload": cmd_upload,
+        "monitor": cmd_monitor,
+        "run": cmd_run,
+        "evaluate": cmd_evaluate,
+    }
     if args.cmd == "train":
         light = args.task == "lightroom"
         args.alpha = args.alpha if args.alpha is not None else (0.45 if light else 0.5)

@@ -4,6 +4,7 @@ pty or a TCP port that any host tool can open like a real brick's."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import threading
@@ -37,19 +38,31 @@ class Emulator:
         self.light_sum = 0.0
         req_r, req_w = os.pipe()  # brick -> simulator
         resp_r, resp_w = os.pipe()  # simulator -> brick
-        cmd = [str(host_binary("brick_emu")), "--sim-out", str(req_w), "--sim-in", str(resp_r),
-               "--node", str(node), "--seed", str(seed)]
+        cmd = [
+            str(host_binary("brick_emu")),
+            "--sim-out",
+            str(req_w),
+            "--sim-in",
+            str(resp_r),
+            "--node",
+            str(node),
+            "--seed",
+            str(seed),
+        ]
         if tcp:
             cmd += ["--tcp", "0"]
-        self.proc = subprocess.Popen(cmd, pass_fds=(req_w, resp_r), stdout=subprocess.PIPE,
-                                     stderr=subprocess.PIPE, text=True)
+        self.proc = subprocess.Popen(
+            cmd, pass_fds=(req_w, resp_r), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
         os.close(req_w)
         os.close(resp_r)
         assert self.proc.stdout is not None
         first = self.proc.stdout.readline().split()
         if len(first) != 2 or first[0] != "link":
             self.proc.kill()
-            raise RuntimeError(f"brick_emu did not start: {self.proc.stderr.read() if self.proc.stderr else ''}")
+            raise RuntimeError(
+                f"brick_emu did not start: {self.proc.stderr.read() if self.proc.stderr else ''}"
+            )
         self.link = first[1]
         self._req = os.fdopen(req_r, "rb", buffering=0)
         self._resp = os.fdopen(resp_w, "wb", buffering=0)
@@ -75,7 +88,9 @@ class Emulator:
                         continue
                     s = world.sense()
                     self.light_sum += (s.left[0] + s.right[0]) / 2
-                    self._resp.write(b"%d %d %d %d %d\n" % (s.left[0], s.right[0], s.front[0], s.rear[0], fresh))
+                    self._resp.write(
+                        b"%d %d %d %d %d\n" % (s.left[0], s.right[0], s.front[0], s.rear[0], fresh)
+                    )
                 elif line.startswith(b"D "):
                     _, a, c = line.split()
                     world.step(np.array([int(a)]), np.array([int(c)]))
@@ -88,10 +103,8 @@ class Emulator:
 
     def close(self) -> None:
         for f in (self._resp, self._req):
-            try:
+            with contextlib.suppress(OSError):
                 f.close()
-            except OSError:
-                pass
         self.proc.terminate()
         try:
             self.proc.wait(2)

@@ -15,11 +15,11 @@ from lightroom import Room, World
 from lightroom.world import Sense
 
 B = npt.NDArray[np.bool_]
-I = npt.NDArray[np.int64]
+Ints = npt.NDArray[np.int64]
 
 
 class Brain(Protocol):
-    def decide(self, s: Sense, new_episode: B) -> tuple[I, I]: ...
+    def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]: ...
 
 
 @dataclass
@@ -29,7 +29,7 @@ class Tracker:
     n: int
     limit: int  # control steps per episode
     steps: int = 0
-    ep_steps: I = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
+    ep_steps: Ints = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     episodes: int = 0
     successes: int = 0
     times: list[int] = field(default_factory=list)
@@ -63,8 +63,15 @@ def episode_limit(room: Room) -> int:
     return max(1, round(room.time_limit / room.robot.period))
 
 
-def train(brain: Brain, room: Room, n: int, steps: int, seed: int,
-          every: int = 0, on_every: Callable[[Tracker, float], None] | None = None) -> Tracker:
+def train(
+    brain: Brain,
+    room: Room,
+    n: int,
+    steps: int,
+    seed: int,
+    every: int = 0,
+    on_every: Callable[[Tracker, float], None] | None = None,
+) -> Tracker:
     """steps: control steps per robot. on_every(tracker, mean reward proxy)
     is called every `every` steps (for progress and snapshots)."""
     world = World(room, n, seed)

@@ -44,8 +44,9 @@ class VecQCore:
         self.epsilon = np.broadcast_to(np.asarray(epsilon, dtype=np.int64), (b,)).copy()
         seeds = np.broadcast_to(np.asarray(seed, dtype=np.int64), (b,)).copy()
         for i in range(b):
-            p = fp.Params(algo, rounding, int(self.alpha[i]), int(self.gamma[i]),
-                          int(self.epsilon[i]), int(seeds[i]))
+            p = fp.Params(
+                algo, rounding, int(self.alpha[i]), int(self.gamma[i]), int(self.epsilon[i]), int(seeds[i])
+            )
             if p.check():
                 raise fp.CoreError(p.check(), f"learner {i}: {p.describe()}")
         self.algo, self.rounding = algo, rounding

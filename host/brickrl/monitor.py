@@ -35,8 +35,14 @@ def table_view(s: Snapshot, previous: bytes | None) -> Table:
     return t
 
 
-def run(client: BrickClient, console: Console, duration: float | None, dump_every: float,
-        plain: bool, clock: Callable[[], float] = time.monotonic) -> int:
+def run(
+    client: BrickClient,
+    console: Console,
+    duration: float | None,
+    dump_every: float,
+    plain: bool,
+    clock: Callable[[], float] = time.monotonic,
+) -> int:
     """Returns the number of telemetry records shown."""
     start = clock()
     last: dict[str, object] = {}
@@ -50,8 +56,10 @@ def run(client: BrickClient, console: Console, duration: float | None, dump_ever
         if last:
             name = snap.state_name(int(last["state"])) if snap else f"state {last['state']}"
             act = snap.action_name(int(last["action"])) if snap else f"action {last['action']}"
-            head.append(f"step {last['step']}  state {name}  action {act}  reward {last['reward']}"
-                        f"  {'explore' if last['explored'] else 'greedy'}")
+            head.append(
+                f"step {last['step']}  state {name}  action {act}  reward {last['reward']}"
+                f"  {'explore' if last['explored'] else 'greedy'}"
+            )
         else:
             head.append("waiting for telemetry")
         parts: list[object] = [head]
@@ -70,8 +78,10 @@ def run(client: BrickClient, console: Console, duration: float | None, dump_ever
                     last = msg
                     shown += 1
                     if plain:
-                        console.print(f"step {msg['step']} state {msg['state']} action {msg['action']} "
-                                      f"reward {msg['reward']} {'explore' if msg['explored'] else 'greedy'}")
+                        console.print(
+                            f"step {msg['step']} state {msg['state']} action {msg['action']} "
+                            f"reward {msg['reward']} {'explore' if msg['explored'] else 'greedy'}"
+                        )
             except queue.Empty:
                 pass
             if clock() >= next_dump:

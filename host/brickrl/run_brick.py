@@ -23,15 +23,32 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
     out = Path(args.out) / time.strftime("brick-%Y%m%d-%H%M%S")
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "tables.qlog"
-    params = fp.Params(fp.ALGOS_BY_NAME[args.algo], fp.ROUNDINGS_BY_NAME[args.rounding],
-                       fp.alpha_byte(args.alpha), fp.gamma_byte(args.gamma), fp.epsilon_byte(args.epsilon), args.seed)
-    pdict = {"algo": params.algo, "rounding": params.rounding, "alpha": params.alpha, "gamma": params.gamma,
-             "epsilon": params.epsilon, "seed": params.seed}
+    params = fp.Params(
+        fp.ALGOS_BY_NAME[args.algo],
+        fp.ROUNDINGS_BY_NAME[args.rounding],
+        fp.alpha_byte(args.alpha),
+        fp.gamma_byte(args.gamma),
+        fp.epsilon_byte(args.epsilon),
+        args.seed,
+    )
+    pdict = {
+        "algo": params.algo,
+        "rounding": params.rounding,
+        "alpha": params.alpha,
+        "gamma": params.gamma,
+        "epsilon": params.epsilon,
+        "seed": params.seed,
+    }
     source = f"brick:node{args.node}@{args.channel}"
-    with BrickClient(bus, node=args.node, fd=args.fd, timeout=args.timeout) as brick, TableLog(log_path) as log:
+    with (
+        BrickClient(bus, node=args.node, fd=args.fd, timeout=args.timeout) as brick,
+        TableLog(log_path) as log,
+    ):
         pong = brick.ping()
-        console.print(f"node {args.node}: protocol {pong['protocol_version']}, firmware {pong['firmware_version']}, "
-                      f"table {pong['n_states']}x{pong['n_actions']}")
+        console.print(
+            f"node {args.node}: protocol {pong['protocol_version']}, firmware {pong['firmware_version']}, "
+            f"table {pong['n_states']}x{pong['n_actions']}"
+        )
         brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon)
         brick.set_seed(params.seed)
         if args.reset:
@@ -39,9 +56,15 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
         brick.control("start")
         step, rewards = 0, []
         next_dump = time.monotonic() + args.dump_every
-        with Progress(TextColumn("running"), BarColumn(), TextColumn("{task.completed}/{task.total} steps"),
-                      TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console,
-                      disable=args.quiet) as bar:
+        with Progress(
+            TextColumn("running"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total} steps"),
+            TextColumn("{task.fields[info]}"),
+            TimeElapsedColumn(),
+            console=console,
+            disable=args.quiet,
+        ) as bar:
             job = bar.add_task("run", total=args.steps, info="")
             try:
                 while step < args.steps:
@@ -51,20 +74,35 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
                         m = None
                     if m and m["kind"] == "Telemetry":
                         step = int(m["step"]) + 1
-                        rewards = (rewards + [int(m["reward"])])[-100:]
-                        bar.update(job, completed=min(step, args.steps),
-                                   info=f"reward (last 100) {sum(rewards) / len(rewards):+.2f}")
+                        rewards = [*rewards, int(m["reward"])][-100:]
+                        bar.update(
+                            job,
+                            completed=min(step, args.steps),
+                            info=f"reward (last 100) {sum(rewards) / len(rewards):+.2f}",
+                        )
                     if time.monotonic() >= next_dump:
                         d = brick.dump_table()
-                        log.append(d.table, (d.n_states, d.n_actions), d.steps, source, pdict,
-                                   stats={"reward": sum(rewards) / max(1, len(rewards)), "success": None})
+                        log.append(
+                            d.table,
+                            (d.n_states, d.n_actions),
+                            d.steps,
+                            source,
+                            pdict,
+                            stats={"reward": sum(rewards) / max(1, len(rewards)), "success": None},
+                        )
                         next_dump = time.monotonic() + args.dump_every
             except KeyboardInterrupt:
                 console.print("stopped by the user")
         brick.control("stop")
         d = brick.dump_table()
-        log.append(d.table, (d.n_states, d.n_actions), d.steps, source, pdict,
-                   stats={"reward": sum(rewards) / max(1, len(rewards)), "success": None})
+        log.append(
+            d.table,
+            (d.n_states, d.n_actions),
+            d.steps,
+            source,
+            pdict,
+            stats={"reward": sum(rewards) / max(1, len(rewards)), "success": None},
+        )
     console.print(f"brick stopped at step {d.steps}; table log: {log_path}")
     console.print(f"look at the table: brickrl inspect {log_path}")
     return 0

@@ -19,18 +19,27 @@ from .tony_vec import VecTonyTask
 from .trace import APP_TOLERANCE
 
 B = npt.NDArray[np.bool_]
-I = npt.NDArray[np.int64]
+Ints = npt.NDArray[np.int64]
 
 
 class MirrorBrain:
     """The Python mirror of the brick: bit-exact with the C app."""
 
     def __init__(self, n: int, params: fp.Params, seeds: npt.ArrayLike) -> None:
-        self.core = VecQCore(n, STATES, ACTIONS, params.algo, params.rounding, params.alpha, params.gamma,
-                             params.epsilon, seeds)
+        self.core = VecQCore(
+            n,
+            STATES,
+            ACTIONS,
+            params.algo,
+            params.rounding,
+            params.alpha,
+            params.gamma,
+            params.epsilon,
+            seeds,
+        )
         self.task = VecTonyTask(n, APP_TOLERANCE)
 
-    def decide(self, s: Sense, new_episode: B) -> tuple[I, I]:
+    def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
         self.task.new_episode(new_episode)
         self.core.have_prev[new_episode] = False
         state, reward = self.task.observe(s.left, s.right, s.front, s.rear)
@@ -52,18 +61,34 @@ class CBrain:
         self.size = so.tb_app_size()
         self.apps = ctypes.create_string_buffer(self.size * n)
         seeds_arr = (ctypes.c_uint * n)(*[int(x) & 0xFFFFFFFF for x in np.broadcast_to(seeds, (n,))])
-        rc = so.tb_init(self.apps, n, params.algo, params.rounding, params.alpha, params.gamma,
-                        params.epsilon, seeds_arr, APP_TOLERANCE)
+        rc = so.tb_init(
+            self.apps,
+            n,
+            params.algo,
+            params.rounding,
+            params.alpha,
+            params.gamma,
+            params.epsilon,
+            seeds_arr,
+            APP_TOLERANCE,
+        )
         if rc:
             raise fp.CoreError(rc, params.describe())
         self._out = np.zeros((2, n), dtype=np.uint8)
 
-    def decide(self, s: Sense, new_episode: B) -> tuple[I, I]:
-        ins = [np.ascontiguousarray(x, dtype=np.uint8) for x in (s.left, s.right, s.front, s.rear, new_episode)]
+    def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
+        ins = [
+            np.ascontiguousarray(x, dtype=np.uint8) for x in (s.left, s.right, s.front, s.rear, new_episode)
+        ]
         ptr = [x.ctypes.data_as(ctypes.c_void_p) for x in ins]
         out = self._out
-        self.so.tb_step(self.apps, self.n, *ptr, out[0].ctypes.data_as(ctypes.c_void_p),
-                        out[1].ctypes.data_as(ctypes.c_void_p))
+        self.so.tb_step(
+            self.apps,
+            self.n,
+            *ptr,
+            out[0].ctypes.data_as(ctypes.c_void_p),
+            out[1].ctypes.data_as(ctypes.c_void_p),
+        )
         return out[0].astype(np.int64), out[1].astype(np.int64)
 
     def table(self, i: int) -> bytes:
@@ -76,7 +101,9 @@ class GreedyBrain(MirrorBrain):
     """A fixed table acting greedily (epsilon 0, alpha 0: it learns nothing)."""
 
     def __init__(self, n: int, table: bytes, seed: int = 1) -> None:
-        super().__init__(n, fp.Params(fp.QLEARN, fp.ROUND_FLOOR, 0, fp.GAMMA_ONE, 0, seed), np.arange(n) + seed)
+        super().__init__(
+            n, fp.Params(fp.QLEARN, fp.ROUND_FLOOR, 0, fp.GAMMA_ONE, 0, seed), np.arange(n) + seed
+        )
         self.core.q[:] = np.frombuffer(table, dtype=np.int8).reshape(STATES, ACTIONS)
 
 
@@ -84,7 +111,7 @@ class RandomBrain:
     def __init__(self, n: int, seed: int = 1) -> None:
         self.rng, self.n = np.random.default_rng(seed), n
 
-    def decide(self, s: Sense, new_episode: B) -> tuple[I, I]:
+    def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
         a = self.rng.integers(0, ACTIONS, self.n)
         return a // 3, a % 3
 
@@ -96,7 +123,7 @@ class BraitenbergBrain:
     def __init__(self, n: int, tolerance: int = APP_TOLERANCE) -> None:
         self.n, self.tol = n, tolerance
 
-    def decide(self, s: Sense, new_episode: B) -> tuple[I, I]:
+    def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
         d = s.left - s.right
         a = np.where(d < -self.tol, FWD, np.where(d > self.tol, STOP, FWD))
         c = np.where(d > self.tol, FWD, np.where(d < -self.tol, STOP, FWD))

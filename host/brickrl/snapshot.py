@@ -105,8 +105,11 @@ def load(spec: str, step: int | None = None, salvage: bool = False) -> Snapshot:
         return from_array(arr, str(path))
     if suffix == ".csv":
         try:
-            rows = [[int(x) for x in row] for row in csv.reader(io.StringIO(path.read_text()))
-                    if row and not row[0].startswith("#")]
+            rows = [
+                [int(x) for x in row]
+                for row in csv.reader(io.StringIO(path.read_text()))
+                if row and not row[0].startswith("#")
+            ]
             arr = np.array(rows)
         except ValueError as e:
             raise ValueError(f"{path}: CSV must hold whole numbers, one state a row ({e})") from e

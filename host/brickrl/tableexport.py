@@ -23,7 +23,13 @@ def export(s: Snapshot, out: Path) -> None:
         p = s.meta.get("params") if isinstance(s.meta.get("params"), dict) else {}
         keys = ("algo", "rounding", "alpha", "gamma", "epsilon", "seed")
         params = fp.Params(**{k: int(p[k]) for k in keys if k in p})
-        write_table(out, s.table, s.n_states, s.n_actions, params,
-                    {"source": str(s.meta.get("source", s.label)), "steps": s.step or 0})
+        write_table(
+            out,
+            s.table,
+            s.n_states,
+            s.n_actions,
+            params,
+            {"source": str(s.meta.get("source", s.label)), "steps": s.step or 0},
+        )
     else:
         raise ValueError(f"{out}: cannot export to {suffix or '(no suffix)'}; use .npy, .csv or .json")

@@ -17,14 +17,26 @@ def crc16(data: bytes) -> int:
     return binascii.crc_hqx(data, 0xFFFF)
 
 
-def write_table(path: Path, table: bytes, n_states: int, n_actions: int, params: fp.Params,
-                extra: dict[str, object] | None = None) -> None:
+def write_table(
+    path: Path,
+    table: bytes,
+    n_states: int,
+    n_actions: int,
+    params: fp.Params,
+    extra: dict[str, object] | None = None,
+) -> None:
     doc = {
         "version": VERSION,
         "shape": [n_states, n_actions],
         "format": FORMAT,
-        "params": {"algo": params.algo, "rounding": params.rounding, "alpha": params.alpha,
-                   "gamma": params.gamma, "epsilon": params.epsilon, "seed": params.seed},
+        "params": {
+            "algo": params.algo,
+            "rounding": params.rounding,
+            "alpha": params.alpha,
+            "gamma": params.gamma,
+            "epsilon": params.epsilon,
+            "seed": params.seed,
+        },
         "crc16": f"{crc16(table):04x}",
         "table": table.hex(),
     } | (extra or {})
@@ -56,8 +68,9 @@ def read_table(path: Path) -> tuple[bytes, int, int]:
         if key not in doc:
             raise ValueError(f"{path}: not a table file (no {key!r} field; read up to byte {len(raw)})")
     if doc["version"] != VERSION:
-        raise ValueError(f"{path}: table file version {doc['version']} at byte {at('version')}, "
-                         f"this tool reads {VERSION}")
+        raise ValueError(
+            f"{path}: table file version {doc['version']} at byte {at('version')}, this tool reads {VERSION}"
+        )
     try:
         ns, na = (int(x) for x in doc["shape"])
         table = bytes.fromhex(doc["table"])
@@ -67,6 +80,8 @@ def read_table(path: Path) -> tuple[bytes, int, int]:
     if len(table) != ns * na:
         raise ValueError(f"{path}: {len(table)} table bytes for shape {ns}x{na} at byte {at('table')}")
     if crc16(table) != crc:
-        raise ValueError(f"{path}: CRC {crc16(table):04x} does not match the recorded {crc:04x} "
-                         f"(table at byte {at('table')})")
+        raise ValueError(
+            f"{path}: CRC {crc16(table):04x} does not match the recorded {crc:04x} "
+            f"(table at byte {at('table')})"
+        )
     return table, ns, na

@@ -86,15 +86,28 @@ class TableLog:
         if self.fsync:
             os.fsync(self._f.fileno())
 
-    def append(self, table: bytes, shape: tuple[int, int], step: int, source: str,
-               params: dict[str, Any] | None = None, visits: list[int] | None = None,
-               stats: dict[str, float | None] | None = None, when: float | None = None) -> None:
+    def append(
+        self,
+        table: bytes,
+        shape: tuple[int, int],
+        step: int,
+        source: str,
+        params: dict[str, Any] | None = None,
+        visits: list[int] | None = None,
+        stats: dict[str, float | None] | None = None,
+        when: float | None = None,
+    ) -> None:
         ns, na = shape
         if len(table) != ns * na:
             raise ValueError(f"{len(table)} table bytes for shape {ns}x{na}")
         meta: dict[str, Any] = {
-            "time": time.time() if when is None else when, "step": step, "source": source,
-            "params": params or {}, "shape": [ns, na], "format": FORMAT, "version": VERSION,
+            "time": time.time() if when is None else when,
+            "step": step,
+            "source": source,
+            "params": params or {},
+            "shape": [ns, na],
+            "format": FORMAT,
+            "version": VERSION,
             "crc16": f"{crc16(table):04x}",
         }
         if visits is not None:

@@ -21,8 +21,13 @@ def heatmap(s: Snapshot, out: Path) -> None:
     fig, ax = plt.subplots(figsize=(2 + 0.7 * s.n_actions, 1 + 0.28 * s.n_states))
     im = ax.imshow(q, cmap="RdBu", vmin=-lim, vmax=lim, aspect="auto")
     ax.set_yticks(range(s.n_states), [s.state_name(i) for i in range(s.n_states)], fontsize=7)
-    ax.set_xticks(range(s.n_actions), [s.action_name(a) for a in range(s.n_actions)], fontsize=7,
-                  rotation=45, ha="right")
+    ax.set_xticks(
+        range(s.n_actions),
+        [s.action_name(a) for a in range(s.n_actions)],
+        fontsize=7,
+        rotation=45,
+        ha="right",
+    )
     for i in range(s.n_states):
         for j in range(s.n_actions):
             ax.text(j, i, str(q[i, j]), ha="center", va="center", fontsize=6)
@@ -41,8 +46,13 @@ def policy(s: Snapshot, out: Path) -> None:
     fig, ax = plt.subplots(figsize=(2 + 0.7 * s.n_actions, 1 + 0.28 * s.n_states))
     ax.imshow(grid, cmap="Greens", vmin=0, vmax=1, aspect="auto")
     ax.set_yticks(range(s.n_states), [s.state_name(i) for i in range(s.n_states)], fontsize=7)
-    ax.set_xticks(range(s.n_actions), [s.action_name(a) for a in range(s.n_actions)], fontsize=7,
-                  rotation=45, ha="right")
+    ax.set_xticks(
+        range(s.n_actions),
+        [s.action_name(a) for a in range(s.n_actions)],
+        fontsize=7,
+        rotation=45,
+        ha="right",
+    )
     ax.set_title("greedy action per state (pale: tied with another)", fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)

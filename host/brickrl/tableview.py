@@ -23,8 +23,10 @@ def _head(s: Snapshot) -> list[str]:
     if bits:
         lines.append("  " + ", ".join(bits))
     q = s.q
-    lines.append(f"  shape {s.n_states} states x {s.n_actions} actions, int8 (1 LSB = 1 reward unit), "
-                 f"values {int(q.min())}..{int(q.max())}")
+    lines.append(
+        f"  shape {s.n_states} states x {s.n_actions} actions, int8 (1 LSB = 1 reward unit), "
+        f"values {int(q.min())}..{int(q.max())}"
+    )
     p = meta.get("params")
     if isinstance(p, dict) and p:
         lines.append("  params " + " ".join(f"{k}={v}" for k, v in p.items()))
@@ -61,17 +63,20 @@ def inspect(s: Snapshot) -> str:
 
 def diff(a: Snapshot, b: Snapshot) -> str:
     if (a.n_states, a.n_actions) != (b.n_states, b.n_actions):
-        raise ValueError(f"cannot compare a {a.n_states}x{a.n_actions} table with a "
-                         f"{b.n_states}x{b.n_actions} one")
+        raise ValueError(
+            f"cannot compare a {a.n_states}x{a.n_actions} table with a {b.n_states}x{b.n_actions} one"
+        )
     qa, qb = a.q.astype(int), b.q.astype(int)
     ga, ta = greedy(a.q)
     gb, tb = greedy(b.q)
     changed = np.argwhere(qa != qb)
     gchanged = [i for i in range(a.n_states) if ga[i] != gb[i] or ta[i] != tb[i]]
-    lines = [f"A: {a.label}" + (f" (step {a.step})" if a.step is not None else ""),
-             f"B: {b.label}" + (f" (step {b.step})" if b.step is not None else ""),
-             f"cells changed: {len(changed)} of {qa.size}",
-             f"greedy actions changed: {len(gchanged)} of {a.n_states}"]
+    lines = [
+        f"A: {a.label}" + (f" (step {a.step})" if a.step is not None else ""),
+        f"B: {b.label}" + (f" (step {b.step})" if b.step is not None else ""),
+        f"cells changed: {len(changed)} of {qa.size}",
+        f"greedy actions changed: {len(gchanged)} of {a.n_states}",
+    ]
     for i in gchanged:
         old = a.action_name(int(ga[i])) + ("*" if ta[i] else "")
         new = b.action_name(int(gb[i])) + ("*" if tb[i] else "")
@@ -80,6 +85,7 @@ def diff(a: Snapshot, b: Snapshot) -> str:
         lines.append("cells:")
         for i, j in changed:
             delta = qb[i, j] - qa[i, j]
-            lines.append(f"  {a.state_name(int(i))} / {a.action_name(int(j))}: "
-                         f"{qa[i, j]} -> {qb[i, j]} ({delta:+d})")
+            lines.append(
+                f"  {a.state_name(int(i))} / {a.action_name(int(j))}: {qa[i, j]} -> {qb[i, j]} ({delta:+d})"
+            )
     return "\n".join(lines) + "\n"

@@ -27,8 +27,15 @@ from .tony import ACTIONS, STATES
 
 
 def _progress(console: Console, quiet: bool) -> Progress:
-    return Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total} steps"),
-                    TextColumn("{task.fields[info]}"), TimeElapsedColumn(), console=console, disable=quiet)
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} steps"),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=quiet,
+    )
 
 
 def _info(tr: Tracker, light: float) -> str:
@@ -38,17 +45,31 @@ def _info(tr: Tracker, light: float) -> str:
 
 def train_light(args: argparse.Namespace, console: Console) -> int:
     room = load_room(args.room)
-    params = fp.Params(fp.ALGOS_BY_NAME[args.algo], fp.ROUNDINGS_BY_NAME[args.rounding], fp.alpha_byte(args.alpha),
-                       fp.gamma_byte(args.gamma), fp.epsilon_byte(args.epsilon), args.seed)
+    params = fp.Params(
+        fp.ALGOS_BY_NAME[args.algo],
+        fp.ROUNDINGS_BY_NAME[args.rounding],
+        fp.alpha_byte(args.alpha),
+        fp.gamma_byte(args.gamma),
+        fp.epsilon_byte(args.epsilon),
+        args.seed,
+    )
     out_dir = Path(args.out) / time.strftime(f"{room.name}-%Y%m%d-%H%M%S")
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / "tables.qlog"
-    pdict = {"algo": params.algo, "rounding": params.rounding, "alpha": params.alpha, "gamma": params.gamma,
-             "epsilon": params.epsilon, "seed": params.seed}
+    pdict = {
+        "algo": params.algo,
+        "rounding": params.rounding,
+        "alpha": params.alpha,
+        "gamma": params.gamma,
+        "epsilon": params.epsilon,
+        "seed": params.seed,
+    }
     robot_time = args.steps * room.robot.period
-    console.print(f"[bold]training[/] the Tony Tank in room '{room.name}' ({room.width} x {room.height} m) with "
-                  f"the {args.backend}: {params.describe()}; {args.steps} steps = {robot_time / 60:.1f} min of "
-                  "robot time")
+    console.print(
+        f"[bold]training[/] the Tony Tank in room '{room.name}' ({room.width} x {room.height} m) with "
+        f"the {args.backend}: {params.describe()}; {args.steps} steps = {robot_time / 60:.1f} min of "
+        "robot time"
+    )
     t0 = time.monotonic()
     with TableLog(log_path) as log, _progress(console, args.quiet) as bar:
         job = bar.add_task("training", total=args.steps, info="")
@@ -61,8 +82,14 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
             def snap(tr: Tracker, light: float) -> None:
                 bar.update(job, completed=tr.steps, info=_info(tr, light))
                 if tr.steps % args.dump_every == 0 or tr.steps == args.steps:
-                    log.append(brain.table(0), (STATES, ACTIONS), tr.steps, source, pdict,
-                               stats={"reward": light, "success": tr.recent_success()})
+                    log.append(
+                        brain.table(0),
+                        (STATES, ACTIONS),
+                        tr.steps,
+                        source,
+                        pdict,
+                        stats={"reward": light, "success": tr.recent_success()},
+                    )
 
             train(brain, room, 1, args.steps, args.seed, every=min(args.dump_every, 500), on_every=snap)
             table = brain.table(0)
@@ -74,12 +101,16 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
     for col in ("policy", "success rate", "median time to the light"):
         res.add_column(col)
     evals = {}
-    for name, brain in [("learned table", GreedyBrain(args.eval_starts, table, args.seed)),
-                        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.eval_starts)),
-                        ("random", RandomBrain(args.eval_starts, args.seed))]:
+    for name, brain in [
+        ("learned table", GreedyBrain(args.eval_starts, table, args.seed)),
+        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.eval_starts)),
+        ("random", RandomBrain(args.eval_starts, args.seed)),
+    ]:
         ev = evaluate(brain, room, args.eval_starts, seed=1000 + args.seed)
         evals[name] = ev
-        res.add_row(name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s")
+        res.add_row(
+            name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s"
+        )
     console.print(res)
     learned, brait = evals["learned table"].success_rate, evals["Braitenberg (crossed wiring)"].success_rate
     if brait:
@@ -89,8 +120,15 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
-def _train_emulator(args: argparse.Namespace, room, params: fp.Params, log: TableLog,  # type: ignore[no-untyped-def]
-                    pdict: dict[str, int], bar: Progress, job) -> bytes:  # type: ignore[no-untyped-def]
+def _train_emulator(
+    args: argparse.Namespace,
+    room,
+    params: fp.Params,
+    log: TableLog,  # type: ignore[no-untyped-def]
+    pdict: dict[str, int],
+    bar: Progress,
+    job,
+) -> bytes:  # type: ignore[no-untyped-def]
     with Emulator(room, args.steps, seed=args.seed) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
@@ -111,8 +149,14 @@ def _train_emulator(args: argparse.Namespace, room, params: fp.Params, log: Tabl
                     bar.update(job, completed=tr.steps, info=_info(tr, light))
                     if tr.steps >= next_dump or done:
                         d = brick.dump_table()
-                        log.append(d.table, (d.n_states, d.n_actions), d.steps, source, pdict,
-                                   stats={"reward": light, "success": tr.recent_success()})
+                        log.append(
+                            d.table,
+                            (d.n_states, d.n_actions),
+                            d.steps,
+                            source,
+                            pdict,
+                            stats={"reward": light, "success": tr.recent_success()},
+                        )
                         next_dump = (d.steps // args.dump_every + 1) * args.dump_every
                         last_steps, last_light = tr.steps, emu.light_sum
                     if done:

@@ -113,8 +113,9 @@ def run_mirror(script: str) -> str:
 
 
 def run_binary(cmd: list[str | Path], script: str, timeout: float = 600) -> str:
-    res = subprocess.run([str(c) for c in cmd], input=script, capture_output=True, text=True,
-                         timeout=timeout, check=False)
+    res = subprocess.run(
+        [str(c) for c in cmd], input=script, capture_output=True, text=True, timeout=timeout, check=False
+    )
     if res.returncode != 0:
         raise RuntimeError(f"{cmd[0]} exited {res.returncode}: {res.stderr[-2000:]}")
     return res.stdout
@@ -127,8 +128,10 @@ def random_script(rng: random.Random, transitions: int, *, edge: bool = False) -
     invalid indices and parameters, all-equal rows.
     """
     ns, na = rng.randint(1, 30), rng.randint(1, 12)
+
     def byte() -> int:
         return rng.choice((0, 1, 127, 128, 254, 255, rng.randint(0, 255))) if edge else rng.randint(0, 255)
+
     algo, rounding = rng.randrange(3), rng.randrange(3)
     gamma = rng.choice((0, 64, 127, 128, rng.randint(0, 128)))
     lines = [f"init {ns} {na} {algo} {rounding} {byte()} {gamma} {byte()} {rng.getrandbits(32)}"]
@@ -151,8 +154,10 @@ def random_script(rng: random.Random, transitions: int, *, edge: bool = False) -
         elif k < 0.97:
             lines.append(f"greedy {s}")
         elif k < 0.99 and edge:
-            lines.append(f"params {rng.randrange(5)} {rng.randrange(4)} {byte()} "
-                         f"{rng.choice((128, 129, 255, rng.randint(0, 128)))} {byte()} {rng.getrandbits(32)}")
+            lines.append(
+                f"params {rng.randrange(5)} {rng.randrange(4)} {byte()} "
+                f"{rng.choice((128, 129, 255, rng.randint(0, 128)))} {byte()} {rng.getrandbits(32)}"
+            )
         else:
             lines.append("dump")
     lines.append("dump")

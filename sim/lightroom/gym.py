@@ -38,7 +38,9 @@ class LightRoomEnv(gym.Env[np.ndarray, int]):
         obs = np.array([s.left[0], s.right[0], s.front[0], s.rear[0]], dtype=np.int64)
         return obs, float((s.left[0] + s.right[0]) // 2)
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict]:
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
         self.world = World(self.room, 1, int(self.np_random.integers(0, 2**31)))
         self._t, self._last_action, self._run = 0, -1, 0

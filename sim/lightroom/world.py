@@ -16,7 +16,7 @@ import numpy.typing as npt
 from .room import Room
 
 F = npt.NDArray[np.float64]
-I = npt.NDArray[np.int64]
+Ints = npt.NDArray[np.int64]
 WHEEL = np.array([1.0, -1.0, 0.0])  # forward, backward, stop
 
 
@@ -24,10 +24,10 @@ WHEEL = np.array([1.0, -1.0, 0.0])  # forward, backward, stop
 class Sense:
     """Sensor readings of every robot: lights 0..100, touches 0/1."""
 
-    left: I
-    right: I
-    front: I
-    rear: I
+    left: Ints
+    right: Ints
+    front: Ints
+    rear: Ints
 
 
 class World:
@@ -49,7 +49,9 @@ class World:
         ok = (x > r) & (x < self.room.width - r) & (y > r) & (y < self.room.height - r)
         for b in self.room.boxes:
             ok &= ~((x > b.x0 - r) & (x < b.x1 + r) & (y > b.y0 - r) & (y < b.y1 + r))
-        far = np.min(np.hypot(x[:, None] - self._lights[None, :, 0], y[:, None] - self._lights[None, :, 1]), axis=1)
+        far = np.min(
+            np.hypot(x[:, None] - self._lights[None, :, 0], y[:, None] - self._lights[None, :, 1]), axis=1
+        )
         return ok & (far >= self.room.start_min_distance)
 
     def reset(self, which: npt.NDArray[np.bool_]) -> None:
@@ -66,7 +68,9 @@ class World:
             self.x[chosen], self.y[chosen], self.th[chosen] = x[ok], y[ok], th[ok]
             idx = idx[~ok]
         if idx.size:
-            raise ValueError(f"room {self.room.name}: no free start {self.room.start_min_distance} m from the lights")
+            raise ValueError(
+                f"room {self.room.name}: no free start {self.room.start_min_distance} m from the lights"
+            )
         self.front[which] = 0
         self.rear[which] = 0
 
@@ -92,7 +96,10 @@ class World:
             if not inside.any():
                 continue
             safe = np.where(d > 1e-9, d, 1.0)
-            ux, uy = np.where(d > 1e-9, dx / safe, -np.cos(self.th)), np.where(d > 1e-9, dy / safe, -np.sin(self.th))
+            ux, uy = (
+                np.where(d > 1e-9, dx / safe, -np.cos(self.th)),
+                np.where(d > 1e-9, dy / safe, -np.sin(self.th)),
+            )
             self.x = np.where(inside, nx + ux * r, self.x)
             self.y = np.where(inside, ny + uy * r, self.y)
             cx = np.where(inside, cx - ux, cx)

@@ -23,8 +23,16 @@ TOWER_KEEPALIVE = b"\xff"
 class ByteStreamBus(can.BusABC):
     """Frames over a pyserial URL; lnp=True puts them in LNP packets."""
 
-    def __init__(self, channel: str, baudrate: int = 115200, lnp: bool = False, echo: bool = False,
-                 keepalive: float | None = None, parity: str = serial.PARITY_NONE, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        channel: str,
+        baudrate: int = 115200,
+        lnp: bool = False,
+        echo: bool = False,
+        keepalive: float | None = None,
+        parity: str = serial.PARITY_NONE,
+        **kwargs: Any,
+    ) -> None:
         try:
             self._port = serial.serial_for_url(channel, baudrate=baudrate, parity=parity, timeout=0)
         except (serial.SerialException, ValueError, OSError) as e:
@@ -57,8 +65,9 @@ class ByteStreamBus(can.BusABC):
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         data = bytes(msg.data)
-        self._write(lnp_encode(msg.arbitration_id, data) if self._lnp
-                    else stream_encode(msg.arbitration_id, data))
+        self._write(
+            lnp_encode(msg.arbitration_id, data) if self._lnp else stream_encode(msg.arbitration_id, data)
+        )
 
     def _drop_echo(self, data: bytes) -> bytes:
         """The IR tower hears everything the host sends: drop that echo."""
@@ -86,9 +95,16 @@ class ByteStreamBus(can.BusABC):
                 raise can.CanOperationError(f"read from {self.channel_info} failed: {e}") from e
             data = self._drop_echo(data)
             for can_id, payload in self._deframer.feed(data):
-                self._pending.append(can.Message(arbitration_id=can_id, data=payload, is_extended_id=False,
-                                                 is_fd=len(payload) > 8, timestamp=time.time(),
-                                                 channel=self.channel_info))
+                self._pending.append(
+                    can.Message(
+                        arbitration_id=can_id,
+                        data=payload,
+                        is_extended_id=False,
+                        is_fd=len(payload) > 8,
+                        timestamp=time.time(),
+                        channel=self.channel_info,
+                    )
+                )
             if self._pending:
                 continue
             if deadline is not None and time.monotonic() >= deadline:
@@ -115,7 +131,20 @@ class StreamBus(ByteStreamBus):
 class LnpBus(ByteStreamBus):
     """The RCX IR tower: 2400 baud 8O1, echo filtered, kept awake."""
 
-    def __init__(self, channel: str, baudrate: int = 2400, keepalive: float | None = 3.5,
-                 echo: bool = True, **kwargs: Any) -> None:
-        super().__init__(channel, baudrate=baudrate, lnp=True, echo=echo, keepalive=keepalive,
-                         parity=serial.PARITY_ODD, **kwargs)
+    def __init__(
+        self,
+        channel: str,
+        baudrate: int = 2400,
+        keepalive: float | None = 3.5,
+        echo: bool = True,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(
+            channel,
+            baudrate=baudrate,
+            lnp=True,
+            echo=echo,
+            keepalive=keepalive,
+            parity=serial.PARITY_ODD,
+            **kwargs,
+        )

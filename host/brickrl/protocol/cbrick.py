@@ -41,8 +41,9 @@ def lib() -> ctypes.CDLL:
 class CBrick:
     """The one C brick of libbrick.so (it keeps its state in statics)."""
 
-    def __init__(self, node: int = 1, frame_len: int = 8, seed: int = 1, pad: bool = False,
-                 keep_store: bool = False) -> None:
+    def __init__(
+        self, node: int = 1, frame_len: int = 8, seed: int = 1, pad: bool = False, keep_store: bool = False
+    ) -> None:
         self.so = lib()
         self.t0 = time.monotonic()
         if not keep_store:  # a new brick, not one restarted with its memory
@@ -145,9 +146,14 @@ class Faults:
         return bytes(out)
 
 
-def attach_fd(brick: CBrick, fd: int, lnp: bool, echo: bool = False,
-              faults: Callable[[bytes], bytes] | None = None,
-              counters: dict[str, int] | None = None) -> _Pump:
+def attach_fd(
+    brick: CBrick,
+    fd: int,
+    lnp: bool,
+    echo: bool = False,
+    faults: Callable[[bytes], bytes] | None = None,
+    counters: dict[str, int] | None = None,
+) -> _Pump:
     """Serve the brick on a file descriptor (a pty master, a socket).
     faults damages bytes both ways; counters gets the bytes each side sent."""
     os.set_blocking(fd, False)

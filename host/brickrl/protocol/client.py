@@ -28,12 +28,27 @@ class TableDump:
     running: bool
 
 
-def pack_table(table: bytes, n_states: int, n_actions: int, seq: int, steps: int = 0,
-               version: int | None = None, fmt: int | None = None) -> bytes:
-    head = defs.db().encode_message("TableHeader", {
-        "version": defs.PROTOCOL_VERSION if version is None else version, "seq": seq,
-        "format": defs.TABLE_FORMAT_INT8 if fmt is None else fmt, "n_states": n_states,
-        "n_actions": n_actions, "steps": steps, "flags": 0})
+def pack_table(
+    table: bytes,
+    n_states: int,
+    n_actions: int,
+    seq: int,
+    steps: int = 0,
+    version: int | None = None,
+    fmt: int | None = None,
+) -> bytes:
+    head = defs.db().encode_message(
+        "TableHeader",
+        {
+            "version": defs.PROTOCOL_VERSION if version is None else version,
+            "seq": seq,
+            "format": defs.TABLE_FORMAT_INT8 if fmt is None else fmt,
+            "n_states": n_states,
+            "n_actions": n_actions,
+            "steps": steps,
+            "flags": 0,
+        },
+    )
     body = head + table
     return body + crc16(body).to_bytes(2, "big")
 
@@ -61,8 +76,9 @@ class BrickClient:
     """One brick (node) on a bus. Every command waits for its Ack and is
     retried when none comes; refusals raise ProtocolError with the reason."""
 
-    def __init__(self, bus: can.BusABC, node: int = 1, fd: bool = False, timeout: float = 1.0,
-                 retries: int = 3) -> None:
+    def __init__(
+        self, bus: can.BusABC, node: int = 1, fd: bool = False, timeout: float = 1.0, retries: int = 3
+    ) -> None:
         if not 0 <= node <= defs.MAX_NODE:
             raise ValueError(f"node {node} outside 0..{defs.MAX_NODE}")
         self.bus, self.node, self.fd = bus, node, fd
@@ -76,11 +92,21 @@ class BrickClient:
         self._open_isotp()
 
     def _open_isotp(self) -> None:
-        addr = isotp.Address(isotp.AddressingMode.Normal_11bits, txid=defs.TO_BRICK_BASE + self.node,
-                             rxid=defs.TO_HOST_BASE + self.node)
-        params = {"tx_data_length": 64 if self.fd else 8, "can_fd": self.fd, "blocking_send": True,
-                  "rx_flowcontrol_timeout": 1000, "rx_consecutive_frame_timeout": 1000,
-                  "stmin": 0, "blocksize": 0, "tx_padding": 0xCC if self.fd else None}
+        addr = isotp.Address(
+            isotp.AddressingMode.Normal_11bits,
+            txid=defs.TO_BRICK_BASE + self.node,
+            rxid=defs.TO_HOST_BASE + self.node,
+        )
+        params = {
+            "tx_data_length": 64 if self.fd else 8,
+            "can_fd": self.fd,
+            "blocking_send": True,
+            "rx_flowcontrol_timeout": 1000,
+            "rx_consecutive_frame_timeout": 1000,
+            "stmin": 0,
+            "blocksize": 0,
+            "tx_padding": 0xCC if self.fd else None,
+        }
         self.stack = isotp.NotifierBasedCanStack(self.bus, self.notifier, address=addr, params=params)
         self.stack.start()
 
@@ -142,8 +168,10 @@ class BrickClient:
             if ack["status"] != defs.STATUS["ok"]:
                 raise ProtocolError(self._refusal(name, ack["status"]))
             return ack
-        raise ProtocolError(f"node {self.node} did not answer {name} ({self.retries + 1} tries, "
-                            f"{self.timeout:g} s each): is the brick on and on this node id?")
+        raise ProtocolError(
+            f"node {self.node} did not answer {name} ({self.retries + 1} tries, "
+            f"{self.timeout:g} s each): is the brick on and on this node id?"
+        )
 
     def _refusal(self, what: str, status: int) -> str:
         name = defs.status_name(status)
@@ -155,8 +183,10 @@ class BrickClient:
             pong = self._wait("Pong", seq, None, self.timeout)
             if pong is not None:
                 if pong["protocol_version"] != defs.PROTOCOL_VERSION:
-                    raise ProtocolError(f"node {self.node} speaks protocol {pong['protocol_version']}, "
-                                        f"this host {defs.PROTOCOL_VERSION}")
+                    raise ProtocolError(
+                        f"node {self.node} speaks protocol {pong['protocol_version']}, "
+                        f"this host {defs.PROTOCOL_VERSION}"
+                    )
                 return pong
         raise ProtocolError(f"node {self.node} did not answer Ping: no brick, wrong node id or a dead link")
 
@@ -206,10 +236,12 @@ class BrickClient:
             if head["seq"] != seq:
                 problems.append(f"stale transfer (seq {head['seq']}, asked {seq})")
                 continue
-            return TableDump(table, head["n_states"], head["n_actions"], head["steps"],
-                             bool(head["flags"] & 1))
-        raise ProtocolError(f"table dump from node {self.node} failed {self.retries + 1} times: "
-                            + "; ".join(problems))
+            return TableDump(
+                table, head["n_states"], head["n_actions"], head["steps"], bool(head["flags"] & 1)
+            )
+        raise ProtocolError(
+            f"table dump from node {self.node} failed {self.retries + 1} times: " + "; ".join(problems)
+        )
 
     def upload_table(self, table: bytes, n_states: int, n_actions: int) -> None:
         """Applied by the brick only when it arrived whole and verified."""
@@ -232,5 +264,6 @@ class BrickClient:
                 problems.append(name)
                 continue
             raise ProtocolError(self._refusal("the table upload", ack["status"]))
-        raise ProtocolError(f"table upload to node {self.node} failed {self.retries + 1} times: "
-                            + "; ".join(problems))
+        raise ProtocolError(
+            f"table upload to node {self.node} failed {self.retries + 1} times: " + "; ".join(problems)
+        )

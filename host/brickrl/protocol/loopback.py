@@ -53,10 +53,17 @@ class _CountingBus(can.BusABC):
 
 
 @contextlib.contextmanager
-def open_link(kind: str, node: int = 1, client_node: int | None = None, seed: int = 1,
-              faults: Callable[[bytes], bytes] | None = None, timeout: float = 0.5,
-              retries: int = 3, log: Path | can.Listener | None = None,
-              keepalive: float | None = None) -> Iterator[Link]:
+def open_link(
+    kind: str,
+    node: int = 1,
+    client_node: int | None = None,
+    seed: int = 1,
+    faults: Callable[[bytes], bytes] | None = None,
+    timeout: float = 0.5,
+    retries: int = 3,
+    log: Path | can.Listener | None = None,
+    keepalive: float | None = None,
+) -> Iterator[Link]:
     if kind not in KINDS:
         raise ValueError(f"unknown link {kind!r}; one of {', '.join(KINDS)}")
     fd = kind.endswith("-fd")
@@ -78,16 +85,21 @@ def open_link(kind: str, node: int = 1, client_node: int | None = None, seed: in
             pump = attach_fd(brick, master, lnp=lnp, echo=lnp, faults=faults, counters=counters)
             cleanup += [lambda: os.close(slave), lambda: os.close(master), pump.stop]
             extra = {"keepalive": keepalive} if lnp else {}
-            bus = _CountingBus(can.Bus(interface="brickrl-lnp" if lnp else "brickrl-stream",
-                                       channel=os.ttyname(slave), **extra), counters)
+            bus = _CountingBus(
+                can.Bus(
+                    interface="brickrl-lnp" if lnp else "brickrl-stream", channel=os.ttyname(slave), **extra
+                ),
+                counters,
+            )
         else:
             server = socket.create_server(("127.0.0.1", 0))
             port = server.getsockname()[1]
             accepted: list[socket.socket] = []
             t = threading.Thread(target=lambda: accepted.append(server.accept()[0]), daemon=True)
             t.start()
-            bus = _CountingBus(can.Bus(interface="brickrl-stream", channel=f"socket://127.0.0.1:{port}"),
-                               counters)
+            bus = _CountingBus(
+                can.Bus(interface="brickrl-stream", channel=f"socket://127.0.0.1:{port}"), counters
+            )
             t.join(5)
             conn = accepted[0]
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
@@ -95,8 +107,9 @@ def open_link(kind: str, node: int = 1, client_node: int | None = None, seed: in
             cleanup += [server.close, conn.close, pump.stop]
         if log is not None:
             bus = TeeBus(bus, log)
-        client = BrickClient(bus, node=node if client_node is None else client_node, fd=fd,
-                             timeout=timeout, retries=retries)
+        client = BrickClient(
+            bus, node=node if client_node is None else client_node, fd=fd, timeout=timeout, retries=retries
+        )
         cleanup += [bus.shutdown, client.close]
         yield Link(client, brick, bus, counters)
     finally:

@@ -58,8 +58,12 @@ def decode_log(path: Path | str) -> Iterator[Decoded]:
             except Exception as e:  # a damaged frame in a log is reported, not fatal
                 yield Decoded(msg.timestamp, cid, names[cid], {"error": str(e), "data": data.hex()})
                 continue
-            yield Decoded(msg.timestamp, cid, names[cid], {k: str(v) if not isinstance(v, int | float) else v
-                                                           for k, v in sig.items()})
+            yield Decoded(
+                msg.timestamp,
+                cid,
+                names[cid],
+                {k: str(v) if not isinstance(v, int | float) else v for k, v in sig.items()},
+            )
         elif defs.TO_BRICK_BASE <= cid < defs.TO_BRICK_BASE + 128:
             name = f"isotp-to-brick-{cid - defs.TO_BRICK_BASE}"
             yield Decoded(msg.timestamp, cid, name, {"data": data.hex()})
