@@ -33,7 +33,7 @@ test: firmware lint
 	$(VENV)/python -m pytest -q
 
 bench: firmware
-	$(VENV)/python -m bench.core_bench core protocol
+	$(VENV)/python -m bench.core_bench core protocol lightroom
 
 clean:
 	rm -rf $(BUILD)

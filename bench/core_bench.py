@@ -95,11 +95,23 @@ def protocol(console: Console) -> None:
     write(console, "protocol.md", "Protocol benchmark", sections, notes, t0)
 
 
+def lightroom(console: Console) -> None:
+    from .lightroom_bench import LEARN_HEAD, THROUGHPUT_HEAD, learning, throughput
+
+    t0 = time.time()
+    rows, notes = learning()
+    sections = [
+        ("Training throughput, control steps per second (one run)", THROUGHPUT_HEAD, throughput()),
+        ("What the Tony Tank learns in the default room", LEARN_HEAD, rows),
+    ]
+    write(console, "lightroom.md", "Light-room benchmark", sections, notes, t0)
+
+
 def main() -> None:
     console = Console()
-    parts = sys.argv[1:] or ["core", "protocol"]
+    parts = sys.argv[1:] or ["core", "protocol", "lightroom"]
     for part in parts:
-        {"core": core, "protocol": protocol}[part](console)
+        {"core": core, "protocol": protocol, "lightroom": lightroom}[part](console)
 
 
 if __name__ == "__main__":

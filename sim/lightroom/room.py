@@ -37,7 +37,7 @@ class Robot:
     sensor_angle: float = 35.0  # degrees either side of the heading
     sensor_noise: float = 0.7  # standard deviation, sensor units
     period: float = 0.1  # s of robot time per control step
-    substeps: int = 4
+    substeps: int = 2
 
 
 @dataclass(frozen=True)

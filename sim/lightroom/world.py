@@ -86,10 +86,10 @@ class World:
             sign[under] -= 1.0
             sign[over] += 1.0
             hit |= under | over
-            np.clip(pos, lo, hi, out=pos)
+            np.minimum(np.maximum(pos, lo, out=pos), hi, out=pos)  # np.clip's wrapper costs more
         for b in self.room.boxes:
-            nx = np.clip(self.x, b.x0, b.x1)
-            ny = np.clip(self.y, b.y0, b.y1)
+            nx = np.minimum(np.maximum(self.x, b.x0), b.x1)
+            ny = np.minimum(np.maximum(self.y, b.y0), b.y1)
             dx, dy = self.x - nx, self.y - ny
             d = np.hypot(dx, dy)
             inside = d < r
@@ -141,7 +141,7 @@ class World:
         dy = self._lights[None, :, 1] - sy[:, None]
         d = np.hypot(dx, dy) + 1e-9
         cosang = (dx * np.cos(face)[:, None] + dy * np.sin(face)[:, None]) / d
-        gain = np.clip(cosang, 0.0, 1.0) ** 2 * 0.8 + 0.2  # mostly forward-looking, a little diffuse
+        gain = np.minimum(np.maximum(cosang, 0.0), 1.0) ** 2 * 0.8 + 0.2  # mostly forward, a little diffuse
         falloff = 1.0 / (1.0 + (d / room.falloff) ** 2)
         return room.ambient + np.sum(self._lights[None, :, 2] * gain * falloff, axis=1)
 

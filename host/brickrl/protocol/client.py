@@ -72,6 +72,20 @@ def unpack_table(data: bytes) -> tuple[dict[str, int], bytes]:
     return {k: int(v) for k, v in head.items()}, data[n:-2]
 
 
+class TelemetryQueue(queue.Queue):  # type: ignore[type-arg]
+    """Telemetry frames as they came, decoded only when taken: a training
+    run over a fast link receives thousands a second and reads few."""
+
+    def __init__(self, names: dict[int, str], maxsize: int) -> None:
+        super().__init__(maxsize)
+        self.names = names
+
+    def get(self, block: bool = True, timeout: float | None = None) -> dict[str, Any]:
+        can_id, data = super().get(block, timeout)
+        sig = defs.db().decode_message(can_id, data, decode_choices=False)
+        return {"kind": self.names[can_id], **sig}
+
+
 class BrickClient:
     """One brick (node) on a bus. Every command waits for its Ack and is
     retried when none comes; refusals raise ProtocolError with the reason."""
@@ -85,9 +99,10 @@ class BrickClient:
         self.timeout, self.retries = timeout, retries
         self._seq = 0
         self._replies: queue.Queue[can.Message] = queue.Queue()
-        self.telemetry: queue.Queue[dict[str, Any]] = queue.Queue(maxsize=100_000)
         self._ids = {defs.frame_id(n) for n in ("Ack", "Pong")}
         self._tele = {defs.frame_id(n): n for n in ("Telemetry", "Status", "Sensors", "Error")}
+        self._tele_len = {i: defs.db().get_message_by_frame_id(i).length for i in self._tele}
+        self.telemetry = TelemetryQueue(self._tele, maxsize=100_000)
         self.notifier = can.Notifier(bus, [self._on_message], timeout=0.01)
         self._open_isotp()
 
@@ -126,12 +141,9 @@ class BrickClient:
         if msg.arbitration_id in self._ids:
             self._replies.put(msg)
         elif msg.arbitration_id in self._tele:
-            try:
-                sig = defs.db().decode_message(msg.arbitration_id, msg.data, decode_choices=False)
-            except Exception:  # a foreign frame on a shared bus is not ours to fail on
-                return
-            if not self.telemetry.full():
-                self.telemetry.put({"kind": self._tele[msg.arbitration_id], **sig})
+            # a frame too short to decode is a foreign one on a shared bus: not ours to fail on
+            if len(msg.data) >= self._tele_len[msg.arbitration_id] and not self.telemetry.full():
+                self.telemetry.put((msg.arbitration_id, bytes(msg.data)))
 
     def _next_seq(self) -> int:
         self._seq = (self._seq + 1) & 0xFF

@@ -61,47 +61,50 @@ class Deframer:
 
     def feed(self, data: bytes) -> list[tuple[int, bytes]]:
         out: list[tuple[int, bytes]] = []
+        self.buf += data
+        b, pos, n = self.buf, 0, len(self.buf)
         sof = LNP_INTEGRITY if self.lnp else SOF
-        for b in data:
-            if not self.buf and b != sof:
-                self.junk += 1
+        head = 3 if self.lnp else 6  # bytes around the data
+        while True:
+            if pos < n and b[pos] != sof:  # hunt for the next start byte
+                nxt = b.find(sof, pos)
+                nxt = n if nxt < 0 else nxt
+                self.junk += nxt - pos
+                pos = nxt
+            if n - pos < 2:
+                break
+            length = b[pos + 1]
+            if self.lnp:
+                bad_len = not 4 <= length <= 4 + MAX_DATA
+                total = head + length
+            else:
+                bad_len = length > MAX_DATA or (n - pos >= 3 and b[pos + 2] > MAX_ID >> 8)
+                total = head + length
+            if bad_len:
+                self.bad += 1
+                pos += 1
                 continue
-            self.buf.append(b)
-            self._parse(out, sof)
+            if n - pos < total:
+                break
+            frame = self._check(bytes(b[pos : pos + total]))
+            if frame is None:
+                self.bad += 1
+                pos += 1  # only the start byte is lost: hunt among what follows
+                continue
+            out.append(frame)
+            pos += total
+        del b[:pos]
         return out
 
-    def _resync(self, sof: int) -> None:
-        self.bad += 1
-        i = self.buf.find(bytes([sof]), 1)
-        del self.buf[: i if i > 0 else len(self.buf)]
-
-    def _parse(self, out: list[tuple[int, bytes]], sof: int) -> None:
-        b = self.buf
-        while len(b) >= 2:
-            if self.lnp:
-                n = b[1]
-                if not 4 <= n <= 4 + MAX_DATA:
-                    self._resync(sof)
-                    continue
-                total = 3 + n
-                if len(b) < total:
-                    return
-                p = bytes(b[2 : 2 + n])
-                ok = lnp_checksum(bytes(b[: 2 + n])) == b[2 + n] and p[0] <= MAX_ID >> 8
-                ok = ok and crc16(p[:-2]) == int.from_bytes(p[-2:], "big")
-                frame = ((p[0] << 8) | p[1], p[2:-2])
-            else:
-                n = b[1]
-                if n > MAX_DATA or (len(b) >= 3 and b[2] > MAX_ID >> 8):
-                    self._resync(sof)
-                    continue
-                total = 6 + n
-                if len(b) < total:
-                    return
-                ok = crc16(bytes(b[1 : 4 + n])) == int.from_bytes(b[4 + n : 6 + n], "big")
-                frame = ((b[2] << 8) | b[3], bytes(b[4 : 4 + n]))
-            if not ok:
-                self._resync(sof)
-                continue
-            del b[:total]
-            out.append(frame)
+    def _check(self, f: bytes) -> tuple[int, bytes] | None:
+        """A whole candidate frame: (id, data) if it passes its checks."""
+        if self.lnp:
+            p = f[2:-1]
+            if lnp_checksum(f[:-1]) != f[-1] or p[0] > MAX_ID >> 8:
+                return None
+            if crc16(p[:-2]) != int.from_bytes(p[-2:], "big"):
+                return None
+            return (p[0] << 8) | p[1], p[2:-2]
+        if crc16(f[1:-2]) != int.from_bytes(f[-2:], "big"):
+            return None
+        return (f[2] << 8) | f[3], f[4:-2]
