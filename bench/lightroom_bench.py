@@ -153,8 +153,8 @@ def learning() -> tuple[list[list[str]], list[str]]:
     )
     notes = [
         f"Goal: a learned policy at least 90% of Braitenberg's success rate ({goal:.0%}).",
-        f"The emulator's table after {TRAIN_STEPS} steps is {'byte-identical to' if same else 'DIFFERENT from'} "
-        "the mirror's with the same seed.",
+        f"The emulator's table after {TRAIN_STEPS} steps is "
+        f"{'byte-identical to' if same else 'DIFFERENT from'} the mirror's with the same seed.",
         f"Learners: {SEEDS} seeds, {TRAIN_STEPS} steps each (10 steps per second of robot time); greedy "
         f"evaluation from {EVAL_STARTS} seeded random starts, {room.time_limit:.0f} s limit.",
     ]

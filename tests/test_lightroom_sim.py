@@ -96,3 +96,29 @@ def test_gymnasium_env() -> None:
     assert steps <= env._limit
     with pytest.raises(ValueError, match=r"not one of 0\.\.8"):
         env.step(12)
+
+
+@pytest.mark.parametrize("name", ["default", "two_lamps", "small"])
+def test_one_robot_world_is_the_vectorised_world(name: str) -> None:
+    from lightroom.world1 import OneRobotWorld
+
+    room = load_room(name)
+    a, b = World(room, 1, 5), OneRobotWorld(room, 5)
+    rng = np.random.default_rng(2)
+    for _ in range(2000):
+        sa, sb = a.sense(), b.sense()
+        assert (sa.left[0], sa.right[0], sa.front[0], sa.rear[0]) == (
+            sb.left[0],
+            sb.right[0],
+            sb.front[0],
+            sb.rear[0],
+        )
+        m = rng.integers(0, 3, 2)
+        a.step(m[:1], m[1:])
+        b.step(m[:1], m[1:])
+        assert abs(a.x[0] - b.x[0]) < 1e-12 and abs(a.th[0] - b.th[0]) < 1e-12
+        if a.found()[0] != b.found()[0]:
+            raise AssertionError("found() differs")
+        done = a.found()
+        a.reset(done)
+        b.reset(done)

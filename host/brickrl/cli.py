@@ -274,7 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         default="emulator",
         help="the firmware as a process over a pty, the same C in-process, or the Python mirror",
     )
-    t.add_argument("--steps", type=int, default=20000, help="control steps (10 per second of robot time)")
+    t.add_argument("--steps", type=int, default=30000, help="control steps (10 per second of robot time)")
     t.add_argument("--dump-every", type=int, default=2000, help="steps between table dumps into the log")
     t.add_argument("--eval-starts", type=int, default=200)
     t.add_argument("--algo", choices=list(ALGOS), default="qlearn")

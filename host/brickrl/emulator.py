@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from lightroom import Room, World
+from lightroom import Room
+from lightroom.world1 import OneRobotWorld
 
 from .episodes import Tracker, episode_limit
 from .paths import host_binary
@@ -32,7 +33,7 @@ class Emulator:
 
     def __init__(self, room: Room, steps: int, seed: int = 1, node: int = 1, tcp: bool = False) -> None:
         self.room, self.target = room, steps
-        self.world = World(room, 1, seed)
+        self.world = OneRobotWorld(room, seed)
         self.tracker = Tracker(1, episode_limit(room))
         self.finished = threading.Event()
         self.light_sum = 0.0

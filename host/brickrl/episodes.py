@@ -13,6 +13,7 @@ import numpy.typing as npt
 
 from lightroom import Room, World
 from lightroom.world import Sense
+from lightroom.world1 import make_world
 
 B = npt.NDArray[np.bool_]
 Ints = npt.NDArray[np.int64]
@@ -74,7 +75,7 @@ def train(
 ) -> Tracker:
     """steps: control steps per robot. on_every(tracker, mean reward proxy)
     is called every `every` steps (for progress and snapshots)."""
-    world = World(room, n, seed)
+    world = make_world(room, n, seed)
     tr = Tracker(n, episode_limit(room))
     new = np.zeros(n, dtype=bool)
     light_sum = 0.0
@@ -100,7 +101,7 @@ class Evaluation:
 def evaluate(brain: Brain, room: Room, starts: int = 200, seed: int = 1000) -> Evaluation:
     """Each of `starts` seeded random starts runs once, until the light or
     the time limit; the same seed gives every brain the same starts."""
-    world = World(room, starts, seed)
+    world = make_world(room, starts, seed)
     limit = episode_limit(room)
     done = np.zeros(starts, dtype=bool)
     found_at = np.full(starts, -1)

@@ -18,6 +18,7 @@ from gymnasium import spaces
 
 from .room import Room, load_room
 from .world import World
+from .world1 import OneRobotWorld
 
 REPEAT_LIMIT, R_COLLISION, R_REPEAT = 5, -2, -3
 
@@ -29,7 +30,7 @@ class LightRoomEnv(gym.Env[np.ndarray, int]):
         self.room = load_room(room) if isinstance(room, str) else room
         self.observation_space = spaces.Box(0, 100, shape=(4,), dtype=np.int64)
         self.action_space = spaces.Discrete(9)
-        self.world: World | None = None
+        self.world: World | None = None  # one robot: the plain-float world
         self._limit = max(1, round(self.room.time_limit / self.room.robot.period))
 
     def _obs(self) -> tuple[np.ndarray, float]:
@@ -42,7 +43,7 @@ class LightRoomEnv(gym.Env[np.ndarray, int]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        self.world = World(self.room, 1, int(self.np_random.integers(0, 2**31)))
+        self.world = OneRobotWorld(self.room, int(self.np_random.integers(0, 2**31)))
         self._t, self._last_action, self._run = 0, -1, 0
         obs, self._light = self._obs()
         return obs, {"t": 0.0}

@@ -140,10 +140,12 @@ class BrickClient:
             return
         if msg.arbitration_id in self._ids:
             self._replies.put(msg)
-        elif msg.arbitration_id in self._tele:
-            # a frame too short to decode is a foreign one on a shared bus: not ours to fail on
-            if len(msg.data) >= self._tele_len[msg.arbitration_id] and not self.telemetry.full():
-                self.telemetry.put((msg.arbitration_id, bytes(msg.data)))
+        elif (
+            msg.arbitration_id in self._tele  # a frame too short to decode is a foreign one: skip it
+            and len(msg.data) >= self._tele_len[msg.arbitration_id]
+            and not self.telemetry.full()
+        ):
+            self.telemetry.put((msg.arbitration_id, bytes(msg.data)))
 
     def _next_seq(self) -> int:
         self._seq = (self._seq + 1) & 0xFF
