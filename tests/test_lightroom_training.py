@@ -105,3 +105,31 @@ def test_ci_training_beats_random_on_the_small_room() -> None:
         if best >= rand + 0.3:
             break
     assert best >= rand + 0.3, f"greedy {best:.2f} vs random {rand:.2f}"
+
+
+def test_emulator_over_tcp_keeps_its_memory_in_a_file(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    room = load_room("small")
+    store = str(tmp_path / "brick.mem")
+    with Emulator(room, 200, seed=2, tcp=True, store=store) as emu:
+        assert emu.link.startswith("socket://127.0.0.1:")
+        bus = can.Bus(interface="brickrl-stream", channel=emu.link)
+        try:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+                brick.control("start")
+                assert emu.finished.wait(60)
+                time.sleep(0.2)
+                learned = brick.dump_table().table
+                brick.control("save")
+                brick.set_node(4)
+        finally:
+            bus.shutdown()
+    # a new emulator process on the same store file: the table and the node id are back
+    with Emulator(room, 0, seed=9, store=store, node=1) as emu:
+        bus = can.Bus(interface="brickrl-stream", channel=emu.link)
+        try:
+            with BrickClient(bus, node=4, fd=True, timeout=2.0) as brick:
+                assert brick.ping()["node"] == 4
+                assert brick.dump_table().table == learned
+        finally:
+            bus.shutdown()
+    assert any(learned)

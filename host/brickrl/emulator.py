@@ -31,7 +31,9 @@ class Emulator:
     `emu.link` (a pty path or socket:// URL). The simulator ends the run
     after `steps` control steps by answering "stop"."""
 
-    def __init__(self, room: Room, steps: int, seed: int = 1, node: int = 1, tcp: bool = False) -> None:
+    def __init__(
+        self, room: Room, steps: int, seed: int = 1, node: int = 1, tcp: bool = False, store: str | None = None
+    ) -> None:
         self.room, self.target = room, steps
         self.world = OneRobotWorld(room, seed)
         self.tracker = Tracker(1, episode_limit(room))
@@ -52,6 +54,8 @@ class Emulator:
         ]
         if tcp:
             cmd += ["--tcp", "0"]
+        if store:
+            cmd += ["--store", store]
         self.proc = subprocess.Popen(
             cmd, pass_fds=(req_w, resp_r), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )

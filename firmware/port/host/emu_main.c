@@ -7,7 +7,9 @@
  * whole control period at once; only while a table transfer is under way
  * (or the brick is stopped) does it follow the wall clock, so that the
  * protocol's timeouts mean what they say.
- * Usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S] */
+ * --store FILE keeps the brick's persistent memory in a file, as the RCX
+ * keeps it across being switched off.
+ * Usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S] [--store FILE] */
 #define _XOPEN_SOURCE 600
 #define _DEFAULT_SOURCE
 #include <arpa/inet.h>
@@ -33,6 +35,7 @@ static tony_app app;
 static brick_link blink;
 static stream_rx srx;
 static int link_fd = -1, listen_fd = -1, sim_in = -1, sim_out = -1;
+static const char *store_path;
 static unsigned char outbuf[8192];
 static size_t out_len;
 
@@ -191,6 +194,35 @@ static void service_link(int wait_ms)
     }
 }
 
+static void load_store(void)
+{
+    qu16 len;
+    qu8 *mem = hal_mem_store(&len);
+    FILE *f = store_path ? fopen(store_path, "rb") : 0;
+    if (!f)
+        return;
+    hal_mem_store_set_len((qu16)fread(mem, 1, HAL_MEM_STORE_MAX, f));
+    fclose(f);
+}
+
+/* Written beside and renamed: a crash never leaves half a store. */
+static void save_store(void)
+{
+    char tmp[1024];
+    qu16 len;
+    qu8 *mem = hal_mem_store(&len);
+    FILE *f;
+    if (!store_path || !hal_mem_store_take_dirty())
+        return;
+    snprintf(tmp, sizeof tmp, "%s.tmp", store_path);
+    f = fopen(tmp, "wb");
+    if (!f || fwrite(mem, 1, len, f) != len || fclose(f)) {
+        fprintf(stderr, "brick_emu: cannot write %s\n", tmp);
+        return;
+    }
+    rename(tmp, store_path);
+}
+
 int main(int argc, char **argv)
 {
     qc_params p;
@@ -209,12 +241,15 @@ int main(int argc, char **argv)
             node = (unsigned)atoi(argv[i + 1]);
         else if (!strcmp(argv[i], "--seed"))
             seed = strtoul(argv[i + 1], 0, 0);
+        else if (!strcmp(argv[i], "--store"))
+            store_path = argv[i + 1];
     }
     if (sim_in < 0 || sim_out < 0) {
         fprintf(stderr, "usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S]\n");
         return 2;
     }
     hal_init();
+    load_store();
     tony_app_default_params(&p, (qu32)seed);
     tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS);
     brick_init(&blink, &app, (qu8)node, 64, 0, 0);
@@ -245,6 +280,7 @@ int main(int argc, char **argv)
             brick_poll(&blink, hal_now_ms());
         }
         last_wall = now;
+        save_store();
         drain_tx();
         if (!blink.running && !blink.tx_count)
             service_link(1);

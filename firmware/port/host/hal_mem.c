@@ -9,11 +9,19 @@ static qu32 clock_ms;
 static qu8 motors[2] = {TONY_STOP, TONY_STOP};
 static qu8 store[HAL_MEM_STORE_MAX];
 static qu16 store_len;
+static qu8 store_dirty;
 
 void hal_mem_set_sense(const tony_sense *in) { current = *in; }
 void hal_mem_set_time(qu32 ms) { clock_ms = ms; }
 qu8 hal_mem_motor(qu8 which) { return motors[which ? 1 : 0]; }
 qu8 *hal_mem_store(qu16 *len) { *len = store_len; return store; }
+
+int hal_mem_store_take_dirty(void)
+{
+    int d = store_dirty;
+    store_dirty = 0;
+    return d;
+}
 void hal_mem_store_set_len(qu16 len) { store_len = len > HAL_MEM_STORE_MAX ? HAL_MEM_STORE_MAX : len; }
 
 void hal_init(void) { clock_ms = 0; }
@@ -41,6 +49,7 @@ int hal_store_write(const qu8 *data, qu16 len)
     for (i = 0; i < len; i++)
         store[i] = data[i];
     store_len = len;
+    store_dirty = 1;
     return 0;
 }
 
