@@ -9,7 +9,7 @@ import can
 import numpy as np
 
 from brickrl import fixedpoint as fp
-from brickrl.emulator import Emulator
+from brickrl.emulator import Emulator, start_learning
 from brickrl.episodes import evaluate, train
 from brickrl.protocol.client import BrickClient
 from brickrl.seeker import BraitenbergBrain, CBrain, GreedyBrain, MirrorBrain, RandomBrain
@@ -58,11 +58,8 @@ def emulator_run(steps: int, p: fp.Params) -> tuple[float, bytes]:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
             with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
-                brick.set_params(p.algo, p.rounding, p.alpha, p.gamma, p.epsilon)
-                brick.set_seed(p.seed)
-                brick.control("reset_table")
                 t0 = time.perf_counter()
-                brick.control("start")
+                start_learning(brick, p)
                 emu.finished.wait(600)
                 rate = steps / (time.perf_counter() - t0)
                 return rate, brick.dump_table().table

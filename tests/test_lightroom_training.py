@@ -9,7 +9,7 @@ import can
 import numpy as np
 
 from brickrl import fixedpoint as fp
-from brickrl.emulator import Emulator
+from brickrl.emulator import Emulator, start_learning
 from brickrl.episodes import Tracker, episode_limit, evaluate, train
 from brickrl.protocol.client import BrickClient
 from brickrl.seeker import CBrain, GreedyBrain, MirrorBrain, RandomBrain
@@ -26,10 +26,7 @@ def emulator_table(room_name: str, steps: int, params: fp.Params, telemetry: lis
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
             with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
-                brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon)
-                brick.set_seed(params.seed)
-                brick.control("reset_table")
-                brick.control("start")
+                start_learning(brick, params)
                 assert emu.finished.wait(120), "the emulator did not finish"
                 time.sleep(0.2)
                 dump = brick.dump_table()

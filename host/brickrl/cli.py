@@ -20,21 +20,14 @@ from .tablefile import write_table
 from .tablelog import LogError, TableLog, read_log
 from .train_light import train_light
 
-ALGOS = {"qlearn": fp.QLEARN, "sarsa": fp.SARSA, "seed": fp.SEED}
-ROUNDINGS = {"stochastic": fp.ROUND_STOCHASTIC, "floor": fp.ROUND_FLOOR, "half-up": fp.ROUND_HALF_UP}
+ALGOS = fp.ALGOS_BY_NAME
+ROUNDINGS = fp.ROUNDINGS_BY_NAME
 
 
 def train_cliff(args: argparse.Namespace, console: Console) -> int:
     """Built-in task until the light-room simulator lands: cliff walking,
     learned by the real C core (or the mirror with --mirror)."""
-    params = fp.Params(
-        ALGOS[args.algo],
-        ROUNDINGS[args.rounding],
-        fp.alpha_byte(args.alpha),
-        fp.gamma_byte(args.gamma),
-        fp.epsilon_byte(args.epsilon),
-        args.seed,
-    )
+    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
     core = (QCore if args.mirror else CCore)(cliff.N_STATES, cliff.N_ACTIONS, params)
     console.print(
         f"[bold]training[/] on cliff walking (4x12) with the "
@@ -46,14 +39,7 @@ def train_cliff(args: argparse.Namespace, console: Console) -> int:
     out_dir.mkdir(parents=True, exist_ok=True)
     log = TableLog(out_dir / "tables.qlog")
     visits = [0] * cliff.N_STATES
-    pdict = {
-        "algo": params.algo,
-        "rounding": params.rounding,
-        "alpha": params.alpha,
-        "gamma": params.gamma,
-        "epsilon": params.epsilon,
-        "seed": params.seed,
-    }
+    pdict = params.as_dict()
     source = f"{'mirror' if args.mirror else 'c-core'}:cliff"
     with Progress(
         TextColumn("{task.description}"),

@@ -15,8 +15,18 @@ import numpy as np
 from lightroom import Room
 from lightroom.world1 import OneRobotWorld
 
+from . import fixedpoint as fp
 from .episodes import Tracker, episode_limit
 from .paths import host_binary
+from .protocol.client import BrickClient
+
+
+def start_learning(brick: BrickClient, params: fp.Params) -> None:
+    """Parameters, seed, an empty table, go: how every run on the emulator begins."""
+    brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon)
+    brick.set_seed(params.seed)
+    brick.control("reset_table")
+    brick.control("start")
 
 
 @dataclass
@@ -32,7 +42,13 @@ class Emulator:
     after `steps` control steps by answering "stop"."""
 
     def __init__(
-        self, room: Room, steps: int, seed: int = 1, node: int = 1, tcp: bool = False, store: str | None = None
+        self,
+        room: Room,
+        steps: int,
+        seed: int = 1,
+        node: int = 1,
+        tcp: bool = False,
+        store: str | None = None,
     ) -> None:
         self.room, self.target = room, steps
         self.world = OneRobotWorld(room, seed)

@@ -97,6 +97,31 @@ class Params:
             return E_PARAM
         return OK
 
+    def as_dict(self) -> dict[str, int]:
+        """The bytes by name, as table files and logs record them."""
+        return {
+            "algo": self.algo,
+            "rounding": self.rounding,
+            "alpha": self.alpha,
+            "gamma": self.gamma,
+            "epsilon": self.epsilon,
+            "seed": self.seed,
+        }
+
+    @classmethod
+    def from_rates(
+        cls, algo: str, rounding: str, alpha: float, gamma: float, epsilon: float, seed: int
+    ) -> Params:
+        """From names and real rates, as a user types them."""
+        return cls(
+            ALGOS_BY_NAME[algo],
+            ROUNDINGS_BY_NAME[rounding],
+            alpha_byte(alpha),
+            gamma_byte(gamma),
+            epsilon_byte(epsilon),
+            seed,
+        )
+
     def describe(self) -> str:
         return (
             f"{ALGO_NAMES.get(self.algo, self.algo)} alpha={self.alpha}/256 "

@@ -23,22 +23,8 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
     out = Path(args.out) / time.strftime("brick-%Y%m%d-%H%M%S")
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / "tables.qlog"
-    params = fp.Params(
-        fp.ALGOS_BY_NAME[args.algo],
-        fp.ROUNDINGS_BY_NAME[args.rounding],
-        fp.alpha_byte(args.alpha),
-        fp.gamma_byte(args.gamma),
-        fp.epsilon_byte(args.epsilon),
-        args.seed,
-    )
-    pdict = {
-        "algo": params.algo,
-        "rounding": params.rounding,
-        "alpha": params.alpha,
-        "gamma": params.gamma,
-        "epsilon": params.epsilon,
-        "seed": params.seed,
-    }
+    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
+    pdict = params.as_dict()
     source = f"brick:node{args.node}@{args.channel}"
     with (
         BrickClient(bus, node=args.node, fd=args.fd, timeout=args.timeout) as brick,
@@ -56,6 +42,20 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
         brick.control("start")
         step, rewards = 0, []
         next_dump = time.monotonic() + args.dump_every
+
+        def dump_to_log() -> int:
+            d = brick.dump_table()
+            reward = sum(rewards) / max(1, len(rewards))
+            log.append(
+                d.table,
+                (d.n_states, d.n_actions),
+                d.steps,
+                source,
+                pdict,
+                stats={"reward": reward, "success": None},
+            )
+            return d.steps
+
         with Progress(
             TextColumn("running"),
             BarColumn(),
@@ -81,28 +81,12 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
                             info=f"reward (last 100) {sum(rewards) / len(rewards):+.2f}",
                         )
                     if time.monotonic() >= next_dump:
-                        d = brick.dump_table()
-                        log.append(
-                            d.table,
-                            (d.n_states, d.n_actions),
-                            d.steps,
-                            source,
-                            pdict,
-                            stats={"reward": sum(rewards) / max(1, len(rewards)), "success": None},
-                        )
+                        dump_to_log()
                         next_dump = time.monotonic() + args.dump_every
             except KeyboardInterrupt:
                 console.print("stopped by the user")
         brick.control("stop")
-        d = brick.dump_table()
-        log.append(
-            d.table,
-            (d.n_states, d.n_actions),
-            d.steps,
-            source,
-            pdict,
-            stats={"reward": sum(rewards) / max(1, len(rewards)), "success": None},
-        )
-    console.print(f"brick stopped at step {d.steps}; table log: {log_path}")
+        last = dump_to_log()
+    console.print(f"brick stopped at step {last}; table log: {log_path}")
     console.print(f"look at the table: brickrl inspect {log_path}")
     return 0

@@ -29,14 +29,7 @@ def write_table(
         "version": VERSION,
         "shape": [n_states, n_actions],
         "format": FORMAT,
-        "params": {
-            "algo": params.algo,
-            "rounding": params.rounding,
-            "alpha": params.alpha,
-            "gamma": params.gamma,
-            "epsilon": params.epsilon,
-            "seed": params.seed,
-        },
+        "params": params.as_dict(),
         "crc16": f"{crc16(table):04x}",
         "table": table.hex(),
     } | (extra or {})

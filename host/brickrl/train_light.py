@@ -17,7 +17,7 @@ from rich.table import Table
 from lightroom import load_room
 
 from . import fixedpoint as fp
-from .emulator import Emulator
+from .emulator import Emulator, start_learning
 from .episodes import Tracker, evaluate, train
 from .protocol.client import BrickClient
 from .seeker import BraitenbergBrain, CBrain, GreedyBrain, MirrorBrain, RandomBrain
@@ -45,25 +45,11 @@ def _info(tr: Tracker, light: float) -> str:
 
 def train_light(args: argparse.Namespace, console: Console) -> int:
     room = load_room(args.room)
-    params = fp.Params(
-        fp.ALGOS_BY_NAME[args.algo],
-        fp.ROUNDINGS_BY_NAME[args.rounding],
-        fp.alpha_byte(args.alpha),
-        fp.gamma_byte(args.gamma),
-        fp.epsilon_byte(args.epsilon),
-        args.seed,
-    )
+    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
     out_dir = Path(args.out) / time.strftime(f"{room.name}-%Y%m%d-%H%M%S")
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / "tables.qlog"
-    pdict = {
-        "algo": params.algo,
-        "rounding": params.rounding,
-        "alpha": params.alpha,
-        "gamma": params.gamma,
-        "epsilon": params.epsilon,
-        "seed": params.seed,
-    }
+    pdict = params.as_dict()
     robot_time = args.steps * room.robot.period
     console.print(
         f"[bold]training[/] the Tony Tank in room '{room.name}' ({room.width} x {room.height} m) with "
@@ -134,10 +120,7 @@ def _train_emulator(
         try:
             with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
                 brick.ping()
-                brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon)
-                brick.set_seed(params.seed)
-                brick.control("reset_table")
-                brick.control("start")
+                start_learning(brick, params)
                 next_dump = args.dump_every
                 source = f"emulator:{emu.link}"
                 last_steps, last_light = 0, 0.0
