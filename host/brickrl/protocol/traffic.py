@@ -64,10 +64,10 @@ def decode_log(path: Path | str) -> Iterator[Decoded]:
                 names[cid],
                 {k: str(v) if not isinstance(v, int | float) else v for k, v in sig.items()},
             )
-        elif defs.TO_BRICK_BASE <= cid < defs.TO_BRICK_BASE + 128:
+        elif defs.TO_BRICK_BASE <= cid <= defs.TO_BRICK_BASE + defs.MAX_NODE:
             name = f"isotp-to-brick-{cid - defs.TO_BRICK_BASE}"
             yield Decoded(msg.timestamp, cid, name, {"data": data.hex()})
-        elif defs.TO_HOST_BASE <= cid < defs.TO_HOST_BASE + 128:
+        elif defs.TO_HOST_BASE <= cid <= defs.TO_HOST_BASE + defs.MAX_NODE:
             name = f"isotp-to-host-{cid - defs.TO_HOST_BASE}"
             yield Decoded(msg.timestamp, cid, name, {"data": data.hex()})
         else:
