@@ -73,3 +73,24 @@ def test_rcx_light_scaling_matches_brickos_light_macro() -> None:
     assert so.rcx_light_pct(0xFFFF) == max(0, 147 - 1023 // 7)
     assert so.rcx_touch_closed(20) == 1
     assert so.rcx_touch_closed(0x5080 >> 6) == 0  # brightest white is still light, not touch
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    tol=st.integers(0, 10),
+    seq=st.lists(st.tuples(sense_st, st.integers(0, 8), st.booleans()), min_size=1, max_size=80),
+)
+def test_vectorised_task_matches_the_scalar_one(tol: int, seq: list) -> None:
+    import numpy as np
+
+    from brickrl.tony_vec import VecTonyTask
+
+    vec, py = VecTonyTask(1, tol), tony.TonyTask(tol)
+    for (left, right, f, b), action, fresh in seq:
+        if fresh:
+            vec.new_episode(np.array([True]))
+            py = tony.TonyTask(tol)
+        s, r = vec.observe(np.array([left]), np.array([right]), np.array([int(f)]), np.array([int(b)]))
+        assert (int(s[0]), int(r[0])) == py.observe(tony.Sense(left, right, f, b))
+        vec.act(np.array([action]))
+        py.act(action)

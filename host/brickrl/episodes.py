@@ -40,6 +40,8 @@ class Tracker:
         self.ep_steps = np.zeros(self.n, dtype=np.int64)
 
     def after_step(self, world: World) -> B:
+        if self.n == 1:  # the emulator's robot: plain ints, numpy costs more than the step
+            return self._after_step1(world)
         self.steps += self.n
         self.ep_steps += 1
         found = world.found()
@@ -55,6 +57,23 @@ class Tracker:
         self.ep_steps[done] = 0
         world.reset(done)
         return done
+
+    def _after_step1(self, world: World) -> B:
+        self.steps += 1
+        self.ep_steps[0] += 1
+        ok = bool(world.found()[0])
+        done = ok or int(self.ep_steps[0]) >= self.limit
+        mask = np.array([done])
+        if done:
+            self.episodes += 1
+            self.successes += ok
+            if ok:
+                self.times.append(int(self.ep_steps[0]))
+            self.window.append((int(self.ep_steps[0]), ok))
+            self.window = self.window[-200:]
+            self.ep_steps[0] = 0
+            world.reset(mask)
+        return mask
 
     def recent_success(self) -> float | None:
         return None if not self.window else float(np.mean([ok for _, ok in self.window]))

@@ -36,6 +36,8 @@ static brick_link blink;
 static stream_rx srx;
 static int link_fd = -1, listen_fd = -1, sim_in = -1, sim_out = -1;
 static const char *store_path;
+static char pending[32]; /* the last step's motors, sent with the next request */
+static int pending_len;
 static unsigned char outbuf[8192];
 static size_t out_len;
 
@@ -93,10 +95,14 @@ static int sim_step(void)
     char line[64];
     unsigned l, r, f, b, fresh;
     tony_sense in;
-    if (write(sim_out, "S\n", 2) != 2 || read_line(sim_in, line, sizeof line) < 0) {
+    /* one write per step: the last motors and the next request together */
+    memcpy(pending + pending_len, "S\n", 2);
+    pending_len += 2;
+    if (write(sim_out, pending, (size_t)pending_len) != pending_len || read_line(sim_in, line, sizeof line) < 0) {
         fprintf(stderr, "brick_emu: the simulator went away\n");
         exit(0);
     }
+    pending_len = 0;
     if (!strcmp(line, "stop")) {
         blink.running = 0;
         return 0;
@@ -115,13 +121,10 @@ static int sim_step(void)
     return 1;
 }
 
-/* The motors go to the simulator as soon as the app sets them. */
+/* The motors reach the simulator with the next request, before it senses. */
 static void report_motors(void)
 {
-    char line[32];
-    int n = snprintf(line, sizeof line, "D %u %u\n", (unsigned)app.motor_a, (unsigned)app.motor_c);
-    if (write(sim_out, line, (size_t)n) != n)
-        exit(0);
+    pending_len = snprintf(pending, sizeof pending - 2, "D %u %u\n", (unsigned)app.motor_a, (unsigned)app.motor_c);
 }
 
 static void open_pty(void)
