@@ -69,6 +69,7 @@ static void set_isotp(brick_link *b, qu8 frame_len, qu8 pad)
 
 void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, qu32 now)
 {
+    int st;
     b->app = app;
     b->node = node <= PROTO_MAX_NODE ? node : 1;
     b->running = 0;
@@ -77,10 +78,21 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, 
     b->tx_head = 0;
     b->tx_count = 0;
     b->next_status = now;
-    b->store_ok = (qu8)(store_restore(app, &b->node) == QC_OK);
+    st = store_restore(app, &b->node);
+    b->store_ok = (qu8)(st == QC_OK);
     if (b->node > PROTO_MAX_NODE)
         b->node = 1;
     set_isotp(b, frame_len, pad);
+    /* A store that is there but fails its check is reported, and the brick
+     * starts from the empty table tony_app_init gave it: never a bad one. */
+    if (st == ST(BAD_CRC) || st == ST(BAD_VERSION)) {
+        struct brickrl_msgs_error_t e;
+        qu8 buf[8];
+        e.node = b->node;
+        e.code = (qu8)st;
+        e.detail = 0;
+        enqueue(b, BRICKRL_MSGS_ERROR_FRAME_ID, buf, brickrl_msgs_error_pack(buf, &e, sizeof buf), 0);
+    }
 }
 
 /* A consistent snapshot: the table is copied before the first frame goes. */
