@@ -45,14 +45,8 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
 
         def dump_to_log() -> int:
             d = brick.dump_table()
-            reward = sum(rewards) / max(1, len(rewards))
-            log.append(
-                d.table,
-                (d.n_states, d.n_actions),
-                d.steps,
-                source,
-                pdict,
-                stats={"reward": reward, "success": None},
+            log.append_dump(
+                d, source, pdict, {"reward": sum(rewards) / max(1, len(rewards)), "success": None}
             )
             return d.steps
 

@@ -118,6 +118,12 @@ class TableLog:
         body = struct.pack(">H", len(raw)) + raw + table
         self._write(REC_MAGIC + struct.pack(">I", len(body)) + body + struct.pack(">I", zlib.crc32(body)))
 
+    def append_dump(
+        self, dump: Any, source: str, params: dict[str, Any], stats: dict[str, float | None]
+    ) -> None:
+        """A table dump from a brick (anything with table, n_states, n_actions, steps)."""
+        self.append(dump.table, (dump.n_states, dump.n_actions), dump.steps, source, params, stats=stats)
+
     def close(self) -> None:
         self._f.close()
 

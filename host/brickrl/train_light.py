@@ -132,14 +132,7 @@ def _train_emulator(
                     bar.update(job, completed=tr.steps, info=_info(tr, light))
                     if tr.steps >= next_dump or done:
                         d = brick.dump_table()
-                        log.append(
-                            d.table,
-                            (d.n_states, d.n_actions),
-                            d.steps,
-                            source,
-                            pdict,
-                            stats={"reward": light, "success": tr.recent_success()},
-                        )
+                        log.append_dump(d, source, pdict, {"reward": light, "success": tr.recent_success()})
                         next_dump = (d.steps // args.dump_every + 1) * args.dump_every
                         last_steps, last_light = tr.steps, emu.light_sum
                     if done:
