@@ -60,12 +60,13 @@ def learning_curve(records: list[Record], out: Path) -> bool:
     if not pts:
         return False
     steps = [p[0] for p in pts]
-    reward = [p[1].get("reward") for p in pts]
+    key = "light" if "light" in pts[0][1] else "reward"  # the light room logs its mean light level
+    values = [p[1].get(key) for p in pts]
     success = [p[1].get("success") for p in pts]
     fig, ax = plt.subplots(figsize=(7, 4))
-    ax.plot(steps, [np.nan if v is None else v for v in reward], color="tab:blue", marker=".")
+    ax.plot(steps, [np.nan if v is None else v for v in values], color="tab:blue", marker=".")
     ax.set_xlabel("training steps")
-    ax.set_ylabel("mean reward", color="tab:blue")
+    ax.set_ylabel("mean light seen" if key == "light" else "mean reward", color="tab:blue")
     if any(v is not None for v in success):
         ax2 = ax.twinx()
         ax2.plot(steps, [np.nan if v is None else v for v in success], color="tab:green", marker=".")

@@ -74,7 +74,7 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
                         tr.steps,
                         source,
                         pdict,
-                        stats={"reward": light, "success": tr.recent_success()},
+                        stats={"light": light, "success": tr.recent_success()},
                     )
 
             train(brain, room, 1, args.steps, args.seed, every=min(args.dump_every, 500), on_every=snap)
@@ -132,7 +132,7 @@ def _train_emulator(
                     bar.update(job, completed=tr.steps, info=_info(tr, light))
                     if tr.steps >= next_dump or done:
                         d = brick.dump_table()
-                        log.append_dump(d, source, pdict, {"reward": light, "success": tr.recent_success()})
+                        log.append_dump(d, source, pdict, {"light": light, "success": tr.recent_success()})
                         next_dump = (d.steps // args.dump_every + 1) * args.dump_every
                         last_steps, last_light = tr.steps, emu.light_sum
                     if done:
