@@ -5,230 +5,26 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from pathlib import Path
 
-import numpy as np
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from . import cliff
 from . import fixedpoint as fp
-from .corelib import CCore
-from .mirror import QCore
-from .tablefile import write_table
-from .tablelog import LogError, TableLog, read_log
+from .commands import (
+    cmd_diff,
+    cmd_evaluate,
+    cmd_export,
+    cmd_inspect,
+    cmd_monitor,
+    cmd_plot,
+    cmd_run,
+    cmd_upload,
+)
+from .tablelog import LogError
+from .train_cliff import train_cliff
 from .train_light import train_light
 
 ALGOS = fp.ALGOS_BY_NAME
 ROUNDINGS = fp.ROUNDINGS_BY_NAME
-
-
-def train_cliff(args: argparse.Namespace, console: Console) -> int:
-    """Built-in task until the light-room simulator lands: cliff walking,
-    learned by the real C core (or the mirror with --mirror)."""
-    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
-    core = (QCore if args.mirror else CCore)(cliff.N_STATES, cliff.N_ACTIONS, params)
-    console.print(
-        f"[bold]training[/] on cliff walking (4x12) with the "
-        f"{'Python mirror' if args.mirror else 'C core'}: {params.describe()}"
-    )
-    returns: list[int] = []
-    steps = 0
-    out_dir = Path(args.out) / time.strftime("cliff-%Y%m%d-%H%M%S")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    log = TableLog(out_dir / "tables.qlog")
-    visits = [0] * cliff.N_STATES
-    pdict = params.as_dict()
-    source = f"{'mirror' if args.mirror else 'c-core'}:cliff"
-    with Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TextColumn("{task.fields[info]}"),
-        TimeElapsedColumn(),
-        console=console,
-        disable=not console.is_terminal and args.quiet,
-    ) as bar:
-        job = bar.add_task("episodes", total=args.episodes, info="")
-        for ep in range(args.episodes):
-            s, r, total = cliff.START, 0, 0
-            core.episode_start()
-            while True:
-                out = core.step(s, r, s == cliff.GOAL)
-                if out is None:
-                    break
-                visits[s] += 1
-                s2, rr = cliff.move(np.array([s]), np.array([out[0]]))
-                s, r = int(s2[0]), int(rr[0])
-                total += r
-                steps += 1
-            returns.append(total)
-            if ep % args.log_every == args.log_every - 1 or ep == args.episodes - 1:
-                recent = returns[-args.log_every :]
-                log.append(
-                    core.table_bytes(),
-                    (cliff.N_STATES, cliff.N_ACTIONS),
-                    steps,
-                    source,
-                    pdict,
-                    visits=visits,
-                    stats={
-                        "reward": float(np.mean(recent)),
-                        "success": float(np.mean([x > -100 for x in recent])),
-                    },
-                )
-            if ep % 10 == 9 or ep == args.episodes - 1:
-                recent = np.mean(returns[-50:])
-                bar.update(job, completed=ep + 1, info=f"steps {steps}  mean return (last 50) {recent:.1f}")
-    table = core.table_bytes()
-    q = np.frombuffer(table, dtype=np.int8).reshape(cliff.N_STATES, cliff.N_ACTIONS)
-    path = cliff.greedy_path(q)
-    reached = path[-1] == cliff.GOAL
-    log.close()
-    dump = out_dir / "table.json"
-    write_table(
-        dump,
-        table,
-        cliff.N_STATES,
-        cliff.N_ACTIONS,
-        params,
-        {"task": "cliff", "steps": steps, "episodes": args.episodes},
-    )
-    console.print(
-        f"mean online return, last 100 episodes: {np.mean(returns[-100:]):.1f} "
-        f"(float64 reference about -26 for SARSA, -50 for Q-learning at alpha 1/2)"
-    )
-    verdict = f"reaches the goal in {len(path) - 1} steps" if reached else "does not reach the goal"
-    console.print(f"greedy policy: {verdict} (shortest path: 13)")
-    from .tableplots import learning_curve
-
-    curve = out_dir / "learning-curve.png"
-    learning_curve(read_log(out_dir / "tables.qlog").records, curve)
-    console.print(f"table written to {dump}; snapshots in {out_dir / 'tables.qlog'}; curve in {curve}")
-    console.print(f"look at it: brickrl inspect {out_dir / 'tables.qlog'}")
-    return 0 if reached else 1
-
-
-def _bus(args: argparse.Namespace):  # type: ignore[no-untyped-def]
-    import can
-
-    try:
-        return can.Bus(interface=args.interface, channel=args.channel)
-    except (can.CanError, ValueError, ImportError) as e:
-        raise ValueError(f"cannot open {args.interface} {args.channel}: {e}") from e
-
-
-def cmd_inspect(args: argparse.Namespace, console: Console) -> int:
-    from .snapshot import load
-    from .tableview import inspect
-
-    sys.stdout.write(inspect(load(args.file, args.step, args.salvage)))
-    return 0
-
-
-def cmd_diff(args: argparse.Namespace, console: Console) -> int:
-    from .snapshot import load
-    from .tableview import diff
-
-    sys.stdout.write(diff(load(args.a, salvage=args.salvage), load(args.b, salvage=args.salvage)))
-    return 0
-
-
-def cmd_export(args: argparse.Namespace, console: Console) -> int:
-    from .snapshot import load
-    from .tableexport import export
-
-    snap = load(args.file, args.step, args.salvage)
-    export(snap, Path(args.out))
-    console.print(f"{snap.label} -> {args.out}")
-    return 0
-
-
-def cmd_plot(args: argparse.Namespace, console: Console) -> int:
-    from .snapshot import load
-    from .tableplots import heatmap, learning_curve, policy
-
-    snap = load(args.file, args.step, args.salvage)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    heatmap(snap, out / "heatmap.png")
-    policy(snap, out / "policy.png")
-    made = ["heatmap.png", "policy.png"]
-    if args.file.endswith(".qlog") and learning_curve(read_log(args.file).records, out / "curve.png"):
-        made.append("curve.png")
-    console.print(f"written to {out}: {', '.join(made)}")
-    return 0
-
-
-def cmd_upload(args: argparse.Namespace, console: Console) -> int:
-    from .protocol.client import BrickClient
-    from .snapshot import load
-
-    snap = load(args.file, args.step, args.salvage)
-    bus = _bus(args)
-    try:
-        with BrickClient(bus, node=args.node, fd=args.fd) as brick:
-            brick.upload_table(snap.table, snap.n_states, snap.n_actions)
-    finally:
-        bus.shutdown()
-    console.print(f"{snap.label} uploaded to node {args.node}, verified and applied by the brick")
-    return 0
-
-
-def cmd_monitor(args: argparse.Namespace, console: Console) -> int:
-    from .monitor import run
-    from .protocol.client import BrickClient
-
-    bus = _bus(args)
-    try:
-        with BrickClient(bus, node=args.node, fd=args.fd) as brick:
-            brick.ping()
-            run(brick, console, args.duration, args.dump_every, args.plain)
-    finally:
-        bus.shutdown()
-    return 0
-
-
-def cmd_run(args: argparse.Namespace, console: Console) -> int:
-    from .run_brick import run_brick
-
-    bus = _bus(args)
-    try:
-        return run_brick(args, console, bus)
-    finally:
-        bus.shutdown()
-
-
-def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
-    from rich.table import Table
-
-    from lightroom import load_room
-
-    from .episodes import evaluate
-    from .seeker import BraitenbergBrain, GreedyBrain, RandomBrain
-    from .snapshot import load
-
-    snap = load(args.file, args.step, args.salvage)
-    if (snap.n_states, snap.n_actions) != (24, 9):
-        raise ValueError(
-            f"{snap.label}: a {snap.n_states}x{snap.n_actions} table is not a Tony Tank table (24x9)"
-        )
-    room = load_room(args.room)
-    t = Table(title=f"room '{room.name}': {args.starts} seeded random starts, {room.time_limit:.0f} s limit")
-    for col in ("policy", "success rate", "median time to the light"):
-        t.add_column(col)
-    for name, brain in [
-        (snap.label, GreedyBrain(args.starts, snap.table, args.seed)),
-        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.starts)),
-        ("random", RandomBrain(args.starts, args.seed)),
-    ]:
-        ev = evaluate(brain, room, args.starts, seed=args.seed)
-        t.add_row(
-            name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s"
-        )
-    console.print(t)
-    return 0
 
 
 def _link_args(p: argparse.ArgumentParser) -> None:

@@ -1,0 +1,133 @@
+"""The commands that look at, move and watch tables: inspect, diff, export,
+plot, upload, monitor, run and evaluate (wired up in cli.py)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from rich.console import Console
+
+from .tablelog import read_log
+
+
+def _bus(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    import can
+
+    try:
+        return can.Bus(interface=args.interface, channel=args.channel)
+    except (can.CanError, ValueError, ImportError) as e:
+        raise ValueError(f"cannot open {args.interface} {args.channel}: {e}") from e
+
+
+def cmd_inspect(args: argparse.Namespace, console: Console) -> int:
+    from .snapshot import load
+    from .tableview import inspect
+
+    sys.stdout.write(inspect(load(args.file, args.step, args.salvage)))
+    return 0
+
+
+def cmd_diff(args: argparse.Namespace, console: Console) -> int:
+    from .snapshot import load
+    from .tableview import diff
+
+    sys.stdout.write(diff(load(args.a, salvage=args.salvage), load(args.b, salvage=args.salvage)))
+    return 0
+
+
+def cmd_export(args: argparse.Namespace, console: Console) -> int:
+    from .snapshot import load
+    from .tableexport import export
+
+    snap = load(args.file, args.step, args.salvage)
+    export(snap, Path(args.out))
+    console.print(f"{snap.label} -> {args.out}")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace, console: Console) -> int:
+    from .snapshot import load
+    from .tableplots import heatmap, learning_curve, policy
+
+    snap = load(args.file, args.step, args.salvage)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    heatmap(snap, out / "heatmap.png")
+    policy(snap, out / "policy.png")
+    made = ["heatmap.png", "policy.png"]
+    if args.file.endswith(".qlog") and learning_curve(read_log(args.file).records, out / "curve.png"):
+        made.append("curve.png")
+    console.print(f"written to {out}: {', '.join(made)}")
+    return 0
+
+
+def cmd_upload(args: argparse.Namespace, console: Console) -> int:
+    from .protocol.client import BrickClient
+    from .snapshot import load
+
+    snap = load(args.file, args.step, args.salvage)
+    bus = _bus(args)
+    try:
+        with BrickClient(bus, node=args.node, fd=args.fd) as brick:
+            brick.upload_table(snap.table, snap.n_states, snap.n_actions)
+    finally:
+        bus.shutdown()
+    console.print(f"{snap.label} uploaded to node {args.node}, verified and applied by the brick")
+    return 0
+
+
+def cmd_monitor(args: argparse.Namespace, console: Console) -> int:
+    from .monitor import run
+    from .protocol.client import BrickClient
+
+    bus = _bus(args)
+    try:
+        with BrickClient(bus, node=args.node, fd=args.fd) as brick:
+            brick.ping()
+            run(brick, console, args.duration, args.dump_every, args.plain)
+    finally:
+        bus.shutdown()
+    return 0
+
+
+def cmd_run(args: argparse.Namespace, console: Console) -> int:
+    from .run_brick import run_brick
+
+    bus = _bus(args)
+    try:
+        return run_brick(args, console, bus)
+    finally:
+        bus.shutdown()
+
+
+def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
+    from rich.table import Table
+
+    from lightroom import load_room
+
+    from .episodes import evaluate
+    from .seeker import BraitenbergBrain, GreedyBrain, RandomBrain
+    from .snapshot import load
+
+    snap = load(args.file, args.step, args.salvage)
+    if (snap.n_states, snap.n_actions) != (24, 9):
+        raise ValueError(
+            f"{snap.label}: a {snap.n_states}x{snap.n_actions} table is not a Tony Tank table (24x9)"
+        )
+    room = load_room(args.room)
+    t = Table(title=f"room '{room.name}': {args.starts} seeded random starts, {room.time_limit:.0f} s limit")
+    for col in ("policy", "success rate", "median time to the light"):
+        t.add_column(col)
+    for name, brain in [
+        (snap.label, GreedyBrain(args.starts, snap.table, args.seed)),
+        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.starts)),
+        ("random", RandomBrain(args.starts, args.seed)),
+    ]:
+        ev = evaluate(brain, room, args.starts, seed=args.seed)
+        t.add_row(
+            name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s"
+        )
+    console.print(t)
+    return 0
