@@ -64,7 +64,7 @@ def test_framings_accept_only_whole_valid_frames(frames, seed, damage, noise) ->
 @settings(max_examples=100, deadline=None)
 @given(frames=st.lists(st.binary(min_size=0, max_size=64), min_size=1, max_size=40))
 def test_isotp_receiver_survives_any_frames(frames: list[bytes]) -> None:
-    script = "".join(f"tp 0x601 {f.hex()}\n" for f in frames)
+    script = "".join(f"tp {defs.TO_BRICK_BASE + 1} {f.hex()}\n" for f in frames)
     out = run_binary([PROTOVEC], script).splitlines()
     for line in out:
         if line.startswith("tp "):
@@ -73,12 +73,21 @@ def test_isotp_receiver_survives_any_frames(frames: list[bytes]) -> None:
 
 
 COMMAND_IDS = [defs.frame_id(n) for n in ("Ping", "Control", "SetParams", "SetSeed", "SetNode")]
+# beside the commands: an unused command id, the top of the command range, a reply id,
+# node 1's ISO-TP channel and the TableHeader pseudo-message
+OTHER_IDS = [
+    max(COMMAND_IDS) + 1,
+    defs.frame_id("Ack") - 1,
+    defs.frame_id("Pong"),
+    defs.TO_BRICK_BASE + 1,
+    defs.frame_id("TableHeader"),
+]
 
 
 @settings(max_examples=150, deadline=None)
 @given(
     cmds=st.lists(
-        st.tuples(st.sampled_from([*COMMAND_IDS, 0x105, 0x17F, 0x181, 0x601, 0x6FF]), st.binary(max_size=64)),
+        st.tuples(st.sampled_from([*COMMAND_IDS, *OTHER_IDS]), st.binary(max_size=64)),
         min_size=1,
         max_size=20,
     )

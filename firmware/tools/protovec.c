@@ -5,7 +5,7 @@
  *   unpack NAME HEX     -> unpack NAME RC k=v ...   (messages the brick receives)
  *   pack NAME V V ...   -> pack NAME HEX            (messages the brick sends)
  *   feed HEX            -> raw bytes into both framings' parsers: parsed-* lines
- *   tp ID HEX           -> one frame into an ISO-TP receiver (64-byte frames): tp EVENT LEN
+ *   tp ID HEX           -> one frame into node 1's ISO-TP receiver (64-byte frames): tp EVENT LEN
  *   brick ID HEX        -> one frame into the whole brick: out ID HEX lines
  *   state               -> state CRC-of-table node running algo rounding alpha gamma epsilon
  * Built with ASan and UBSan, so the tests' random input exercises every
@@ -22,6 +22,7 @@
 #include "hal_mem.h"
 #include "isotp.h"
 #include "lnp_frame.h"
+#include "proto_consts.h"
 #include "stream.h"
 
 static unsigned char buf[512];
@@ -179,7 +180,7 @@ int main(void)
     qc_params p;
     stream_rx_init(&fs, parsed, 0);
     lnp_rx_init(&fl, parsed, 0);
-    isotp_init(&tp, 0x601, 0x681, 64, 0, tp_out, 0);
+    isotp_init(&tp, PROTO_ISO_TP_TO_BRICK_BASE + 1, PROTO_ISO_TP_TO_HOST_BASE + 1, 64, 0, tp_out, 0);
     hal_init();
     tony_app_default_params(&p, 1);
     tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS);
