@@ -122,3 +122,16 @@ def test_one_robot_world_is_the_vectorised_world(name: str) -> None:
         done = a.found()
         a.reset(done)
         b.reset(done)
+
+
+def test_registered_with_gymnasium() -> None:
+    import gymnasium as gym
+
+    import lightroom.gym  # noqa: F401  (registers the id)
+
+    env = gym.make("lightroom/LightRoom-v0", room="small")
+    obs, _ = env.reset(seed=1)
+    assert obs.shape == (4,)
+    _, _, _, _, info = env.step(0)
+    assert info["t"] == pytest.approx(0.1)
+    env.close()

@@ -68,3 +68,7 @@ class LightRoomEnv(gym.Env[np.ndarray, int]):
         terminated = bool(self.world.found()[0])
         truncated = self._t >= self._limit and not terminated
         return obs, float(reward), terminated, truncated, {"t": self._t * self.room.robot.period}
+
+
+# gym.make("lightroom/LightRoom-v0", room="small") once lightroom.gym is imported
+gym.register(id="lightroom/LightRoom-v0", entry_point="lightroom.gym:LightRoomEnv")
