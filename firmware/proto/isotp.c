@@ -5,6 +5,10 @@
 #define ST_SENDING 2
 #define ST_RECEIVING 1
 
+/* t has passed the deadline d (16-bit clock, wrap-safe) */
+#define PAST(t, d) ((qs16)(qu16)((qu16)(t) - (d)) > 0)
+#define REACHED(t, d) ((qs16)(qu16)((qu16)(t) - (d)) >= 0)
+
 /* CAN FD data lengths above 8; a frame is padded up to the next one. */
 static qu8 fd_length(qu8 n)
 {
@@ -75,7 +79,7 @@ int isotp_start(isotp_link *l, qu16 tx_len, qu32 now)
     l->tx_pos = first;
     l->tx_sn = 1;
     l->tx_state = ST_WAIT_FC;
-    l->tx_deadline = now + ISOTP_TIMEOUT;
+    l->tx_deadline = (qu16)(now + ISOTP_TIMEOUT);
     return 1;
 }
 
@@ -96,7 +100,7 @@ static int on_fc(isotp_link *l, const proto_frame *f, qu32 now)
         return ISOTP_NONE;
     status = (qu8)(f->data[0] & 0x0F);
     if (status == 1) { /* wait */
-        l->tx_deadline = now + ISOTP_TIMEOUT;
+        l->tx_deadline = (qu16)(now + ISOTP_TIMEOUT);
         return ISOTP_NONE;
     }
     if (status != 0) { /* overflow or invalid */
@@ -108,21 +112,21 @@ static int on_fc(isotp_link *l, const proto_frame *f, qu32 now)
     /* 0xF1..0xF9 are 100..900 us: one tick of a millisecond clock */
     l->tx_stmin = f->data[2] <= 0x7F ? f->data[2] : 1;
     l->tx_state = ST_SENDING;
-    l->tx_next = now;
+    l->tx_next = (qu16)now;
     return isotp_poll(l, now);
 }
 
 int isotp_poll(isotp_link *l, qu32 now)
 {
-    if (l->tx_state == ST_WAIT_FC && (qs32)(now - l->tx_deadline) > 0) {
+    if (l->tx_state == ST_WAIT_FC && PAST(now, l->tx_deadline)) {
         l->tx_state = ST_IDLE;
         return ISOTP_TX_ERROR;
     }
-    if (l->rx_state == ST_RECEIVING && (qs32)(now - l->rx_deadline) > 0) {
+    if (l->rx_state == ST_RECEIVING && PAST(now, l->rx_deadline)) {
         l->rx_state = ST_IDLE;
         return ISOTP_RX_ERROR;
     }
-    while (l->tx_state == ST_SENDING && (qs32)(now - l->tx_next) >= 0) {
+    while (l->tx_state == ST_SENDING && REACHED(now, l->tx_next)) {
         proto_frame f;
         qu16 left = (qu16)(l->tx_len - l->tx_pos);
         qu16 room = (qu16)(l->frame_len - 1);
@@ -134,14 +138,14 @@ int isotp_poll(isotp_link *l, qu32 now)
             return ISOTP_NONE; /* link full: try again on the next poll */
         l->tx_pos = (qu16)(l->tx_pos + n);
         l->tx_sn = (qu8)((l->tx_sn + 1) & 0x0F);
-        l->tx_next = now + l->tx_stmin;
+        l->tx_next = (qu16)(now + l->tx_stmin);
         if (l->tx_pos >= l->tx_len) {
             l->tx_state = ST_IDLE;
             return ISOTP_TX_DONE;
         }
         if (l->tx_bs && --l->tx_bs_left == 0) {
             l->tx_state = ST_WAIT_FC;
-            l->tx_deadline = now + ISOTP_TIMEOUT;
+            l->tx_deadline = (qu16)(now + ISOTP_TIMEOUT);
         }
     }
     return ISOTP_NONE;
@@ -188,7 +192,7 @@ int isotp_on_frame(isotp_link *l, const proto_frame *f, qu32 now)
         l->rx_len = len;
         l->rx_sn = 1;
         l->rx_state = ST_RECEIVING;
-        l->rx_deadline = now + ISOTP_TIMEOUT;
+        l->rx_deadline = (qu16)(now + ISOTP_TIMEOUT);
         flow_control(l, 0);
         return ISOTP_NONE;
     }
@@ -204,7 +208,7 @@ int isotp_on_frame(isotp_link *l, const proto_frame *f, qu32 now)
         copy(l->rx_buf + l->rx_got, f->data + 1, n);
         l->rx_got = (qu16)(l->rx_got + n);
         l->rx_sn = (qu8)((l->rx_sn + 1) & 0x0F);
-        l->rx_deadline = now + ISOTP_TIMEOUT;
+        l->rx_deadline = (qu16)(now + ISOTP_TIMEOUT);
         if (l->rx_got >= l->rx_len) {
             l->rx_state = ST_IDLE;
             return ISOTP_RX_DONE;

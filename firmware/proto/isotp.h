@@ -28,10 +28,10 @@ typedef struct {
     void *ctx;
     qu8 rx_state, rx_sn;
     qu16 rx_len, rx_got;
-    qu32 rx_deadline;
+    qu16 rx_deadline; /* 16-bit milliseconds: timeouts are far below the 32 s wrap */
     qu8 tx_state, tx_sn, tx_bs, tx_bs_left, tx_stmin;
     qu16 tx_len, tx_pos;
-    qu32 tx_deadline, tx_next;
+    qu16 tx_deadline, tx_next;
     qu8 rx_buf[ISOTP_MAX];
     qu8 tx_buf[ISOTP_MAX];
 } isotp_link;
