@@ -36,3 +36,24 @@ def test_ir_tower_is_kept_awake(tmp_path: Path) -> None:
         time.sleep(0.5)
         link.client.ping()  # still answered: the brick skips the keepalive bytes
         assert link.counters["host_bytes"] - before > 10 + 2
+
+
+def test_tower_echo_is_dropped_even_when_garbled() -> None:
+    from brickrl.protocol.buses import LnpBus
+    from brickrl.protocol.framing import lnp_encode
+
+    bus = LnpBus("loop://", keepalive=None)
+    try:
+        sent = lnp_encode(0x100, b"\x01\x02\x03")
+        reply = lnp_encode(0x181, b"\x01" * 8)
+        bus._echo += sent  # as if just written
+        assert bus._drop_echo(sent + reply) == reply  # a clean echo, then the brick
+        bus._echo += sent
+        garbled = bytes([sent[0], sent[1] ^ 0x40]) + sent[2:]
+        # the echo broke after one byte: the rest is left to the parser, which rejects it
+        rest = bus._drop_echo(garbled + reply)
+        assert rest == garbled[1:] + reply and not bus._echo
+        frames = bus._deframer.feed(rest)
+        assert frames == [(0x181, b"\x01" * 8)]
+    finally:
+        bus.shutdown()
