@@ -4,7 +4,7 @@ BUILD := $(CURDIR)/build
 VENV := .venv/bin
 export BRICKRL_BUILD := $(BUILD)
 
-.PHONY: deps firmware host arm rcx sizes train test lint bench clean
+.PHONY: deps firmware host arm rcx sizes train test lint bench flash clean
 
 deps:
 	@scripts/install-deps.sh
@@ -34,6 +34,11 @@ test: firmware lint
 
 bench: firmware
 	$(VENV)/python -m bench.core_bench core protocol lightroom
+
+# brickOS (when missing) and the learner onto the RCX through the tower in
+# $$RCXTTY (or: make flash RCXTTY=/dev/ttyUSB0)
+flash: rcx
+	$(VENV)/brickrl flash
 
 clean:
 	rm -rf $(BUILD)

@@ -13,12 +13,14 @@ from .commands import (
     cmd_diff,
     cmd_evaluate,
     cmd_export,
+    cmd_flash,
     cmd_inspect,
     cmd_monitor,
     cmd_plot,
     cmd_run,
     cmd_upload,
 )
+from .paths import RCX_BUILD
 from .tablelog import LogError
 from .train_cliff import train_cliff
 from .train_light import train_light
@@ -109,6 +111,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--starts", type=int, default=200)
     p.add_argument("--seed", type=int, default=1000)
     _pick_args(p)
+    p = sub.add_parser("flash", help="put brickOS (when missing) and the learner on an RCX")
+    p.add_argument("file", nargs="?", default=str(RCX_BUILD / "tonyq.lx"))
+    p.add_argument("--tty", help="the IR tower (default: $RCXTTY)")
+    p.add_argument("--program", type=int, default=1, help="program slot 1..8")
+    p.add_argument(
+        "--firmware",
+        choices=["auto", "always", "never"],
+        default="auto",
+        help="auto: download brickOS only when the brick does not answer its loader",
+    )
+    p.add_argument("--retries", type=int, default=3)
     p = sub.add_parser("monitor", help="live view of a running brick or emulator")
     _link_args(p)
     p.add_argument("--duration", type=float, help="stop after this many seconds")
@@ -126,6 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         "monitor": cmd_monitor,
         "run": cmd_run,
         "evaluate": cmd_evaluate,
+        "flash": cmd_flash,
     }
     if args.cmd == "train":
         light = args.task == "lightroom"

@@ -131,3 +131,15 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
         )
     console.print(t)
     return 0
+
+
+def cmd_flash(args: argparse.Namespace, console: Console) -> int:
+    from .flash import FlashError, flash
+
+    try:
+        done = flash(Path(args.file), args.tty, args.program, args.firmware, args.retries, console.print)
+    except FlashError as e:
+        print(f"brickrl flash: {e}", file=sys.stderr)
+        return 1
+    console.print(done)
+    return 0

@@ -1,0 +1,125 @@
+"""`brickrl flash`: brickOS onto the RCX when it is missing (`firmdl3`), then
+the learner into a program slot (`dll`), through the IR tower the user
+names (`--tty` or RCXTTY), with retries on IR errors and a message that
+says what did not answer."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import termios
+import tty
+from collections.abc import Callable
+from pathlib import Path
+
+KERNEL = Path("/usr/lib/brickos/brickOS.srec")
+DLL_TIMEOUT = 120  # s; a 10 KB program takes about a minute at 2400 baud
+FIRMDL_TIMEOUT = 600
+
+
+class FlashError(RuntimeError):
+    pass
+
+
+def _tool(name: str) -> str:
+    path = shutil.which(name)
+    if not path:
+        raise FlashError(f"{name} is not installed (Debian package brickos; `make deps` installs it)")
+    return path
+
+
+def tower_port(tty: str | None) -> str:
+    port = tty or os.environ.get("RCXTTY")
+    if not port:
+        raise FlashError("no IR tower given: use --tty DEVICE or set RCXTTY")
+    if port.startswith(("tcp:", "socket://")):
+        raise FlashError(f"{port}: Debian's brickOS tools (dll, firmdl3) cannot reach a TCP target")
+    if "usb" not in port.lower() and not Path(port).exists():
+        raise FlashError(f"no IR tower at {port} (no such device)")
+    return port
+
+
+def _reset_line(port: str) -> None:
+    """Raw line settings before each tool: one tool can leave a line its
+    successor's tcsetattr refuses (seen on ptys). Not a tty (USB): nothing to do."""
+    try:
+        fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    except OSError:
+        return
+    try:
+        tty.setraw(fd)
+        attrs = termios.tcgetattr(fd)
+        attrs[2] &= ~(termios.PARENB | termios.PARODD)
+        attrs[4] = attrs[5] = termios.B9600
+        termios.tcsetattr(fd, termios.TCSANOW, attrs)
+    except (termios.error, OSError):
+        pass
+    finally:
+        os.close(fd)
+
+
+def _run(cmd: list[str], timeout: float) -> tuple[int, str]:
+    try:
+        res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
+    except subprocess.TimeoutExpired:
+        return -1, f"{Path(cmd[0]).name} took longer than {timeout:.0f} s"
+    lines = [ln for ln in (res.stdout + res.stderr).splitlines() if ln.strip()]
+    return res.returncode, lines[-1] if lines else ""
+
+
+def download_firmware(port: str, kernel: Path = KERNEL) -> None:
+    _reset_line(port)
+    rc, last = _run([_tool("firmdl3"), f"--tty={port}", str(kernel)], FIRMDL_TIMEOUT)
+    if rc == 0:
+        return
+    if "tower not responding" in last:
+        raise FlashError(
+            f"the IR tower on {port} does not answer (no echo): is it plugged in, with a battery?"
+        )
+    if "no response from rcx" in last.lower():
+        raise FlashError(f"no RCX answered through the tower on {port}: is it on and facing the tower?")
+    raise FlashError(f"firmdl3 failed on {port}: {last}")
+
+
+def flash(
+    lx: Path,
+    tty: str | None = None,
+    program: int = 1,
+    firmware: str = "auto",
+    retries: int = 3,
+    say: Callable[[str], None] = print,
+) -> str:
+    """Returns what was done; FlashError says what did not answer."""
+    if not lx.exists():
+        raise FlashError(f"{lx}: no program to download (`make rcx` builds it)")
+    if not 1 <= program <= 8:
+        raise FlashError(f"program slot {program} outside 1..8")
+    if firmware not in ("auto", "always", "never"):
+        raise FlashError(f"--firmware {firmware}: one of auto, always, never")
+    port = tower_port(tty)
+    dll = _tool("dll")
+    if firmware == "always":
+        say(f"downloading brickOS to the RCX on {port} (about two minutes)...")
+        download_firmware(port)
+    tried_firmware = firmware == "always"
+    last = ""
+    while True:
+        for attempt in range(1, retries + 1):
+            say(f"downloading {lx.name} to program {program} on {port} (try {attempt} of {retries})...")
+            _reset_line(port)
+            rc, last = _run([dll, f"--tty={port}", f"--program={program}", str(lx)], DLL_TIMEOUT)
+            if rc == 0:
+                return f"{lx.name} is in program slot {program}: press PRGM to choose it and RUN to start it"
+            if "tcsetattr" in last or "open" in last.lower():
+                raise FlashError(f"cannot use {port} as an IR tower: {last}")
+        if tried_firmware or firmware == "never":
+            break
+        # brickOS answers the loader; a brick with LEGO's firmware (or none) does not
+        say("no answer from brickOS: putting brickOS on the RCX first (about two minutes)...")
+        download_firmware(port)
+        tried_firmware = True
+    raise FlashError(
+        f"no brick answered the program loader on {port} after {retries} tries ({last}): "
+        "is the RCX on, facing the tower, with brickOS?"
+    )
