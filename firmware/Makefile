@@ -27,15 +27,15 @@ H := $(BUILD)/host
 host: $(H)/libqcore.so $(H)/libbrick.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core $(H)/protovec \
   $(H)/brick_emu
 
-EMU_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c port/host/emu_main.c
+EMU_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c port/host/emu_main.c
 $(H)/brick_emu: $(EMU_SRC) $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(EMU_SRC) -o $@
 
-PROTOVEC_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c tools/protovec.c
+PROTOVEC_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c tools/protovec.c
 $(H)/protovec: $(PROTOVEC_SRC) $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(PROTOVEC_SRC) -o $@
 
-BRICK_LIB_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c port/host/brick_shim.c \
+BRICK_LIB_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c port/host/brick_shim.c \
   port/host/tony_batch.c
 $(H)/libbrick.so: $(BRICK_LIB_SRC) $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) -fPIC -shared -fsanitize=undefined \
@@ -94,7 +94,7 @@ BRICKOS ?= /usr/lib/brickos
 RCX_CC := h8300-hms-gcc
 RCX_CFLAGS := -Os -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
   -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
-RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) port/rcx/rcx_sense.c port/rcx/hal_rcx.c \
+RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
 RCX_OBJ := $(patsubst $(GEN)/%.c,$(R)/gen/%.o,$(patsubst %.c,$(R)/%.o,$(RCX_SRC)))

@@ -3,18 +3,19 @@
  * the persistent store is a buffer (a file is the emulator's business). */
 #include "hal.h"
 #include "hal_mem.h"
+#include "ram_store.h"
 
 static tony_sense current;
 static qu32 clock_ms;
 static qu8 motors[2] = {TONY_STOP, TONY_STOP};
 static qu8 store[HAL_MEM_STORE_MAX];
-static qu16 store_len;
+static ram_store ram = {store, HAL_MEM_STORE_MAX, 0};
 static qu8 store_dirty;
 
 void hal_mem_set_sense(const tony_sense *in) { current = *in; }
 void hal_mem_set_time(qu32 ms) { clock_ms = ms; }
 qu8 hal_mem_motor(qu8 which) { return motors[which ? 1 : 0]; }
-qu8 *hal_mem_store(qu16 *len) { *len = store_len; return store; }
+qu8 *hal_mem_store(qu16 *len) { *len = ram.len; return store; }
 
 int hal_mem_store_take_dirty(void)
 {
@@ -22,7 +23,7 @@ int hal_mem_store_take_dirty(void)
     store_dirty = 0;
     return d;
 }
-void hal_mem_store_set_len(qu16 len) { store_len = len > HAL_MEM_STORE_MAX ? HAL_MEM_STORE_MAX : len; }
+void hal_mem_store_set_len(qu16 len) { ram.len = len > HAL_MEM_STORE_MAX ? HAL_MEM_STORE_MAX : len; }
 
 void hal_init(void) { clock_ms = 0; }
 void hal_sense(tony_sense *out) { *out = current; }
@@ -43,24 +44,15 @@ void hal_wait_until(qu32 t)
 
 int hal_store_write(const qu8 *data, qu16 len)
 {
-    qu16 i;
-    if (len > HAL_MEM_STORE_MAX)
-        return -1;
-    for (i = 0; i < len; i++)
-        store[i] = data[i];
-    store_len = len;
-    store_dirty = 1;
-    return 0;
+    int err = ram_store_write(&ram, data, len);
+    if (!err)
+        store_dirty = 1;
+    return err;
 }
 
 int hal_store_read(qu8 *data, qu16 len)
 {
-    qu16 i;
-    if (len != store_len)
-        return -1;
-    for (i = 0; i < len; i++)
-        data[i] = store[i];
-    return 0;
+    return ram_store_read(&ram, data, len);
 }
 
 void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored)

@@ -6,6 +6,7 @@
 #include <unistd.h>
 
 #include "hal.h"
+#include "ram_store.h"
 #include "rcx_sense.h"
 
 /* Light pad values while the stacked touch sensor is pressed are not
@@ -61,27 +62,16 @@ void hal_wait_until(qu32 t)
  * is checked before use. Initialised so it lives in .data, not the .bss
  * that is cleared at start. */
 static qu8 persist[300] = {1};
-static qu16 persist_len = 0xFFFF;
+static ram_store ram = {persist, sizeof persist, 0xFFFF};
 
 int hal_store_write(const qu8 *data, qu16 len)
 {
-    qu16 i;
-    if (len > sizeof persist)
-        return -1;
-    for (i = 0; i < len; i++)
-        persist[i] = data[i];
-    persist_len = len;
-    return 0;
+    return ram_store_write(&ram, data, len);
 }
 
 int hal_store_read(qu8 *data, qu16 len)
 {
-    qu16 i;
-    if (len != persist_len)
-        return -1;
-    for (i = 0; i < len; i++)
-        data[i] = persist[i];
-    return 0;
+    return ram_store_read(&ram, data, len);
 }
 
 void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored)
