@@ -8,7 +8,6 @@ import contextlib
 import os
 import subprocess
 import threading
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,13 +26,6 @@ def start_learning(brick: BrickClient, params: fp.Params) -> None:
     brick.set_seed(params.seed)
     brick.control("reset_table")
     brick.control("start")
-
-
-@dataclass
-class SimStats:
-    steps: int
-    episodes: int
-    successes: int
 
 
 class Emulator:
@@ -118,9 +110,6 @@ class Emulator:
                     fresh = int(tr.after_step(world)[0])
         except (OSError, ValueError):
             return
-
-    def stats(self) -> SimStats:
-        return SimStats(self.tracker.steps, self.tracker.episodes, self.tracker.successes)
 
     def close(self) -> None:
         for f in (self._resp, self._req):

@@ -33,7 +33,6 @@ class Tracker:
     ep_steps: Ints = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     episodes: int = 0
     successes: int = 0
-    times: list[int] = field(default_factory=list)
     window: list[tuple[int, bool]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
@@ -50,8 +49,6 @@ class Tracker:
             ok = bool(found[i])
             self.episodes += 1
             self.successes += ok
-            if ok:
-                self.times.append(int(self.ep_steps[i]))
             self.window.append((int(self.ep_steps[i]), ok))
         self.window = self.window[-200:]
         self.ep_steps[done] = 0
@@ -67,8 +64,6 @@ class Tracker:
         if done:
             self.episodes += 1
             self.successes += ok
-            if ok:
-                self.times.append(int(self.ep_steps[0]))
             self.window.append((int(self.ep_steps[0]), ok))
             self.window = self.window[-200:]
             self.ep_steps[0] = 0

@@ -103,9 +103,6 @@ unsigned bs_params(unsigned char *out)
     return 5;
 }
 
-unsigned bs_stream_bad(void) { return srx.h.bad; }
-unsigned bs_lnp_bad(void) { return lrx.h.bad; }
-
 /* Forget the persistent store: the next bs_init starts like a new brick. */
 void bs_store_clear(void) { hal_mem_store_set_len(0); }
 

@@ -8,17 +8,10 @@
 
 static tony_sense current;
 static qu32 clock_ms;
-static qu8 motor_a = TONY_STOP, motor_c = TONY_STOP;
 
 void hal_stdio_set(const tony_sense *in)
 {
     current = *in;
-}
-
-void hal_stdio_motors(qu8 *a, qu8 *c)
-{
-    *a = motor_a;
-    *c = motor_c;
 }
 
 void hal_init(void)
@@ -33,8 +26,8 @@ void hal_sense(tony_sense *out)
 
 void hal_drive(qu8 mode_a, qu8 mode_c)
 {
-    motor_a = mode_a;
-    motor_c = mode_c;
+    (void)mode_a; /* the trace shows the action; nothing here moves */
+    (void)mode_c;
 }
 
 qu32 hal_now_ms(void)

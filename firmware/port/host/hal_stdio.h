@@ -4,6 +4,5 @@
 #include "tony.h"
 
 void hal_stdio_set(const tony_sense *in);
-void hal_stdio_motors(qu8 *a, qu8 *c);
 
 #endif

@@ -15,6 +15,7 @@ from functools import lru_cache
 import can
 
 from ..paths import host_binary
+from ..tony import ACTIONS, STATES
 
 
 @lru_cache(maxsize=1)
@@ -72,7 +73,7 @@ class CBrick:
         return buf.raw[:n]
 
     def table(self) -> bytes:
-        buf = ctypes.create_string_buffer(216)
+        buf = ctypes.create_string_buffer(STATES * ACTIONS)
         self.so.bs_table(buf)
         return buf.raw
 
