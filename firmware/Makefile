@@ -130,9 +130,11 @@ RCX_LD = h8300-hms-ld -T $(BRICKOS)/brickOS.lds -relax -L$(R)/lib $(RCX_OBJ) \
 $(R)/tonyq.lx: $(RCX_OBJ) $(R)/lib/.stamp
 	$(RCX_LD) -Ttext 0xb000 -o $(R)/tonyq.dc1
 	$(RCX_LD) -Ttext 0xb210 -o $(R)/tonyq.dc2
-	h8300-hms-objcopy -I coff-h8300 -O symbolsrec $(R)/tonyq.dc1 $(R)/tonyq.ds1
-	h8300-hms-objcopy -I coff-h8300 -O symbolsrec $(R)/tonyq.dc2 $(R)/tonyq.ds2
-	$(BRICKOS)/makelx $(R)/tonyq.ds1 $(R)/tonyq.ds2 $@ >/dev/null
+	@# The S0 record carries the file name and makelx rejects long lines:
+	@# convert from inside the build folder so that name stays short.
+	cd $(R) && h8300-hms-objcopy -I coff-h8300 -O symbolsrec tonyq.dc1 tonyq.ds1
+	cd $(R) && h8300-hms-objcopy -I coff-h8300 -O symbolsrec tonyq.dc2 tonyq.ds2
+	cd $(R) && $(BRICKOS)/makelx tonyq.ds1 tonyq.ds2 tonyq.lx >/dev/null
 
 $(H) $(A) $(R):
 	mkdir -p $@

@@ -51,3 +51,13 @@ def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignor
 def test_rcx_sources_use_no_stdint() -> None:
     for path in list((FIRMWARE / "core").glob("*.[ch]")) + list((FIRMWARE / "port" / "rcx").glob("*.[ch]")):
         assert not re.search(r"#include\s*<stdint.h>", path.read_text()), path
+
+
+def test_rcx_program_builds_in_a_deep_folder(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    # makelx rejects S-record lines over its buffer, and objcopy writes the
+    # file name into the S0 record: a long build path once broke CI.
+    build = tmp_path / "a-build-folder-with-a-long-name" / "and-another-one-below-it"
+    subprocess.run(
+        ["make", "-s", "-C", str(FIRMWARE), "rcx", f"BUILD={build}"], check=True, capture_output=True
+    )
+    assert (build / "rcx" / "tonyq.lx").stat().st_size > 0
