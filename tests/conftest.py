@@ -2,13 +2,21 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from brickrl.paths import ARM_BUILD, HOST_BUILD, RCX_BUILD, ROOT
 
 DATA = Path(__file__).parent / "data"
+
+# CI gives the same verdict on every run: hypothesis draws from a fixed seed
+# unless HYPOTHESIS_PROFILE=explore asks it to search afresh.
+settings.register_profile("ci", derandomize=True)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
 def _need(path: Path) -> Path:

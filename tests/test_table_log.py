@@ -125,7 +125,9 @@ def test_random_damage_is_always_rejected_cleanly(tmp_path: Path, capsys, data) 
         i = data.draw(st.integers(0, len(raw) - 1))
         raw[i] ^= data.draw(st.integers(1, 255))
     elif kind == "cut":
-        raw = raw[: data.draw(st.integers(0, len(raw) - 1))]
+        # a cut at a record's end is a whole, shorter log, not damage
+        whole = {r.offset for r in read_log(DATA / "tony.qlog").records[1:]}
+        raw = raw[: data.draw(st.integers(0, len(raw) - 1).filter(lambda n: n not in whole))]
     elif kind == "insert":
         i = data.draw(st.integers(0, len(raw)))
         raw[i:i] = data.draw(st.binary(min_size=1, max_size=20))
