@@ -5,14 +5,14 @@ PYTHON ?= ../.venv/bin/python
 GEN := $(BUILD)/gen
 CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/crc16.c
 APP_SRC := app/tony_app.c
-PROTO_SRC := proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_rx.c proto/isotp.c $(GEN)/brickrl_msgs.c
+PROTO_SRC := proto/msg_codec.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_rx.c proto/isotp.c $(GEN)/brickrl_msgs.c
 # brickOS parses LNP itself: the RCX needs only the payload codec
-RCX_PROTO_SRC := proto/lnp_frame.c proto/isotp.c $(GEN)/brickrl_msgs.c
+RCX_PROTO_SRC := proto/msg_codec.c proto/lnp_frame.c proto/isotp.c $(GEN)/brickrl_msgs.c
 LINK_SRC := app/store.c app/brick_link.c
 INC := -Icore -Ihal -Iapp -Iproto -I$(GEN)
 
 # The brick's codecs come from the protocol definition, never by hand.
-GEN_OUT := $(GEN)/brickrl_msgs.c $(GEN)/brickrl_msgs.h $(GEN)/proto_consts.h
+GEN_OUT := $(GEN)/brickrl_msgs.c $(GEN)/brickrl_msgs.h $(GEN)/brickrl_msgs_index.h $(GEN)/proto_consts.h
 $(GEN_OUT) &: ../protocol/brickrl.dbc ../protocol/gen.py
 	$(PYTHON) ../protocol/gen.py $(GEN)
 

@@ -2,8 +2,8 @@
  * generated message codecs. Lines in, lines out; the Python tests compare
  * them with protocol/vectors.json.
  *   frame ID HEX        -> stream HEX / lnp HEX / parsed-stream ID HEX / parsed-lnp ID HEX
- *   unpack NAME HEX     -> unpack NAME RC k=v ...   (messages the brick receives)
- *   pack NAME V V ...   -> pack NAME HEX            (messages the brick sends)
+ *   unpack NAME HEX     -> unpack NAME RC k=v ...   (any DBC message)
+ *   pack NAME V V ... [size=N] -> pack HEX, or pack RC (any DBC message)
  *   feed HEX            -> raw bytes into both framings' parsers: parsed-* lines
  *   tp ID HEX           -> one frame into node 1's ISO-TP receiver (64-byte frames): tp EVENT LEN
  *   brick ID HEX        -> one frame into the whole brick: out ID HEX lines
@@ -17,7 +17,7 @@
 
 #include "brick_link.h"
 #include "crc16.h"
-#include "brickrl_msgs.h"
+#include "brickrl_msgs_index.h"
 #include "hal.h"
 #include "hal_mem.h"
 #include "isotp.h"
@@ -81,55 +81,87 @@ static void frame(char *args)
     lnp_rx_feed(&l, out, n);
 }
 
-#define F(f) printf(" %s=%ld", #f, (long)m.f)
-#define UNPACK(Name, lname, FIELDS)                                      \
-    if (!strcmp(name, #Name)) {                                          \
-        struct brickrl_msgs_##lname##_t m;                               \
-        int rc = brickrl_msgs_##lname##_unpack(&m, buf, (size_t)n);     \
-        printf("unpack %s %d", #Name, rc);                               \
-        if (!rc) {                                                       \
-            FIELDS                                                       \
-        }                                                                \
-        printf("\n");                                                    \
-        return;                                                          \
-    }
-
-static void unpack(const char *name, char *hex)
+static const msg_index_entry *find(const char *name)
 {
-    int n = hex_in(hex, buf, sizeof buf);
-    UNPACK(Ping, ping, F(node); F(seq); F(host_version);)
-    UNPACK(Control, control, F(node); F(seq); F(op);)
-    UNPACK(SetParams, set_params, F(node); F(seq); F(algo); F(rounding); F(alpha); F(gamma); F(epsilon);)
-    UNPACK(SetSeed, set_seed, F(node); F(seq); F(seed);)
-    UNPACK(SetNode, set_node, F(node); F(seq); F(new_node);)
-    UNPACK(TableHeader, table_header,
-           F(version); F(seq); F(format); F(n_states); F(n_actions); F(steps); F(flags);)
-    printf("unpack %s none\n", name);
+    int i;
+    for (i = 0; i < BRICKRL_MSGS_INDEX_N; i++)
+        if (!strcmp(brickrl_msgs_index[i].name, name))
+            return &brickrl_msgs_index[i];
+    return 0;
 }
 
-#define V(f) m.f = strtol(cur, &cur, 0)
-#define PACK(Name, lname, FIELDS)                                        \
-    if (!strcmp(name, #Name)) {                                          \
-        struct brickrl_msgs_##lname##_t m;                               \
-        int n;                                                           \
-        FIELDS                                                           \
-        n = brickrl_msgs_##lname##_pack(buf, &m, sizeof buf);           \
-        hex_out("pack", buf, n < 0 ? 0 : n);                             \
-        return;                                                          \
+/* A struct member through its layout entry: the test sees the values the
+ * brick's code would read, whatever the member's width. */
+static long get_member(const unsigned char *st, const msg_field *f, int sgn)
+{
+    const void *p = st + f->offset;
+    switch (f->size) {
+    case 1:
+        return sgn ? (long)*(const qs8 *)p : (long)*(const qu8 *)p;
+    case 2:
+        return sgn ? (long)*(const qs16 *)p : (long)*(const qu16 *)p;
+    default:
+        return sgn ? (long)*(const qs32 *)p : (long)*(const qu32 *)p;
     }
+}
 
+static void set_member(unsigned char *st, const msg_field *f, unsigned long v)
+{
+    void *p = st + f->offset;
+    switch (f->size) {
+    case 1:
+        *(qu8 *)p = (qu8)v;
+        break;
+    case 2:
+        *(qu16 *)p = (qu16)v;
+        break;
+    default:
+        *(qu32 *)p = (qu32)v;
+    }
+}
+
+/* unpack NAME HEX -> unpack NAME RC k=v ... */
+static void unpack(const char *name, char *hex)
+{
+    const msg_index_entry *e = find(name);
+    qu32 st[16];
+    int n = hex_in(hex, buf, sizeof buf), rc, i;
+    if (!e) {
+        printf("unpack %s none\n", name);
+        return;
+    }
+    memset(st, 0xA5, sizeof st);
+    rc = msg_unpack(e->layout, st, buf, (qu16)n);
+    printf("unpack %s %d", name, rc);
+    for (i = 0; !rc && i < e->layout->n_fields; i++)
+        printf(" %s=%ld", e->signals[i], get_member((unsigned char *)st, &e->layout->fields[i], e->kinds[i] == 's'));
+    printf("\n");
+}
+
+/* pack NAME V V ... [size=N] -> pack HEX, or pack RC when refused */
 static void pack(const char *name, char *cur)
 {
-    PACK(Ack, ack, V(node); V(seq); V(cmd); V(status); V(detail);)
-    PACK(Pong, pong, V(node); V(seq); V(protocol_version); V(firmware_version); V(n_states);
-         V(n_actions); V(running); V(host_version_seen);)
-    PACK(Telemetry, telemetry, V(node); V(step); V(state); V(action); V(reward); V(explored);)
-    PACK(Status, status, V(node); V(running); m.steps = strtoul(cur, &cur, 0); V(errors); V(table_crc_ok);)
-    PACK(Sensors, sensors, V(node); V(light_left); V(light_right); V(front); V(rear); V(motor_a); V(motor_c);)
-    PACK(Error, error, V(node); V(code); V(detail);)
-    PACK(TableHeader, table_header, V(version); V(seq); V(format); V(n_states); V(n_actions);
-         m.steps = strtoul(cur, &cur, 0); V(flags);)
-    printf("pack %s none\n", name);
+    const msg_index_entry *e = find(name);
+    qu32 st[16];
+    int i, n;
+    unsigned long size = sizeof buf;
+    char *eq;
+    if (!e) {
+        printf("pack %s none\n", name);
+        return;
+    }
+    memset(st, 0, sizeof st);
+    for (i = 0; i < e->layout->n_fields; i++)
+        set_member((unsigned char *)st, &e->layout->fields[i], (unsigned long)strtoll(cur, &cur, 0));
+    eq = strstr(cur, "size=");
+    if (eq)
+        size = strtoul(eq + 5, 0, 0);
+    memset(buf, 0xA5, sizeof buf);
+    n = msg_pack(e->layout, st, buf, (qu16)size);
+    if (n < 0)
+        printf("pack %d\n", n);
+    else
+        hex_out("pack", buf, n);
 }
 
 static stream_rx fs;
