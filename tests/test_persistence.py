@@ -7,7 +7,7 @@ import ctypes
 
 import pytest
 
-from brickrl.protocol import defs
+from brickrl.protocol import cbrick, defs
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.client import pack_table
 
@@ -62,3 +62,39 @@ def test_a_fresh_brick_reports_no_error() -> None:
     b = CBrick(node=1, frame_len=64)
     assert not b.store_ok
     assert all(cid != defs.frame_id("Error") for cid, _ in b.tx_frames())
+
+
+class _RamStore(ctypes.Structure):
+    _fields_ = [("mem", ctypes.POINTER(ctypes.c_ubyte)), ("cap", ctypes.c_uint16)]
+
+
+def _ram_store(cap: int, content: bytes = b"") -> tuple[_RamStore, ctypes.Array]:
+    mem = (ctypes.c_ubyte * (2 + cap)).from_buffer_copy(content.ljust(2 + cap, b"\0"))
+    return _RamStore(ctypes.cast(mem, ctypes.POINTER(ctypes.c_ubyte)), cap), mem
+
+
+def _read(so: ctypes.CDLL, s: _RamStore, n: int) -> bytes | None:
+    out = (ctypes.c_ubyte * max(n, 1))(*([0xEE] * max(n, 1)))
+    rc = so.ram_store_read(ctypes.byref(s), out, ctypes.c_uint16(n))
+    return bytes(out[:n]) if rc == 0 else None
+
+
+def test_ram_store_never_written_holds_nothing_and_keeps_what_it_is_given() -> None:
+    # the RCX's store is zeroed memory after a download: nothing stored, so
+    # no "bad table" report at the first start
+    so = cbrick.lib()
+    s, _ = _ram_store(16)
+    assert so.ram_store_len(ctypes.byref(s)) == 0
+    assert _read(so, s, 4) is None
+    assert so.ram_store_write(ctypes.byref(s), b"abcdef", ctypes.c_uint16(6)) == 0
+    assert _read(so, s, 6) == b"abcdef"
+    assert _read(so, s, 5) is None  # not the length stored: refused whole
+    assert so.ram_store_write(ctypes.byref(s), b"x" * 17, ctypes.c_uint16(17)) == -1  # over cap
+    assert _read(so, s, 6) == b"abcdef"  # and what was there stays
+
+
+def test_ram_store_ignores_a_length_its_memory_cannot_hold() -> None:
+    so = cbrick.lib()
+    s, _ = _ram_store(8, bytes([0xFF, 0xFF]) + b"garbage!")
+    assert so.ram_store_len(ctypes.byref(s)) == 0
+    assert _read(so, s, 8) is None

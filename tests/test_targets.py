@@ -61,3 +61,13 @@ def test_rcx_program_builds_in_a_deep_folder(tmp_path) -> None:  # type: ignore[
         ["make", "-s", "-C", str(FIRMWARE), "rcx", f"BUILD={build}"], check=True, capture_output=True
     )
     assert (build / "rcx" / "tonyq.lx").stat().st_size > 0
+
+
+def test_rcx_store_lives_where_brickos_leaves_it(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    # brickOS copies .data afresh and clears .bss at every program start
+    # (program_run); only the text segment keeps what the program wrote
+    syms = subprocess.run(
+        ["h8300-hms-nm", str(rcx_build / "tonyq.dc1")], capture_output=True, text=True, check=True
+    ).stdout.split("\n")
+    kinds = {line.split()[2]: line.split()[1] for line in syms if len(line.split()) == 3}
+    assert kinds["_persist"] == "t"

@@ -5,6 +5,8 @@
 
 #define CELLS (TONY_STATES * TONY_ACTIONS)
 
+typedef char store_fits_every_port[(STORE_SIZE <= HAL_STORE_MAX) ? 1 : -1];
+
 void store_pack(const tony_app *app, qu8 node, qu8 *blob)
 {
     const qc_params *p = &app->core.p;

@@ -15,8 +15,10 @@ void hal_drive(qu8 mode_a, qu8 mode_c);
 qu32 hal_now_ms(void);
 /* Block until hal_now_ms() >= t; the host's clock jumps there instead. */
 void hal_wait_until(qu32 t);
-/* Persistent memory: one blob that survives restarts (and on the RCX,
- * switching off). Both return 0 on success. */
+/* Persistent memory: one blob of up to HAL_STORE_MAX bytes that survives
+ * restarts (and on the RCX, switching off). Both return 0 on success; a
+ * read fails unless exactly len bytes were stored. */
+#define HAL_STORE_MAX 240
 int hal_store_write(const qu8 *data, qu16 len);
 int hal_store_read(qu8 *data, qu16 len);
 /* Show one control step (LCD on the brick, a trace line on the host). */

@@ -1,22 +1,42 @@
 #include "ram_store.h"
 
-int ram_store_write(ram_store *s, const qu8 *data, qu16 len)
+qu16 ram_store_len(const ram_store *s)
+{
+    qu16 len = (qu16)(((qu16)s->mem[0] << 8) | s->mem[1]);
+    return len <= s->cap ? len : 0;
+}
+
+void ram_store_set_len(const ram_store *s, qu16 len)
+{
+    s->mem[0] = (qu8)(len >> 8);
+    s->mem[1] = (qu8)len;
+}
+
+qu8 *ram_store_bytes(const ram_store *s)
+{
+    return s->mem + RAM_STORE_HEAD;
+}
+
+int ram_store_write(const ram_store *s, const qu8 *data, qu16 len)
 {
     qu16 i;
     if (len > s->cap)
         return -1;
+    /* no length while the bytes change: a reset halfway leaves "nothing
+     * stored", never a length over half-written bytes */
+    ram_store_set_len(s, 0);
     for (i = 0; i < len; i++)
-        s->mem[i] = data[i];
-    s->len = len;
+        s->mem[RAM_STORE_HEAD + i] = data[i];
+    ram_store_set_len(s, len);
     return 0;
 }
 
 int ram_store_read(const ram_store *s, qu8 *data, qu16 len)
 {
     qu16 i;
-    if (len != s->len)
+    if (len == 0 || ram_store_len(s) != len)
         return -1;
     for (i = 0; i < len; i++)
-        data[i] = s->mem[i];
+        data[i] = s->mem[RAM_STORE_HEAD + i];
     return 0;
 }

@@ -8,14 +8,18 @@
 static tony_sense current;
 static qu32 clock_ms;
 static qu8 motors[2] = {TONY_STOP, TONY_STOP};
-static qu8 store[HAL_MEM_STORE_MAX];
-static ram_store ram = {store, HAL_MEM_STORE_MAX, 0};
+static qu8 store[RAM_STORE_HEAD + HAL_MEM_STORE_MAX];
+static const ram_store ram = {store, HAL_MEM_STORE_MAX};
 static qu8 store_dirty;
 
 void hal_mem_set_sense(const tony_sense *in) { current = *in; }
 void hal_mem_set_time(qu32 ms) { clock_ms = ms; }
 qu8 hal_mem_motor(qu8 which) { return motors[which ? 1 : 0]; }
-qu8 *hal_mem_store(qu16 *len) { *len = ram.len; return store; }
+qu8 *hal_mem_store(qu16 *len)
+{
+    *len = ram_store_len(&ram);
+    return ram_store_bytes(&ram);
+}
 
 int hal_mem_store_take_dirty(void)
 {
@@ -23,7 +27,7 @@ int hal_mem_store_take_dirty(void)
     store_dirty = 0;
     return d;
 }
-void hal_mem_store_set_len(qu16 len) { ram.len = len > HAL_MEM_STORE_MAX ? HAL_MEM_STORE_MAX : len; }
+void hal_mem_store_set_len(qu16 len) { ram_store_set_len(&ram, len > HAL_MEM_STORE_MAX ? HAL_MEM_STORE_MAX : len); }
 
 void hal_init(void) { clock_ms = 0; }
 void hal_sense(tony_sense *out) { *out = current; }

@@ -57,12 +57,13 @@ void hal_wait_until(qu32 t)
         msleep((unsigned int)(t - now));
 }
 
-/* brickOS keeps a program's memory while the brick sleeps and between runs
- * of the program; the blob carries its own CRC, so whatever is found here
- * is checked before use. Initialised so it lives in .data, not the .bss
- * that is cleared at start. */
-static qu8 persist[300] = {1};
-static ram_store ram = {persist, sizeof persist, 0xFFFF};
+/* brickOS keeps a program's memory while the brick is off and between runs,
+ * but each run starts with .data copied afresh from the download and .bss
+ * cleared (program_run in brickOS's kernel/program.c): only the text
+ * segment is left alone. So the store lives in .text, which is RAM on the
+ * RCX. A new download brings zeros: nothing stored. */
+static qu8 persist[RAM_STORE_HEAD + HAL_STORE_MAX] __attribute__((section(".text")));
+static const ram_store ram = {persist, HAL_STORE_MAX};
 
 int hal_store_write(const qu8 *data, qu16 len)
 {
