@@ -20,7 +20,7 @@ $(GEN_OUT) &: ../protocol/brickrl.dbc ../protocol/gen.py
 HOST_CC ?= gcc
 HOST_CFLAGS := -std=c99 -Wall -Wextra -Werror -O2 -g $(INC) -Iport/host -Iport/rcx
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
-HOST_LIB_SRC := $(CORE_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c
+HOST_LIB_SRC := $(CORE_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c
 HDRS := $(wildcard core/*.h hal/*.h app/*.h proto/*.h port/*/*.h) Makefile $(GEN_OUT)
 
 H := $(BUILD)/host
@@ -94,7 +94,7 @@ BRICKOS ?= /usr/lib/brickos
 RCX_CC := h8300-hms-gcc
 RCX_CFLAGS := -Os -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
   -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
-RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/hal_rcx.c \
+RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
 RCX_OBJ := $(patsubst $(GEN)/%.c,$(R)/gen/%.o,$(patsubst %.c,$(R)/%.o,$(RCX_SRC)))

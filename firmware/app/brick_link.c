@@ -151,7 +151,7 @@ static void finish_upload(brick_link *b)
     ack(b, h.seq, PROTO_UPLOAD_CMD, status, 0);
 }
 
-static int control(brick_link *b, qu8 op, qu8 seq, qu32 now)
+int brick_control(brick_link *b, qu8 op, qu8 seq, qu32 now)
 {
     switch (op) {
     case BRICKRL_MSGS_CONTROL_OP_START_CHOICE:
@@ -208,7 +208,7 @@ static void command(brick_link *b, const proto_frame *f, qu32 now)
     }
     case BRICKRL_MSGS_CONTROL_FRAME_ID: {
         struct brickrl_msgs_control_t m;
-        st = brickrl_msgs_control_unpack(&m, f->data, f->len) ? ST(BAD_LENGTH) : control(b, m.op, seq, now);
+        st = brickrl_msgs_control_unpack(&m, f->data, f->len) ? ST(BAD_LENGTH) : brick_control(b, m.op, seq, now);
         /* a dump under way is its own answer: no ack spends the link's time */
         if (st == QC_OK && m.op == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
             return;

@@ -29,6 +29,9 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, 
 void brick_rx(brick_link *b, const proto_frame *f, qu32 now);
 /* Timers (ISO-TP, heartbeat) and, when running and due, one control step. */
 void brick_poll(brick_link *b, qu32 now);
+/* A Control op (BRICKRL_MSGS_CONTROL_OP_*) from the brick itself, its
+ * buttons say; returns the status the host would have been sent. */
+int brick_control(brick_link *b, qu8 op, qu8 seq, qu32 now);
 /* The next frame to send; 0 when there is none. */
 int brick_tx(brick_link *b, proto_frame *out);
 

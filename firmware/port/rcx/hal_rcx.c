@@ -2,11 +2,14 @@
 #include <conio.h>
 #include <dmotor.h>
 #include <dsensor.h>
+#include <persistent.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "hal.h"
 #include "ram_store.h"
+#include "rcx_buttons.h"
+#include "rcx_port.h"
 #include "rcx_sense.h"
 
 /* Light pad values while the stacked touch sensor is pressed are not
@@ -60,9 +63,9 @@ void hal_wait_until(qu32 t)
 /* brickOS keeps a program's memory while the brick is off and between runs,
  * but each run starts with .data copied afresh from the download and .bss
  * cleared (program_run in brickOS's kernel/program.c): only the text
- * segment is left alone. So the store lives in .text, which is RAM on the
- * RCX. A new download brings zeros: nothing stored. */
-static qu8 persist[RAM_STORE_HEAD + HAL_STORE_MAX] __attribute__((section(".text")));
+ * segment is left alone, and brickOS's __persistent puts data there. A new
+ * download brings zeros: nothing stored. */
+static qu8 persist[RAM_STORE_HEAD + HAL_STORE_MAX] __persistent = {0};
 static const ram_store ram = {persist, HAL_STORE_MAX};
 
 int hal_store_write(const qu8 *data, qu16 len)
@@ -75,12 +78,25 @@ int hal_store_read(qu8 *data, qu16 len)
     return ram_store_read(&ram, data, len);
 }
 
+qu8 rcx_view;
+static qu32 shown_step;
+static qu8 shown_state, shown_action;
+
+void rcx_redraw(qu8 running)
+{
+    if (running)
+        lcd_unsigned(rcx_lcd_number(rcx_view, shown_step, shown_state, shown_action));
+    else
+        cputs("PAUS");
+    lcd_refresh();
+}
+
 void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored)
 {
-    (void)step;
     (void)reward;
     (void)explored;
-    /* state and action fit four digits: SSxA */
-    lcd_int((int)state * 100 + action);
-    lcd_refresh();
+    shown_step = step;
+    shown_state = state;
+    shown_action = action;
+    rcx_redraw(1);
 }

@@ -1,13 +1,41 @@
-/* The Tony Tank learner as a brickOS program, steered over IR. */
+/* The Tony Tank learner as a brickOS program: learns as soon as RUN starts
+ * it, steered over IR and by its buttons (rcx_buttons.h), and saves its
+ * table when stopped (brickOS asks a program to stop, then waits). */
+#include <conio.h>
+#include <dkey.h>
 #include <time.h>
 #include <unistd.h>
 
 #include "brick_link.h"
+#include "brickrl_msgs.h"
 #include "hal.h"
 #include "link_rcx.h"
+#include "rcx_buttons.h"
+#include "rcx_port.h"
+
+#define OP(name) BRICKRL_MSGS_CONTROL_OP_##name##_CHOICE
 
 static tony_app app;
 static brick_link link;
+static rcx_buttons buttons;
+
+static void on_buttons(qu32 now)
+{
+    qu8 ev = rcx_buttons_poll(&buttons, (qu8)dkey, (qu16)now);
+    if (ev & RCX_EV_PAUSE) {
+        brick_control(&link, link.running ? OP(STOP) : OP(START), 0, now);
+        if (!link.running)
+            brick_control(&link, OP(SAVE), 0, now);
+    }
+    if (ev & RCX_EV_VIEW)
+        rcx_view = (qu8)((rcx_view + 1) % RCX_VIEWS);
+    if (ev & RCX_EV_RESET) {
+        brick_control(&link, OP(RESET_TABLE), 0, now);
+        brick_control(&link, OP(SAVE), 0, now);
+    }
+    if (ev)
+        rcx_redraw(link.running);
+}
 
 int main(int argc, char **argv)
 {
@@ -22,14 +50,19 @@ int main(int argc, char **argv)
     /* 64-byte frames: fewer LNP packets, so fewer echo turnarounds on IR. */
     brick_init(&link, &app, 1, 64, 0, hal_now_ms());
     link_rcx_init();
+    rcx_buttons_init(&buttons, (qu8)dkey);
+    brick_control(&link, OP(START), 0, hal_now_ms());
     while (!shutdown_requested()) {
+        qu32 now = hal_now_ms();
+        on_buttons(now);
         while (link_rcx_recv(&f))
-            brick_rx(&link, &f, hal_now_ms());
-        brick_poll(&link, hal_now_ms());
+            brick_rx(&link, &f, now);
+        brick_poll(&link, now);
         while (brick_tx(&link, &f))
             link_rcx_send(&f);
         msleep(2);
     }
-    hal_drive(TONY_STOP, TONY_STOP);
+    brick_control(&link, OP(STOP), 0, hal_now_ms());
+    brick_control(&link, OP(SAVE), 0, hal_now_ms());
     return 0;
 }
