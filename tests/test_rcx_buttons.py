@@ -1,0 +1,72 @@
+"""The RCX's button handling and LCD numbers (port/rcx/rcx_buttons.c), the
+pure part of its HAL, compiled for the host."""
+
+from __future__ import annotations
+
+import ctypes
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from brickrl.corelib import lib
+
+VIEW, PRGM = 0x04, 0x08
+EV_PAUSE, EV_VIEW, EV_RESET = 0x01, 0x02, 0x04
+HOLD_MS = 2000
+
+
+class Buttons(ctypes.Structure):
+    _fields_ = [("down", ctypes.c_uint8), ("held", ctypes.c_uint8), ("view_at", ctypes.c_uint16)]
+
+
+def _run(presses: list[tuple[int, int]], start_keys: int = 0) -> list[tuple[int, int]]:
+    """(time ms, keys down) samples in; the (time, events) that came out."""
+    so = lib()
+    b = Buttons()
+    so.rcx_buttons_init(ctypes.byref(b), start_keys)
+    out = []
+    for t, keys in presses:
+        ev = so.rcx_buttons_poll(ctypes.byref(b), keys, ctypes.c_uint16(t & 0xFFFF))
+        if ev:
+            out.append((t, ev))
+    return out
+
+
+def _hold(key: int, start: int, ms: int, step: int = 10) -> list[tuple[int, int]]:
+    return [(t, key) for t in range(start, start + ms, step)] + [(start + ms, 0)]
+
+
+def test_prgm_pauses_once_per_press() -> None:
+    assert _run([(0, 0), *_hold(PRGM, 10, 500), *_hold(PRGM, 1000, 40)]) == [(10, EV_PAUSE), (1000, EV_PAUSE)]
+
+
+def test_short_view_switches_the_view_on_release() -> None:
+    assert _run([(0, 0), *_hold(VIEW, 10, 300)]) == [(310, EV_VIEW)]
+
+
+def test_view_held_two_seconds_resets_once_and_does_not_switch_the_view() -> None:
+    events = _run([(0, 0), *_hold(VIEW, 10, 5000)])
+    assert events == [(10 + HOLD_MS, EV_RESET)]
+
+
+def test_a_hold_across_the_16_bit_clock_wrap_still_resets() -> None:
+    start = 0xFFFF - 500
+    assert _run([(start - 10, 0), *_hold(VIEW, start, 2500)]) == [(start + HOLD_MS, EV_RESET)]
+
+
+def test_keys_down_when_the_program_starts_are_not_presses() -> None:
+    # RUN's press starts the program; a finger still on VIEW is no command
+    assert _run(_hold(VIEW, 0, 3000), start_keys=VIEW) == []
+    assert _run(_hold(PRGM, 0, 300), start_keys=PRGM) == []
+
+
+def test_both_buttons_in_one_poll_give_both_events() -> None:
+    assert _run([(0, VIEW), (5, VIEW), (100, PRGM)]) == [(100, EV_PAUSE | EV_VIEW)]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(0, 0xFFFFFFFF), st.integers(0, 23), st.integers(0, 8))
+def test_lcd_numbers(step: int, state: int, action: int) -> None:
+    so = lib()
+    assert so.rcx_lcd_number(0, ctypes.c_uint32(step), state, action) == state * 100 + action
+    assert so.rcx_lcd_number(1, ctypes.c_uint32(step), state, action) == step % 10000
