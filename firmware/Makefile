@@ -5,14 +5,14 @@ PYTHON ?= ../.venv/bin/python
 GEN := $(BUILD)/gen
 CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/crc16.c
 APP_SRC := app/tony_app.c
-PROTO_SRC := proto/msg_codec.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_rx.c proto/isotp.c $(GEN)/brickrl_msgs.c
+PROTO_SRC := proto/msg_bytes.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_rx.c proto/isotp.c
 # brickOS parses LNP itself: the RCX needs only the payload codec
-RCX_PROTO_SRC := proto/msg_codec.c proto/lnp_frame.c proto/isotp.c $(GEN)/brickrl_msgs.c
+RCX_PROTO_SRC := proto/msg_bytes.c proto/lnp_frame.c proto/isotp.c
 LINK_SRC := app/store.c app/brick_link.c
 INC := -Icore -Ihal -Iapp -Iproto -I$(GEN)
 
 # The brick's codecs come from the protocol definition, never by hand.
-GEN_OUT := $(GEN)/brickrl_msgs.c $(GEN)/brickrl_msgs.h $(GEN)/brickrl_msgs_index.h $(GEN)/proto_consts.h
+GEN_OUT := $(GEN)/brickrl_msgs.h $(GEN)/proto_consts.h
 $(GEN_OUT) &: ../protocol/brickrl.dbc ../protocol/gen.py
 	$(PYTHON) ../protocol/gen.py $(GEN)
 
@@ -81,12 +81,8 @@ $(A)/learner.o: $(A)/core/qrng.o $(A)/core/qcore.o
 $(A)/core.o: $(patsubst %.c,$(A)/%.o,$(CORE_SRC))
 	arm-none-eabi-ld -r $^ -o $@
 
-$(A)/gen/%.o: $(GEN)/%.c $(HDRS)
-	@mkdir -p $(dir $@)
-	$(ARM_CC) $(ARM_CFLAGS) -c $< -o $@
-
 # What a bare ARM brick would carry: every framing, ISO-TP, codecs, the link.
-$(A)/proto.o: $(patsubst %.c,$(A)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC)) $(A)/gen/brickrl_msgs.o
+$(A)/proto.o: $(patsubst %.c,$(A)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC))
 	arm-none-eabi-ld -r $^ -o $@
 
 # ---- RCX: brickOS with h8300-hms-gcc 3.4.6 (gnu89, 16-bit int) ----
@@ -97,18 +93,14 @@ RCX_CFLAGS := -Os -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
-RCX_OBJ := $(patsubst $(GEN)/%.c,$(R)/gen/%.o,$(patsubst %.c,$(R)/%.o,$(RCX_SRC)))
+RCX_OBJ := $(patsubst %.c,$(R)/%.o,$(RCX_SRC))
 rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/proto.o $(R)/tools/ram_probe.o
 
 $(R)/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
 	$(RCX_CC) $(RCX_CFLAGS) -c $< -o $@
 
-$(R)/gen/%.o: $(GEN)/%.c $(HDRS)
-	@mkdir -p $(dir $@)
-	$(RCX_CC) $(RCX_CFLAGS) -Wno-unused-parameter -c $< -o $@
-
-$(R)/proto.o: $(patsubst %.c,$(R)/%.o,$(filter proto/%,$(RCX_PROTO_SRC)) $(LINK_SRC)) $(R)/gen/brickrl_msgs.o
+$(R)/proto.o: $(patsubst %.c,$(R)/%.o,$(filter proto/%,$(RCX_PROTO_SRC)) $(LINK_SRC))
 	h8300-hms-ld -r $^ -o $@
 
 # learner.o: PRNG and update rules; core.o: all of firmware/core.

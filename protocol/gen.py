@@ -1,18 +1,18 @@
-"""Generate the brick's codecs from brickrl.dbc (run by the firmware build).
+"""Generate the brick's message layouts from brickrl.dbc (run by the firmware build).
 
 Writes, into the folder given:
-- brickrl_msgs.h/.c: per message its frame id, length, signal choices, a
-  struct with one member per signal, and a layout table for the one
-  table-driven codec in firmware/proto/msg_codec.c; the
-  brickrl_msgs_NAME_pack/unpack macros keep cantools' C calling convention.
-  (cantools' own C generator writes a function per message: 1.9 KB on the
-  RCX against about 0.5 KB for the tables and the engine.)
-- brickrl_msgs_index.h: every message's and signal's name, for the tools;
+- brickrl_msgs.h: per message its frame id and length, per signal its
+  first byte and its width in bytes on the wire (and a mask for a signal of
+  under a byte), and the signals' choices. The brick reads and writes the
+  bytes itself (firmware/proto/msg_bytes.h): on the RCX that costs a store
+  per byte, where cantools' generated C, a function per message with a
+  struct to fill, took 1.9 KB of an 8 KB program.
 - proto_consts.h: the DBC's global attributes (protocol version, ISO-TP
   ids, ...) as #defines.
 cantools parses the DBC; nothing here is hand-copied: change the DBC and
-both sides follow. The C codec is checked against cantools' Python codec on
-protocol/vectors.json.
+both sides follow. The layouts are checked against cantools' own encoding
+on protocol/vectors.json, and every message the brick sends is decoded by
+cantools in the tests.
 """
 
 from __future__ import annotations
@@ -34,92 +34,35 @@ def _snake(name: str) -> str:
     return re.sub(r"(?<!^)(?=[A-Z])", "_", name).upper()
 
 
-def _ctype(sig: cantools.database.can.Signal) -> str:
-    width = 8 if sig.length <= 8 else 16 if sig.length <= 16 else 32
-    if sig.length > 32:
-        raise SystemExit(f"{sig.name}: {sig.length}-bit signals do not fit the brick's codec")
-    return f"{'int' if sig.is_signed else 'uint'}{width}_t"
-
-
 def _check(msg: cantools.database.can.Message) -> None:
     for sig in msg.signals:
         where = f"{msg.name}.{sig.name}"
         if sig.byte_order != "little_endian":
-            raise SystemExit(f"{where}: the brick's codec handles little-endian (@1) signals only")
-        if sig.start % 8:
-            raise SystemExit(f"{where}: the brick's codec needs signals that start on a byte")
-        if sig.start + sig.length > 8 * msg.length:
-            raise SystemExit(f"{where}: runs past the message's {msg.length} bytes")
-        if sig.is_signed and sig.length not in (8, 16, 32):
-            raise SystemExit(f"{where}: a signed signal must be 8, 16 or 32 bits wide")
+            raise SystemExit(f"{where}: the brick handles little-endian (@1) signals only")
+        if sig.start % 8 or (sig.length % 8 and sig.length > 8) or sig.length > 32:
+            raise SystemExit(f"{where}: the brick needs whole bytes from a byte boundary (or one short byte)")
         if sig.scale != 1 or sig.offset != 0 or sig.is_float or sig.is_multiplexer:
             raise SystemExit(f"{where}: the brick carries raw integers only")
 
 
 def header(db: cantools.database.can.Database) -> str:
     out = [BANNER, "#ifndef BRICKRL_MSGS_H", "#define BRICKRL_MSGS_H", ""]
-    out += ['#include "msg_codec.h"', '#include "proto_stdint.h"', ""]
     for msg in db.messages:
         _check(msg)
-        m = camel_to_snake_case(msg.name)
-        M = m.upper()
-        out.append(f"#define {PREFIX.upper()}_{M}_FRAME_ID (0x{msg.frame_id:x}u)")
-        out.append(f"#define {PREFIX.upper()}_{M}_LENGTH ({msg.length}u)")
+        name = f"{PREFIX.upper()}_{camel_to_snake_case(msg.name).upper()}"
+        out.append(f"#define {name}_FRAME_ID (0x{msg.frame_id:x}u)")
+        out.append(f"#define {name}_LENGTH ({msg.length}u)")
         for sig in msg.signals:
-            for value, name in sorted((sig.choices or {}).items()):
-                choice = re.sub(r"\W", "_", str(name)).upper()
-                out.append(f"#define {PREFIX.upper()}_{M}_{sig.name.upper()}_{choice}_CHOICE ({value}u)")
-        out.append(f"struct {PREFIX}_{m}_t {{")
-        out += [f"    {_ctype(sig)} {sig.name};" for sig in msg.signals]
-        out.append("};")
-        out.append(f"extern const msg_layout {PREFIX}_{m}_layout;")
-        for verb, args in (("pack", "(src), (dst)"), ("unpack", "(dst), (src)")):
-            out.append(
-                f"#define {PREFIX}_{m}_{verb}(dst, src, size) "
-                f"msg_{verb}(&{PREFIX}_{m}_layout, {args}, (qu16)(size))"
-            )
+            s = f"{name}_{sig.name.upper()}"
+            out.append(f"#define {s}_BYTE {sig.start // 8}")
+            out.append(f"#define {s}_SIZE {(sig.length + 7) // 8}")
+            if sig.length < 8:
+                out.append(f"#define {s}_MASK 0x{(1 << sig.length) - 1:02x}u")
+            for value, choice in sorted((sig.choices or {}).items()):
+                label = re.sub(r"\W", "_", str(choice)).upper()
+                out.append(f"#define {s}_{label}_CHOICE ({value}u)")
         out.append("")
     return "\n".join([*out, "#endif", ""])
-
-
-def source(db: cantools.database.can.Database) -> str:
-    out = [BANNER, "#include <stddef.h>", "", '#include "brickrl_msgs.h"', ""]
-    for msg in db.messages:
-        m = camel_to_snake_case(msg.name)
-        st = f"struct {PREFIX}_{m}_t"
-        out.append(f"static const msg_field {m}_fields[] = {{")
-        for sig in msg.signals:
-            size = f"sizeof(((({st} *)0)->{sig.name}))"
-            out.append(f"    {{offsetof({st}, {sig.name}), {size}, {sig.start // 8}, {sig.length}}},")
-        out.append("};")
-        n = len(msg.signals)
-        out.append(f"const msg_layout {PREFIX}_{m}_layout = {{{m}_fields, {n}, {msg.length}}};")
-        out.append("")
-    return "\n".join(out)
-
-
-def index(db: cantools.database.can.Database) -> str:
-    """Names for tools (protovec), never linked into the brick's program."""
-    out = [BANNER, "#ifndef BRICKRL_MSGS_INDEX_H", "#define BRICKRL_MSGS_INDEX_H", ""]
-    out += ['#include "brickrl_msgs.h"', ""]
-    out.append("typedef struct {")
-    out.append("    const char *name;")
-    out.append("    const msg_layout *layout;")
-    out.append("    const char *const *signals;")
-    out.append("    const char *kinds; /* per signal: s signed, u unsigned */")
-    out.append("} msg_index_entry;")
-    out.append("")
-    for msg in db.messages:
-        names = ", ".join(f'"{sig.name}"' for sig in msg.signals)
-        out.append(f"static const char *const {camel_to_snake_case(msg.name)}_signals[] = {{{names}}};")
-    out.append("static const msg_index_entry brickrl_msgs_index[] = {")
-    for msg in db.messages:
-        m = camel_to_snake_case(msg.name)
-        kinds = "".join("s" if sig.is_signed else "u" for sig in msg.signals)
-        out.append(f'    {{"{msg.name}", &{PREFIX}_{m}_layout, {m}_signals, "{kinds}"}},')
-    out.append("};")
-    out.append(f"#define BRICKRL_MSGS_INDEX_N {len(db.messages)}")
-    return "\n".join([*out, "", "#endif", ""])
 
 
 def consts(db: cantools.database.can.Database) -> str:
@@ -133,8 +76,6 @@ def generate(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
     db = cantools.database.load_file(str(DBC), strict=True)
     (out / f"{PREFIX}.h").write_text(header(db))
-    (out / f"{PREFIX}.c").write_text(source(db))
-    (out / f"{PREFIX}_index.h").write_text(index(db))
     (out / "proto_consts.h").write_text(consts(db))
 
 

@@ -51,18 +51,46 @@ def test_c_framings_match_vectors() -> None:
         assert parsed_l.split() == ["parsed-lnp", str(v["id"]), v["data"]][: 3 if v["data"] else 2]
 
 
-def test_c_message_codecs_match_vectors() -> None:
-    lines, expect = [], []
+def _layout() -> dict[str, int]:
+    text = (BUILD / "gen" / "brickrl_msgs.h").read_text()
+    return {
+        k: int(v, 0) for k, v in re.findall(r"#define BRICKRL_MSGS_(\w+) \(?(0x[0-9a-f]+|\d+)u?\)?", text)
+    }
+
+
+def test_the_bricks_byte_layout_reads_every_vector_as_cantools_wrote_it() -> None:
+    # the brick reads and writes signals at the bytes brickrl_msgs.h names;
+    # those bytes must hold each vector's values, as cantools encoded them
+    layout = _layout()
     for v in VECTORS:
         msg = defs.db().get_message_by_name(v["name"])
-        if v["name"] in BRICK_RECEIVES:
-            lines.append(f"unpack {v['name']} {v['data']}")
-            fields = " ".join(f"{s.name}={v['signals'][s.name]}" for s in msg.signals)
-            expect.append(f"unpack {v['name']} 0 {fields}")
-        if v["name"] in BRICK_SENDS:
-            lines.append(f"pack {v['name']} " + " ".join(str(v["signals"][s.name]) for s in msg.signals))
-            expect.append(f"pack {v['data']}")
-    assert _protovec(lines) == expect
+        m = re.sub(r"(?<!^)(?=[A-Z])", "_", v["name"]).upper()
+        data = bytes.fromhex(v["data"])
+        assert layout[f"{m}_FRAME_ID"] == v["id"] and layout[f"{m}_LENGTH"] == len(data)
+        for sig in msg.signals:
+            at, size = layout[f"{m}_{sig.name.upper()}_BYTE"], layout[f"{m}_{sig.name.upper()}_SIZE"]
+            raw = int.from_bytes(data[at : at + size], "little", signed=sig.is_signed)
+            if sig.length < 8:
+                raw &= layout[f"{m}_{sig.name.upper()}_MASK"]
+            assert raw == v["signals"][sig.name], (v["name"], sig.name)
+
+
+@pytest.mark.parametrize(
+    "signal, complaint",
+    [
+        ('SG_ x : 0|16@0+ (1,0) [0|0] "" BRICK', "little-endian"),
+        ('SG_ x : 4|8@1+ (1,0) [0|0] "" BRICK', "whole bytes"),
+        ('SG_ x : 0|12@1+ (1,0) [0|0] "" BRICK', "whole bytes"),
+        ('SG_ x : 0|8@1+ (2,0) [0|0] "" BRICK', "raw integers"),
+    ],
+)
+def test_gen_refuses_signals_the_brick_cannot_carry(signal: str, complaint: str) -> None:
+    import cantools
+    from protocol import gen
+
+    dbc = f'VERSION ""\nBU_: HOST BRICK\nBO_ 256 M: 8 HOST\n {signal}\n'
+    with pytest.raises(SystemExit, match=complaint):
+        gen.header(cantools.database.load_string(dbc, "dbc"))
 
 
 def test_generated_constants_follow_the_dbc() -> None:

@@ -1,7 +1,7 @@
 #include "brick_link.h"
-#include "brickrl_msgs.h"
 #include "crc16.h"
 #include "hal.h"
+#include "msg_bytes.h"
 #include "proto_consts.h"
 #include "store.h"
 
@@ -9,7 +9,8 @@
 #define XFER_SIZE (BRICK_XFER_HEAD + CELLS + 2)
 #define ST(name) ((int)BRICKRL_MSGS_ACK_STATUS_##name##_CHOICE)
 
-typedef char xfer_head_matches_dbc[(BRICK_XFER_HEAD == BRICKRL_MSGS_TABLE_HEADER_LENGTH) ? 1 : -1];
+typedef char xfer_head_matches_dbc[(BRICK_XFER_HEAD == LENGTH(TABLE_HEADER)) ? 1 : -1];
+typedef char telemetry_fits_8[(LENGTH(TELEMETRY) <= 8 && LENGTH(SENSORS) <= 8) ? 1 : -1];
 typedef char xfer_fits_isotp[(XFER_SIZE <= ISOTP_MAX) ? 1 : -1];
 
 /* Keep room for acks and transfers: telemetry may not fill the queue. */
@@ -49,16 +50,24 @@ int brick_tx(brick_link *b, proto_frame *out)
 
 static void ack(brick_link *b, qu8 seq, qu8 cmd, int status, qu8 detail)
 {
-    struct brickrl_msgs_ack_t m;
-    qu8 buf[8];
-    m.node = b->node;
-    m.seq = seq;
-    m.cmd = cmd;
-    m.status = (qu8)status;
-    m.detail = detail;
-    enqueue(b, BRICKRL_MSGS_ACK_FRAME_ID, buf, brickrl_msgs_ack_pack(buf, &m, sizeof buf), 0);
+    qu8 buf[LENGTH(ACK)];
+    buf[AT(ACK, NODE)] = b->node;
+    buf[AT(ACK, SEQ)] = seq;
+    buf[AT(ACK, CMD)] = cmd;
+    buf[AT(ACK, STATUS)] = (qu8)status;
+    buf[AT(ACK, DETAIL)] = detail;
+    enqueue(b, FRAME_ID(ACK), buf, sizeof buf, 0);
     if (status)
         b->errors++;
+}
+
+static void error(brick_link *b, qu8 code, qu8 detail)
+{
+    qu8 buf[LENGTH(ERROR)];
+    buf[AT(ERROR, NODE)] = b->node;
+    buf[AT(ERROR, CODE)] = code;
+    buf[AT(ERROR, DETAIL)] = detail;
+    enqueue(b, FRAME_ID(ERROR), buf, sizeof buf, 0);
 }
 
 static void set_isotp(brick_link *b, qu8 frame_len, qu8 pad)
@@ -85,32 +94,25 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, 
     set_isotp(b, frame_len, pad);
     /* A store that is there but fails its check is reported, and the brick
      * starts from the empty table tony_app_init gave it: never a bad one. */
-    if (st == ST(BAD_CRC) || st == ST(BAD_VERSION)) {
-        struct brickrl_msgs_error_t e;
-        qu8 buf[8];
-        e.node = b->node;
-        e.code = (qu8)st;
-        e.detail = 0;
-        enqueue(b, BRICKRL_MSGS_ERROR_FRAME_ID, buf, brickrl_msgs_error_pack(buf, &e, sizeof buf), 0);
-    }
+    if (st == ST(BAD_CRC) || st == ST(BAD_VERSION))
+        error(b, (qu8)st, 0);
 }
 
 /* A consistent snapshot: the table is copied before the first frame goes. */
+/* A consistent snapshot: the table is copied before the first frame goes. */
 static int start_dump(brick_link *b, qu8 seq, qu32 now)
 {
-    struct brickrl_msgs_table_header_t h;
     qu8 *p = b->tp.tx_buf;
     qu16 i, crc;
     if (isotp_tx_busy(&b->tp))
         return ST(BUSY);
-    h.version = PROTO_PROTOCOL_VERSION;
-    h.seq = seq;
-    h.format = PROTO_TABLE_FORMAT_INT8;
-    h.n_states = TONY_STATES;
-    h.n_actions = TONY_ACTIONS;
-    h.steps = b->app->steps;
-    h.flags = b->running;
-    brickrl_msgs_table_header_pack(p, &h, BRICK_XFER_HEAD);
+    p[AT(TABLE_HEADER, VERSION)] = PROTO_PROTOCOL_VERSION;
+    p[AT(TABLE_HEADER, SEQ)] = seq;
+    p[AT(TABLE_HEADER, FORMAT)] = PROTO_TABLE_FORMAT_INT8;
+    p[AT(TABLE_HEADER, N_STATES)] = TONY_STATES;
+    p[AT(TABLE_HEADER, N_ACTIONS)] = TONY_ACTIONS;
+    PUT(p, TABLE_HEADER, STEPS, b->app->steps);
+    p[AT(TABLE_HEADER, FLAGS)] = b->running;
     for (i = 0; i < CELLS; i++)
         p[BRICK_XFER_HEAD + i] = (qu8)b->app->table[i];
     crc = crc16_update(CRC16_INIT, p, BRICK_XFER_HEAD + CELLS);
@@ -123,18 +125,17 @@ static int start_dump(brick_link *b, qu8 seq, qu32 now)
  * every check has passed, in one copy between two control steps. */
 static void finish_upload(brick_link *b)
 {
-    struct brickrl_msgs_table_header_t h;
     const qu8 *p = b->tp.rx_buf;
     qu16 n = b->tp.rx_len, i, crc;
     int status = QC_OK;
-    h.seq = 0;
-    if (n < BRICK_XFER_HEAD + 2 || brickrl_msgs_table_header_unpack(&h, p, n) != 0)
+    qu8 seq = n >= BRICK_XFER_HEAD + 2 ? p[AT(TABLE_HEADER, SEQ)] : 0;
+    if (n < BRICK_XFER_HEAD + 2)
         status = ST(BAD_LENGTH);
-    else if (h.version != PROTO_PROTOCOL_VERSION)
+    else if (p[AT(TABLE_HEADER, VERSION)] != PROTO_PROTOCOL_VERSION)
         status = ST(BAD_VERSION);
-    else if (h.format != PROTO_TABLE_FORMAT_INT8)
+    else if (p[AT(TABLE_HEADER, FORMAT)] != PROTO_TABLE_FORMAT_INT8)
         status = ST(BAD_FORMAT);
-    else if (h.n_states != TONY_STATES || h.n_actions != TONY_ACTIONS)
+    else if (p[AT(TABLE_HEADER, N_STATES)] != TONY_STATES || p[AT(TABLE_HEADER, N_ACTIONS)] != TONY_ACTIONS)
         status = ST(BAD_SHAPE);
     else if (n != XFER_SIZE)
         status = ST(BAD_LENGTH);
@@ -148,7 +149,7 @@ static void finish_upload(brick_link *b)
             b->app->table[i] = (qs8)p[BRICK_XFER_HEAD + i];
         qc_episode_start(&b->app->core); /* the old transition is not in this table */
     }
-    ack(b, h.seq, PROTO_UPLOAD_CMD, status, 0);
+    ack(b, seq, PROTO_UPLOAD_CMD, status, 0);
 }
 
 int brick_control(brick_link *b, qu8 op, qu8 seq, qu32 now)
@@ -184,77 +185,71 @@ static int for_me(const brick_link *b, const proto_frame *f)
 
 static void command(brick_link *b, const proto_frame *f, qu32 now)
 {
-    qu8 cmd = (qu8)f->id, seq = f->len >= 2 ? f->data[1] : 0;
+    const qu8 *d = f->data;
+    qu8 cmd = (qu8)f->id, seq = f->len >= 2 ? d[1] : 0;
     int st = QC_OK;
+    qc_params p = b->app->core.p;
     switch (f->id) {
-    case BRICKRL_MSGS_PING_FRAME_ID: {
-        struct brickrl_msgs_ping_t m;
-        struct brickrl_msgs_pong_t r;
-        qu8 buf[8];
-        if (brickrl_msgs_ping_unpack(&m, f->data, f->len)) {
+    case FRAME_ID(PING): {
+        qu8 buf[LENGTH(PONG)];
+        if (f->len < LENGTH(PING)) {
             st = ST(BAD_LENGTH);
             break;
         }
-        r.node = b->node;
-        r.seq = m.seq;
-        r.protocol_version = PROTO_PROTOCOL_VERSION;
-        r.firmware_version = PROTO_FIRMWARE_VERSION;
-        r.n_states = TONY_STATES;
-        r.n_actions = TONY_ACTIONS;
-        r.running = b->running;
-        r.host_version_seen = m.host_version;
-        enqueue(b, BRICKRL_MSGS_PONG_FRAME_ID, buf, brickrl_msgs_pong_pack(buf, &r, sizeof buf), 0);
+        buf[AT(PONG, NODE)] = b->node;
+        buf[AT(PONG, SEQ)] = d[AT(PING, SEQ)];
+        buf[AT(PONG, PROTOCOL_VERSION)] = PROTO_PROTOCOL_VERSION;
+        buf[AT(PONG, FIRMWARE_VERSION)] = PROTO_FIRMWARE_VERSION;
+        buf[AT(PONG, N_STATES)] = TONY_STATES;
+        buf[AT(PONG, N_ACTIONS)] = TONY_ACTIONS;
+        buf[AT(PONG, RUNNING)] = b->running;
+        buf[AT(PONG, HOST_VERSION_SEEN)] = d[AT(PING, HOST_VERSION)];
+        enqueue(b, FRAME_ID(PONG), buf, sizeof buf, 0);
         return;
     }
-    case BRICKRL_MSGS_CONTROL_FRAME_ID: {
-        struct brickrl_msgs_control_t m;
-        st = brickrl_msgs_control_unpack(&m, f->data, f->len) ? ST(BAD_LENGTH) : brick_control(b, m.op, seq, now);
+    case FRAME_ID(CONTROL):
+        if (f->len < LENGTH(CONTROL)) {
+            st = ST(BAD_LENGTH);
+            break;
+        }
+        st = brick_control(b, d[AT(CONTROL, OP)], seq, now);
         /* a dump under way is its own answer: no ack spends the link's time */
-        if (st == QC_OK && m.op == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
+        if (st == QC_OK && d[AT(CONTROL, OP)] == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
             return;
         break;
-    }
-    case BRICKRL_MSGS_SET_PARAMS_FRAME_ID: {
-        struct brickrl_msgs_set_params_t m;
-        qc_params p = b->app->core.p;
-        if (brickrl_msgs_set_params_unpack(&m, f->data, f->len)) {
+    case FRAME_ID(SET_PARAMS):
+        if (f->len < LENGTH(SET_PARAMS)) {
             st = ST(BAD_LENGTH);
             break;
         }
-        p.algo = m.algo;
-        p.rounding = m.rounding;
-        p.alpha = m.alpha;
-        p.gamma = m.gamma;
-        p.epsilon = m.epsilon;
+        p.algo = d[AT(SET_PARAMS, ALGO)];
+        p.rounding = d[AT(SET_PARAMS, ROUNDING)];
+        p.alpha = d[AT(SET_PARAMS, ALPHA)];
+        p.gamma = d[AT(SET_PARAMS, GAMMA)];
+        p.epsilon = d[AT(SET_PARAMS, EPSILON)];
         st = qc_set_params(&b->app->core, &p);
         break;
-    }
-    case BRICKRL_MSGS_SET_SEED_FRAME_ID: {
-        struct brickrl_msgs_set_seed_t m;
-        qc_params p = b->app->core.p;
-        if (brickrl_msgs_set_seed_unpack(&m, f->data, f->len)) {
+    case FRAME_ID(SET_SEED):
+        if (f->len < LENGTH(SET_SEED)) {
             st = ST(BAD_LENGTH);
             break;
         }
-        p.seed = m.seed;
+        p.seed = GET(d, SET_SEED, SEED);
         st = qc_set_params(&b->app->core, &p);
         break;
-    }
-    case BRICKRL_MSGS_SET_NODE_FRAME_ID: {
-        struct brickrl_msgs_set_node_t m;
-        if (brickrl_msgs_set_node_unpack(&m, f->data, f->len)) {
+    case FRAME_ID(SET_NODE):
+        if (f->len < LENGTH(SET_NODE)) {
             st = ST(BAD_LENGTH);
-        } else if (m.new_node > PROTO_MAX_NODE) {
+        } else if (d[AT(SET_NODE, NEW_NODE)] > PROTO_MAX_NODE) {
             st = ST(BAD_NODE);
         } else {
             /* answered from the id the host addressed, then renamed */
-            ack(b, seq, cmd, store_save(b->app, m.new_node), 0);
-            b->node = m.new_node;
+            ack(b, seq, cmd, store_save(b->app, d[AT(SET_NODE, NEW_NODE)]), 0);
+            b->node = d[AT(SET_NODE, NEW_NODE)];
             set_isotp(b, b->tp.frame_len, b->tp.pad);
             return;
         }
         break;
-    }
     default:
         st = ST(UNKNOWN_COMMAND);
     }
@@ -273,7 +268,7 @@ void brick_rx(brick_link *b, const proto_frame *f, qu32 now)
     }
     /* Commands live below the brick's own ids; replies of other bricks
      * and other hosts' traffic are not ours to answer. */
-    if (f->id >= BRICKRL_MSGS_ACK_FRAME_ID || f->id < BRICKRL_MSGS_PING_FRAME_ID || !for_me(b, f))
+    if (f->id >= FRAME_ID(ACK) || f->id < FRAME_ID(PING) || !for_me(b, f))
         return;
     command(b, f, now);
 }
@@ -281,51 +276,39 @@ void brick_rx(brick_link *b, const proto_frame *f, qu32 now)
 static void telemetry(brick_link *b)
 {
     const tony_app *a = b->app;
-    struct brickrl_msgs_telemetry_t t;
-    qu8 buf[8];
-    t.node = b->node;
-    t.step = (a->steps - 1) & 0xFFFFFFUL;
-    t.state = a->last_state;
-    t.action = a->last_action;
-    t.reward = a->last_reward;
-    t.explored = a->last_explored;
-    enqueue(b, BRICKRL_MSGS_TELEMETRY_FRAME_ID, buf, brickrl_msgs_telemetry_pack(buf, &t, sizeof buf),
-            RESERVED);
+    qu8 buf[8]; /* Telemetry, then Sensors */
+    buf[AT(TELEMETRY, NODE)] = b->node;
+    PUT(buf, TELEMETRY, STEP, a->steps - 1);
+    buf[AT(TELEMETRY, STATE)] = a->last_state;
+    buf[AT(TELEMETRY, ACTION)] = a->last_action;
+    buf[AT(TELEMETRY, REWARD)] = (qu8)a->last_reward;
+    buf[AT(TELEMETRY, EXPLORED)] = (qu8)(a->last_explored & BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK);
+    enqueue(b, FRAME_ID(TELEMETRY), buf, LENGTH(TELEMETRY), RESERVED);
     if (a->steps % 10 == 1) {
-        struct brickrl_msgs_sensors_t s;
-        s.node = b->node;
-        s.light_left = a->last_sense.light_left;
-        s.light_right = a->last_sense.light_right;
-        s.front = a->last_sense.front;
-        s.rear = a->last_sense.rear;
-        s.motor_a = a->motor_a;
-        s.motor_c = a->motor_c;
-        enqueue(b, BRICKRL_MSGS_SENSORS_FRAME_ID, buf, brickrl_msgs_sensors_pack(buf, &s, sizeof buf),
-                RESERVED);
+        buf[AT(SENSORS, NODE)] = b->node;
+        buf[AT(SENSORS, LIGHT_LEFT)] = a->last_sense.light_left;
+        buf[AT(SENSORS, LIGHT_RIGHT)] = a->last_sense.light_right;
+        buf[AT(SENSORS, FRONT)] = a->last_sense.front;
+        buf[AT(SENSORS, REAR)] = a->last_sense.rear;
+        buf[AT(SENSORS, MOTOR_A)] = a->motor_a;
+        buf[AT(SENSORS, MOTOR_C)] = a->motor_c;
+        enqueue(b, FRAME_ID(SENSORS), buf, LENGTH(SENSORS), RESERVED);
     }
 }
 
 void brick_poll(brick_link *b, qu32 now)
 {
     int ev = isotp_poll(&b->tp, now);
-    if (ev == ISOTP_RX_ERROR || ev == ISOTP_TX_ERROR) {
-        struct brickrl_msgs_error_t e;
-        qu8 buf[8];
-        e.node = b->node;
-        e.code = ST(BAD_LENGTH);
-        e.detail = (qu8)ev;
-        enqueue(b, BRICKRL_MSGS_ERROR_FRAME_ID, buf, brickrl_msgs_error_pack(buf, &e, sizeof buf), 0);
-    }
+    if (ev == ISOTP_RX_ERROR || ev == ISOTP_TX_ERROR)
+        error(b, ST(BAD_LENGTH), (qu8)ev);
     if ((qs32)(now - b->next_status) >= 0) {
-        struct brickrl_msgs_status_t s;
-        qu8 buf[8];
-        s.node = b->node;
-        s.running = b->running;
-        s.steps = b->app->steps;
-        s.errors = b->errors;
-        s.table_crc_ok = b->store_ok;
-        enqueue(b, BRICKRL_MSGS_STATUS_FRAME_ID, buf, brickrl_msgs_status_pack(buf, &s, sizeof buf),
-                RESERVED);
+        qu8 buf[LENGTH(STATUS)];
+        buf[AT(STATUS, NODE)] = b->node;
+        buf[AT(STATUS, RUNNING)] = b->running;
+        PUT(buf, STATUS, STEPS, b->app->steps);
+        buf[AT(STATUS, ERRORS)] = b->errors;
+        buf[AT(STATUS, TABLE_CRC_OK)] = b->store_ok;
+        enqueue(b, FRAME_ID(STATUS), buf, sizeof buf, RESERVED);
         b->next_status = now + PROTO_STATUS_PERIOD_MS;
     }
     if (b->running && (qs32)(now - b->app->next_ms) >= 0) {

@@ -1,9 +1,7 @@
 /* Protocol vectors through the brick's C code: framings both ways and the
- * generated message codecs. Lines in, lines out; the Python tests compare
+ * whole brick. Lines in, lines out; the Python tests compare
  * them with protocol/vectors.json.
  *   frame ID HEX        -> stream HEX / lnp HEX / parsed-stream ID HEX / parsed-lnp ID HEX
- *   unpack NAME HEX     -> unpack NAME RC k=v ...   (any DBC message)
- *   pack NAME V V ... [size=N] -> pack HEX, or pack RC (any DBC message)
  *   feed HEX            -> raw bytes into both framings' parsers: parsed-* lines
  *   tp ID HEX           -> one frame into node 1's ISO-TP receiver (64-byte frames): tp EVENT LEN
  *   brick ID HEX        -> one frame into the whole brick: out ID HEX lines
@@ -17,7 +15,6 @@
 
 #include "brick_link.h"
 #include "crc16.h"
-#include "brickrl_msgs_index.h"
 #include "hal.h"
 #include "hal_mem.h"
 #include "isotp.h"
@@ -79,89 +76,6 @@ static void frame(char *args)
     lnp_rx_init(&l, parsed, 0);
     tag = "parsed-lnp";
     lnp_rx_feed(&l, out, n);
-}
-
-static const msg_index_entry *find(const char *name)
-{
-    int i;
-    for (i = 0; i < BRICKRL_MSGS_INDEX_N; i++)
-        if (!strcmp(brickrl_msgs_index[i].name, name))
-            return &brickrl_msgs_index[i];
-    return 0;
-}
-
-/* A struct member through its layout entry: the test sees the values the
- * brick's code would read, whatever the member's width. */
-static long get_member(const unsigned char *st, const msg_field *f, int sgn)
-{
-    const void *p = st + f->offset;
-    switch (f->size) {
-    case 1:
-        return sgn ? (long)*(const qs8 *)p : (long)*(const qu8 *)p;
-    case 2:
-        return sgn ? (long)*(const qs16 *)p : (long)*(const qu16 *)p;
-    default:
-        return sgn ? (long)*(const qs32 *)p : (long)*(const qu32 *)p;
-    }
-}
-
-static void set_member(unsigned char *st, const msg_field *f, unsigned long v)
-{
-    void *p = st + f->offset;
-    switch (f->size) {
-    case 1:
-        *(qu8 *)p = (qu8)v;
-        break;
-    case 2:
-        *(qu16 *)p = (qu16)v;
-        break;
-    default:
-        *(qu32 *)p = (qu32)v;
-    }
-}
-
-/* unpack NAME HEX -> unpack NAME RC k=v ... */
-static void unpack(const char *name, char *hex)
-{
-    const msg_index_entry *e = find(name);
-    qu32 st[16];
-    int n = hex_in(hex, buf, sizeof buf), rc, i;
-    if (!e) {
-        printf("unpack %s none\n", name);
-        return;
-    }
-    memset(st, 0xA5, sizeof st);
-    rc = msg_unpack(e->layout, st, buf, (qu16)n);
-    printf("unpack %s %d", name, rc);
-    for (i = 0; !rc && i < e->layout->n_fields; i++)
-        printf(" %s=%ld", e->signals[i], get_member((unsigned char *)st, &e->layout->fields[i], e->kinds[i] == 's'));
-    printf("\n");
-}
-
-/* pack NAME V V ... [size=N] -> pack HEX, or pack RC when refused */
-static void pack(const char *name, char *cur)
-{
-    const msg_index_entry *e = find(name);
-    qu32 st[16];
-    int i, n;
-    unsigned long size = sizeof buf;
-    char *eq;
-    if (!e) {
-        printf("pack %s none\n", name);
-        return;
-    }
-    memset(st, 0, sizeof st);
-    for (i = 0; i < e->layout->n_fields; i++)
-        set_member((unsigned char *)st, &e->layout->fields[i], (unsigned long)strtoll(cur, &cur, 0));
-    eq = strstr(cur, "size=");
-    if (eq)
-        size = strtoul(eq + 5, 0, 0);
-    memset(buf, 0xA5, sizeof buf);
-    n = msg_pack(e->layout, st, buf, (qu16)size);
-    if (n < 0)
-        printf("pack %d\n", n);
-    else
-        hex_out("pack", buf, n);
 }
 
 static stream_rx fs;
@@ -226,10 +140,6 @@ int main(void)
             continue;
         if (!strcmp(cmd, "frame"))
             frame(line + 6);
-        else if (!strcmp(cmd, "unpack"))
-            unpack(name, line + used);
-        else if (!strcmp(cmd, "pack"))
-            pack(name, line + used);
         else if (!strcmp(cmd, "feed"))
             feed(line + 5);
         else if (!strcmp(cmd, "tp"))

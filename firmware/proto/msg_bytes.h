@@ -1,0 +1,22 @@
+/* Bus messages as bytes: the brick writes and reads each signal where
+ * brickrl_msgs.h (generated from the DBC) says it lives. Signals are whole
+ * little-endian bytes (DBC @1) from a byte boundary, or a flag under a
+ * byte with its _MASK; gen.py refuses anything else. */
+#ifndef MSG_BYTES_H
+#define MSG_BYTES_H
+
+#include "brickrl_msgs.h"
+#include "qtypes.h"
+
+/* The byte where signal S of message M starts: AT(PONG, SEQ). */
+#define AT(M, S) BRICKRL_MSGS_##M##_##S##_BYTE
+/* Multi-byte signals, by their width from the DBC. */
+#define PUT(buf, M, S, v) msg_put((buf) + AT(M, S), (qu32)(v), BRICKRL_MSGS_##M##_##S##_SIZE)
+#define GET(buf, M, S) msg_get((buf) + AT(M, S), BRICKRL_MSGS_##M##_##S##_SIZE)
+#define LENGTH(M) BRICKRL_MSGS_##M##_LENGTH
+#define FRAME_ID(M) BRICKRL_MSGS_##M##_FRAME_ID
+
+void msg_put(qu8 *p, qu32 v, qu8 n);
+qu32 msg_get(const qu8 *p, qu8 n);
+
+#endif
