@@ -5,7 +5,7 @@ PYTHON ?= ../.venv/bin/python
 GEN := $(BUILD)/gen
 CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/crc16.c
 APP_SRC := app/tony_app.c
-PROTO_SRC := proto/msg_bytes.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_rx.c proto/isotp.c
+PROTO_SRC := proto/msg_bytes.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_stream.c proto/isotp.c
 # brickOS parses LNP itself: the RCX needs only the payload codec
 RCX_PROTO_SRC := proto/msg_bytes.c proto/lnp_frame.c proto/isotp.c
 LINK_SRC := app/store.c app/brick_link.c
@@ -88,7 +88,7 @@ $(A)/proto.o: $(patsubst %.c,$(A)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC)
 # ---- RCX: brickOS with h8300-hms-gcc 3.4.6 (gnu89, 16-bit int) ----
 BRICKOS ?= /usr/lib/brickos
 RCX_CC := h8300-hms-gcc
-RCX_CFLAGS := -Os -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
+RCX_CFLAGS := -Os -fno-loop-optimize -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
   -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c

@@ -1,3 +1,5 @@
+#include <string.h>
+
 #include "brick_link.h"
 #include "crc16.h"
 #include "hal.h"
@@ -103,7 +105,6 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, 
 static int start_dump(brick_link *b, qu8 seq, qu32 now)
 {
     qu8 *p = b->tp.tx_buf;
-    qu16 i, crc;
     if (isotp_tx_busy(&b->tp))
         return ST(BUSY);
     p[AT(TABLE_HEADER, VERSION)] = PROTO_PROTOCOL_VERSION;
@@ -113,11 +114,8 @@ static int start_dump(brick_link *b, qu8 seq, qu32 now)
     p[AT(TABLE_HEADER, N_ACTIONS)] = TONY_ACTIONS;
     PUT(p, TABLE_HEADER, STEPS, b->app->steps);
     p[AT(TABLE_HEADER, FLAGS)] = b->running;
-    for (i = 0; i < CELLS; i++)
-        p[BRICK_XFER_HEAD + i] = (qu8)b->app->table[i];
-    crc = crc16_update(CRC16_INIT, p, BRICK_XFER_HEAD + CELLS);
-    p[BRICK_XFER_HEAD + CELLS] = (qu8)(crc >> 8);
-    p[BRICK_XFER_HEAD + CELLS + 1] = (qu8)crc;
+    memcpy(p + BRICK_XFER_HEAD, b->app->table, CELLS);
+    crc16_append(p, BRICK_XFER_HEAD + CELLS);
     return isotp_start(&b->tp, XFER_SIZE, now) ? QC_OK : ST(BUSY);
 }
 
@@ -126,7 +124,7 @@ static int start_dump(brick_link *b, qu8 seq, qu32 now)
 static void finish_upload(brick_link *b)
 {
     const qu8 *p = b->tp.rx_buf;
-    qu16 n = b->tp.rx_len, i, crc;
+    qu16 n = b->tp.rx_len;
     int status = QC_OK;
     qu8 seq = n >= BRICK_XFER_HEAD + 2 ? p[AT(TABLE_HEADER, SEQ)] : 0;
     if (n < BRICK_XFER_HEAD + 2)
@@ -139,14 +137,10 @@ static void finish_upload(brick_link *b)
         status = ST(BAD_SHAPE);
     else if (n != XFER_SIZE)
         status = ST(BAD_LENGTH);
-    else {
-        crc = crc16_update(CRC16_INIT, p, BRICK_XFER_HEAD + CELLS);
-        if (p[n - 2] != (qu8)(crc >> 8) || p[n - 1] != (qu8)crc)
-            status = ST(BAD_CRC);
-    }
+    else if (!crc16_matches(p, BRICK_XFER_HEAD + CELLS))
+        status = ST(BAD_CRC);
     if (status == QC_OK) {
-        for (i = 0; i < CELLS; i++)
-            b->app->table[i] = (qs8)p[BRICK_XFER_HEAD + i];
+        memcpy(b->app->table, p + BRICK_XFER_HEAD, CELLS);
         qc_episode_start(&b->app->core); /* the old transition is not in this table */
     }
     ack(b, seq, PROTO_UPLOAD_CMD, status, 0);

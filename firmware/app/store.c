@@ -1,5 +1,7 @@
+#include <string.h>
+
 #include "store.h"
-#include "brickrl_msgs.h"
+#include "msg_bytes.h"
 #include "crc16.h"
 #include "hal.h"
 
@@ -10,7 +12,6 @@ typedef char store_fits_every_port[(STORE_SIZE <= HAL_STORE_MAX) ? 1 : -1];
 void store_pack(const tony_app *app, qu8 node, qu8 *blob)
 {
     const qc_params *p = &app->core.p;
-    qu16 i, crc;
     blob[0] = STORE_MAGIC;
     blob[1] = STORE_VERSION;
     blob[2] = node;
@@ -19,19 +20,14 @@ void store_pack(const tony_app *app, qu8 node, qu8 *blob)
     blob[5] = p->alpha;
     blob[6] = p->gamma;
     blob[7] = p->epsilon;
-    for (i = 0; i < 4; i++)
-        blob[8 + i] = (qu8)(p->seed >> (8 * i));
-    for (i = 0; i < CELLS; i++)
-        blob[STORE_HEAD + i] = (qu8)app->table[i];
-    crc = crc16_update(CRC16_INIT, blob, STORE_HEAD + CELLS);
-    blob[STORE_HEAD + CELLS] = (qu8)(crc >> 8);
-    blob[STORE_HEAD + CELLS + 1] = (qu8)crc;
+    msg_put(blob + 8, p->seed, 4);
+    memcpy(blob + STORE_HEAD, app->table, CELLS);
+    crc16_append(blob, STORE_HEAD + CELLS);
 }
 
 int store_check(const qu8 *blob)
 {
-    qu16 crc = crc16_update(CRC16_INIT, blob, STORE_HEAD + CELLS);
-    if (blob[STORE_HEAD + CELLS] != (qu8)(crc >> 8) || blob[STORE_HEAD + CELLS + 1] != (qu8)crc)
+    if (!crc16_matches(blob, STORE_HEAD + CELLS))
         return (int)BRICKRL_MSGS_ACK_STATUS_BAD_CRC_CHOICE;
     if (blob[0] != STORE_MAGIC || blob[1] != STORE_VERSION)
         return (int)BRICKRL_MSGS_ACK_STATUS_BAD_VERSION_CHOICE;
@@ -41,7 +37,6 @@ int store_check(const qu8 *blob)
 int store_apply(tony_app *app, const qu8 *blob, qu8 *node)
 {
     qc_params p;
-    qu16 i;
     int err = store_check(blob);
     if (err)
         return err;
@@ -50,14 +45,11 @@ int store_apply(tony_app *app, const qu8 *blob, qu8 *node)
     p.alpha = blob[5];
     p.gamma = blob[6];
     p.epsilon = blob[7];
-    p.seed = 0;
-    for (i = 0; i < 4; i++)
-        p.seed |= (qu32)blob[8 + i] << (8 * i);
+    p.seed = msg_get(blob + 8, 4);
     err = qc_set_params(&app->core, &p);
     if (err)
         return err;
-    for (i = 0; i < CELLS; i++)
-        app->table[i] = (qs8)blob[STORE_HEAD + i];
+    memcpy(app->table, blob + STORE_HEAD, CELLS);
     *node = blob[2];
     return QC_OK;
 }

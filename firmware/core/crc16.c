@@ -13,3 +13,16 @@ qu16 crc16_update(qu16 crc, const qu8 *data, qu16 len)
     }
     return crc;
 }
+
+void crc16_append(qu8 *data, qu16 len)
+{
+    qu16 crc = crc16_update(CRC16_INIT, data, len);
+    data[len] = (qu8)(crc >> 8);
+    data[len + 1] = (qu8)crc;
+}
+
+int crc16_matches(const qu8 *data, qu16 len)
+{
+    qu16 crc = crc16_update(CRC16_INIT, data, len);
+    return data[len] == (qu8)(crc >> 8) && data[len + 1] == (qu8)crc;
+}

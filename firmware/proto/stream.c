@@ -4,7 +4,6 @@
 qu8 stream_encode(const proto_frame *f, qu8 *out)
 {
     qu8 i;
-    qu16 crc;
     if (f->len > FRAME_MAX_DATA || f->id > FRAME_MAX_ID)
         return 0;
     out[0] = STREAM_SOF;
@@ -13,9 +12,7 @@ qu8 stream_encode(const proto_frame *f, qu8 *out)
     out[3] = (qu8)f->id;
     for (i = 0; i < f->len; i++)
         out[4 + i] = f->data[i];
-    crc = crc16_update(CRC16_INIT, out + 1, (qu16)(3 + f->len));
-    out[4 + f->len] = (qu8)(crc >> 8);
-    out[5 + f->len] = (qu8)crc;
+    crc16_append(out + 1, (qu16)(3 + f->len));
     return (qu8)(STREAM_OVERHEAD + f->len);
 }
 
@@ -30,7 +27,6 @@ static void parse(hunt_buf *h)
 {
     while (h->n >= 2) {
         qu8 len = h->buf[1], total, i;
-        qu16 crc;
         proto_frame f;
         if (len > FRAME_MAX_DATA || (h->n >= 3 && h->buf[2] > (FRAME_MAX_ID >> 8))) {
             hunt_resync(h);
@@ -39,8 +35,7 @@ static void parse(hunt_buf *h)
         total = (qu8)(STREAM_OVERHEAD + len);
         if (h->n < total)
             return;
-        crc = crc16_update(CRC16_INIT, h->buf + 1, (qu16)(3 + len));
-        if (h->buf[4 + len] != (qu8)(crc >> 8) || h->buf[5 + len] != (qu8)crc) {
+        if (!crc16_matches(h->buf + 1, (qu16)(3 + len))) {
             hunt_resync(h);
             continue;
         }

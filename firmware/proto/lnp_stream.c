@@ -1,7 +1,25 @@
+/* LNP integrity packets on a byte stream (the IR tower's side): brickOS
+ * frames and checks them itself on the RCX, so only hosts build this. */
 #include "lnp_frame.h"
 
-/* The LNP byte parser: what brickOS does on the brick, done here for the
- * emulator's IR link and the tests. */
+qu8 lnp_checksum(const qu8 *data, qu8 len)
+{
+    qu8 sum = 0xFF, i;
+    for (i = 0; i < len; i++)
+        sum = (qu8)(sum + data[i]);
+    return sum;
+}
+
+qu8 lnp_encode(const proto_frame *f, qu8 *out)
+{
+    qu8 n = lnp_payload(f, out + 2);
+    if (!n)
+        return 0;
+    out[0] = LNP_INTEGRITY;
+    out[1] = n;
+    out[2 + n] = lnp_checksum(out, (qu8)(2 + n));
+    return (qu8)(3 + n);
+}
 
 void lnp_rx_init(lnp_rx *r, frame_sink sink, void *ctx)
 {
