@@ -116,7 +116,7 @@ static int start_dump(brick_link *b, qu8 seq, qu32 now)
     p[AT(TABLE_HEADER, FLAGS)] = b->running;
     memcpy(p + BRICK_XFER_HEAD, b->app->table, CELLS);
     crc16_append(p, BRICK_XFER_HEAD + CELLS);
-    return isotp_start(&b->tp, XFER_SIZE, now) ? QC_OK : ST(BUSY);
+    return isotp_start(&b->tp, XFER_SIZE, (qu16)now) ? QC_OK : ST(BUSY);
 }
 
 /* An upload lands in the ISO-TP buffer; the live table changes only after
@@ -253,7 +253,7 @@ static void command(brick_link *b, const proto_frame *f, qu32 now)
 void brick_rx(brick_link *b, const proto_frame *f, qu32 now)
 {
     if (f->id == b->tp.rx_id) {
-        int ev = isotp_on_frame(&b->tp, f, now);
+        int ev = isotp_on_frame(&b->tp, f, (qu16)now);
         if (ev == ISOTP_RX_DONE)
             finish_upload(b);
         else if (ev == ISOTP_RX_ERROR)
@@ -292,7 +292,7 @@ static void telemetry(brick_link *b)
 
 void brick_poll(brick_link *b, qu32 now)
 {
-    int ev = isotp_poll(&b->tp, now);
+    int ev = isotp_poll(&b->tp, (qu16)now);
     if (ev == ISOTP_RX_ERROR || ev == ISOTP_TX_ERROR)
         error(b, ST(BAD_LENGTH), (qu8)ev);
     if ((qs32)(now - b->next_status) >= 0) {

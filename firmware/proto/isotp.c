@@ -9,6 +9,7 @@
 #define PAST(t, d) ((qs16)(qu16)((qu16)(t) - (d)) > 0)
 #define REACHED(t, d) ((qs16)(qu16)((qu16)(t) - (d)) >= 0)
 
+#ifndef ISOTP_NO_PAD
 /* CAN FD data lengths above 8; a frame is padded up to the next one. */
 static qu8 fd_length(qu8 n)
 {
@@ -19,12 +20,15 @@ static qu8 fd_length(qu8 n)
             return n <= 8 ? n : sizes[i];
     return 64;
 }
+#endif
 
 static int emit(isotp_link *l, proto_frame *f)
 {
+#ifndef ISOTP_NO_PAD
     qu8 want = l->pad && l->frame_len > 8 ? fd_length(f->len) : f->len;
     while (f->len < want)
         f->data[f->len++] = ISOTP_PAD;
+#endif
     f->id = l->tx_id;
     return l->send(l->ctx, f);
 }
@@ -54,7 +58,7 @@ static void copy(qu8 *dst, const qu8 *src, qu16 n)
         *dst++ = *src++;
 }
 
-int isotp_start(isotp_link *l, qu16 tx_len, qu32 now)
+int isotp_start(isotp_link *l, qu16 tx_len, qu16 now)
 {
     proto_frame f;
     qu8 fl = l->frame_len, first;
@@ -93,7 +97,7 @@ static void flow_control(isotp_link *l, qu8 status)
     emit(l, &f);
 }
 
-static int on_fc(isotp_link *l, const proto_frame *f, qu32 now)
+static int on_fc(isotp_link *l, const proto_frame *f, qu16 now)
 {
     qu8 status;
     if (l->tx_state != ST_WAIT_FC || f->len < 3)
@@ -116,7 +120,7 @@ static int on_fc(isotp_link *l, const proto_frame *f, qu32 now)
     return isotp_poll(l, now);
 }
 
-int isotp_poll(isotp_link *l, qu32 now)
+int isotp_poll(isotp_link *l, qu16 now)
 {
     if (l->tx_state == ST_WAIT_FC && PAST(now, l->tx_deadline)) {
         l->tx_state = ST_IDLE;
@@ -151,7 +155,7 @@ int isotp_poll(isotp_link *l, qu32 now)
     return ISOTP_NONE;
 }
 
-int isotp_on_frame(isotp_link *l, const proto_frame *f, qu32 now)
+int isotp_on_frame(isotp_link *l, const proto_frame *f, qu16 now)
 {
     qu8 type, head, n;
     qu16 len;

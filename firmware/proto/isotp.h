@@ -23,7 +23,8 @@ typedef int (*frame_send)(void *ctx, const proto_frame *f); /* 1: accepted */
 typedef struct {
     qu16 rx_id, tx_id;
     qu8 frame_len;
-    qu8 pad; /* pad frames over 8 bytes to CAN FD sizes (a real CAN FD bus) */
+    qu8 pad; /* pad frames over 8 bytes to CAN FD sizes (a real CAN FD bus;
+              * builds with ISOTP_NO_PAD, the RCX's, never pad) */
     frame_send send;
     void *ctx;
     qu8 rx_state, rx_sn;
@@ -40,12 +41,14 @@ typedef struct {
  * (byte links carry any length, so they send no padding). */
 void isotp_init(isotp_link *l, qu16 rx_id, qu16 tx_id, qu8 frame_len, qu8 pad, frame_send send,
                 void *ctx);
+/* now: the millisecond clock's low 16 bits (timeouts are far below the
+ * 65 s wrap, and the H8/300 passes 16 bits in one register). */
 /* Starts sending tx_len bytes the caller put in tx_buf; 0 when busy or too long. */
-int isotp_start(isotp_link *l, qu16 tx_len, qu32 now);
+int isotp_start(isotp_link *l, qu16 tx_len, qu16 now);
 int isotp_tx_busy(const isotp_link *l);
 /* A frame with id rx_id; returns one of the ISOTP_ results. */
-int isotp_on_frame(isotp_link *l, const proto_frame *f, qu32 now);
+int isotp_on_frame(isotp_link *l, const proto_frame *f, qu16 now);
 /* Sends what flow control allows and enforces timeouts. */
-int isotp_poll(isotp_link *l, qu32 now);
+int isotp_poll(isotp_link *l, qu16 now);
 
 #endif

@@ -15,23 +15,31 @@
 
 #define OP(name) BRICKRL_MSGS_CONTROL_OP_##name##_CHOICE
 
+typedef char two_views[(RCX_VIEWS == 2) ? 1 : -1]; /* VIEW toggles */
+
 static tony_app app;
 static brick_link link;
 static rcx_buttons buttons;
 
-static void on_buttons(qu32 now)
+/* What the host's Control could ask, asked by the buttons. */
+static void control(qu8 op)
 {
-    qu8 ev = rcx_buttons_poll(&buttons, (qu8)dkey, (qu16)now);
+    brick_control(&link, op, 0, hal_now_ms());
+}
+
+static void on_buttons(void)
+{
+    qu8 ev = rcx_buttons_poll(&buttons, (qu8)dkey, (qu16)hal_now_ms());
     if (ev & RCX_EV_PAUSE) {
-        brick_control(&link, link.running ? OP(STOP) : OP(START), 0, now);
+        control(link.running ? OP(STOP) : OP(START));
         if (!link.running)
-            brick_control(&link, OP(SAVE), 0, now);
+            control(OP(SAVE));
     }
     if (ev & RCX_EV_VIEW)
-        rcx_view = (qu8)((rcx_view + 1) % RCX_VIEWS);
+        rcx_view ^= 1; /* RCX_VIEWS is 2 */
     if (ev & RCX_EV_RESET) {
-        brick_control(&link, OP(RESET_TABLE), 0, now);
-        brick_control(&link, OP(SAVE), 0, now);
+        control(OP(RESET_TABLE));
+        control(OP(SAVE));
     }
     if (ev)
         rcx_redraw(link.running);
@@ -51,10 +59,10 @@ int main(int argc, char **argv)
     brick_init(&link, &app, 1, 64, 0, hal_now_ms());
     link_rcx_init();
     rcx_buttons_init(&buttons, (qu8)dkey);
-    brick_control(&link, OP(START), 0, hal_now_ms());
+    control(OP(START));
     while (!shutdown_requested()) {
         qu32 now = hal_now_ms();
-        on_buttons(now);
+        on_buttons();
         while (link_rcx_recv(&f))
             brick_rx(&link, &f, now);
         brick_poll(&link, now);
@@ -62,7 +70,7 @@ int main(int argc, char **argv)
             link_rcx_send(&f);
         msleep(2);
     }
-    brick_control(&link, OP(STOP), 0, hal_now_ms());
-    brick_control(&link, OP(SAVE), 0, hal_now_ms());
+    control(OP(STOP));
+    control(OP(SAVE));
     return 0;
 }
