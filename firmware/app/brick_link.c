@@ -78,7 +78,7 @@ static void set_isotp(brick_link *b, qu8 frame_len, qu8 pad)
                (qu16)(PROTO_ISO_TP_TO_HOST_BASE + b->node), frame_len, pad, isotp_out, b);
 }
 
-void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, qu32 now)
+void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
 {
     int st;
     b->app = app;
@@ -88,7 +88,7 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, 
     b->drops = 0;
     b->tx_head = 0;
     b->tx_count = 0;
-    b->next_status = now;
+    b->next_status = hal_now_ms();
     st = store_restore(app, &b->node);
     b->store_ok = (qu8)(st == QC_OK);
     if (b->node > PROTO_MAX_NODE)
@@ -102,7 +102,7 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, 
 
 /* A consistent snapshot: the table is copied before the first frame goes. */
 /* A consistent snapshot: the table is copied before the first frame goes. */
-static int start_dump(brick_link *b, qu8 seq, qu32 now)
+static int start_dump(brick_link *b, qu8 seq)
 {
     qu8 *p = b->tp.tx_buf;
     if (isotp_tx_busy(&b->tp))
@@ -116,7 +116,7 @@ static int start_dump(brick_link *b, qu8 seq, qu32 now)
     p[AT(TABLE_HEADER, FLAGS)] = b->running;
     memcpy(p + BRICK_XFER_HEAD, b->app->table, CELLS);
     crc16_append(p, BRICK_XFER_HEAD + CELLS);
-    return isotp_start(&b->tp, XFER_SIZE, (qu16)now) ? QC_OK : ST(BUSY);
+    return isotp_start(&b->tp, XFER_SIZE, (qu16)hal_now_ms()) ? QC_OK : ST(BUSY);
 }
 
 /* An upload lands in the ISO-TP buffer; the live table changes only after
@@ -146,12 +146,12 @@ static void finish_upload(brick_link *b)
     ack(b, seq, PROTO_UPLOAD_CMD, status, 0);
 }
 
-int brick_control(brick_link *b, qu8 op, qu8 seq, qu32 now)
+int brick_control(brick_link *b, qu8 op, qu8 seq)
 {
     switch (op) {
     case BRICKRL_MSGS_CONTROL_OP_START_CHOICE:
         b->running = 1;
-        b->app->next_ms = now;
+        b->app->next_ms = hal_now_ms();
         return QC_OK;
     case BRICKRL_MSGS_CONTROL_OP_STOP_CHOICE:
         b->running = 0;
@@ -166,7 +166,7 @@ int brick_control(brick_link *b, qu8 op, qu8 seq, qu32 now)
     case BRICKRL_MSGS_CONTROL_OP_RESTORE_CHOICE:
         return store_restore(b->app, &b->node);
     case BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE:
-        return start_dump(b, seq, now);
+        return start_dump(b, seq);
     default:
         return ST(BAD_OP);
     }
@@ -177,7 +177,7 @@ static int for_me(const brick_link *b, const proto_frame *f)
     return f->len >= 1 && (f->data[0] == b->node || f->data[0] == PROTO_BROADCAST_NODE);
 }
 
-static void command(brick_link *b, const proto_frame *f, qu32 now)
+static void command(brick_link *b, const proto_frame *f)
 {
     const qu8 *d = f->data;
     qu8 cmd = (qu8)f->id, seq = f->len >= 2 ? d[1] : 0;
@@ -206,7 +206,7 @@ static void command(brick_link *b, const proto_frame *f, qu32 now)
             st = ST(BAD_LENGTH);
             break;
         }
-        st = brick_control(b, d[AT(CONTROL, OP)], seq, now);
+        st = brick_control(b, d[AT(CONTROL, OP)], seq);
         /* a dump under way is its own answer: no ack spends the link's time */
         if (st == QC_OK && d[AT(CONTROL, OP)] == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
             return;
@@ -250,10 +250,10 @@ static void command(brick_link *b, const proto_frame *f, qu32 now)
     ack(b, seq, cmd, st, 0);
 }
 
-void brick_rx(brick_link *b, const proto_frame *f, qu32 now)
+void brick_rx(brick_link *b, const proto_frame *f)
 {
     if (f->id == b->tp.rx_id) {
-        int ev = isotp_on_frame(&b->tp, f, (qu16)now);
+        int ev = isotp_on_frame(&b->tp, f, (qu16)hal_now_ms());
         if (ev == ISOTP_RX_DONE)
             finish_upload(b);
         else if (ev == ISOTP_RX_ERROR)
@@ -264,7 +264,7 @@ void brick_rx(brick_link *b, const proto_frame *f, qu32 now)
      * and other hosts' traffic are not ours to answer. */
     if (f->id >= FRAME_ID(ACK) || f->id < FRAME_ID(PING) || !for_me(b, f))
         return;
-    command(b, f, now);
+    command(b, f);
 }
 
 static void telemetry(brick_link *b)
@@ -290,8 +290,9 @@ static void telemetry(brick_link *b)
     }
 }
 
-void brick_poll(brick_link *b, qu32 now)
+void brick_poll(brick_link *b)
 {
+    qu32 now = hal_now_ms();
     int ev = isotp_poll(&b->tp, (qu16)now);
     if (ev == ISOTP_RX_ERROR || ev == ISOTP_TX_ERROR)
         error(b, ST(BAD_LENGTH), (qu8)ev);

@@ -1,6 +1,6 @@
 /* The brick's end of the host protocol (protocol/brickrl.dbc): commands in,
  * acks, telemetry and table transfers out. Transport-free: the port feeds
- * it frames and sends the frames it hands back. */
+ * it frames and sends the frames it hands back; time is the HAL's clock. */
 #ifndef BRICK_LINK_H
 #define BRICK_LINK_H
 
@@ -24,14 +24,14 @@ typedef struct {
 } brick_link;
 
 /* frame_len 8 (classic CAN) or 64; pad: pad long frames to CAN FD sizes. */
-void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad, qu32 now);
+void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad);
 /* A frame from the transport. */
-void brick_rx(brick_link *b, const proto_frame *f, qu32 now);
+void brick_rx(brick_link *b, const proto_frame *f);
 /* Timers (ISO-TP, heartbeat) and, when running and due, one control step. */
-void brick_poll(brick_link *b, qu32 now);
+void brick_poll(brick_link *b);
 /* A Control op (BRICKRL_MSGS_CONTROL_OP_*) from the brick itself, its
  * buttons say; returns the status the host would have been sent. */
-int brick_control(brick_link *b, qu8 op, qu8 seq, qu32 now);
+int brick_control(brick_link *b, qu8 op, qu8 seq);
 /* The next frame to send; 0 when there is none. */
 int brick_tx(brick_link *b, proto_frame *out);
 

@@ -113,8 +113,8 @@ static void one_frame(char *args, int to_brick)
         printf("tp %d %u\n", ev, (unsigned)tp.rx_len);
         return;
     }
-    brick_rx(&brick, &f, hal_now_ms());
-    brick_poll(&brick, hal_now_ms());
+    brick_rx(&brick, &f);
+    brick_poll(&brick);
     while (brick_tx(&brick, &out)) {
         printf("out %u ", (unsigned)out.id);
         hex_out("", out.data, out.len);
@@ -130,7 +130,7 @@ int main(void)
     hal_init();
     tony_app_default_params(&p, 1);
     tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS);
-    brick_init(&brick, &app, 1, 64, 0, 0);
+    brick_init(&brick, &app, 1, 64, 0);
     static char line[1024];
     while (fgets(line, sizeof line, stdin)) {
         char cmd[16], name[32];

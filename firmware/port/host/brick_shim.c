@@ -14,7 +14,7 @@ static lnp_rx lrx;
 static void to_brick(void *ctx, const proto_frame *f)
 {
     (void)ctx;
-    brick_rx(&link, f, hal_now_ms());
+    brick_rx(&link, f);
 }
 
 int bs_init(unsigned node, unsigned frame_len, unsigned pad, unsigned seed)
@@ -24,7 +24,7 @@ int bs_init(unsigned node, unsigned frame_len, unsigned pad, unsigned seed)
     tony_app_default_params(&p, seed);
     if (tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS))
         return -1;
-    brick_init(&link, &app, (qu8)node, (qu8)frame_len, (qu8)pad, 0);
+    brick_init(&link, &app, (qu8)node, (qu8)frame_len, (qu8)pad);
     stream_rx_init(&srx, to_brick, 0);
     lnp_rx_init(&lrx, to_brick, 0);
     return link.store_ok;
@@ -42,7 +42,7 @@ void bs_set_sense(unsigned l, unsigned r, unsigned f, unsigned b)
     hal_mem_set_sense(&s);
 }
 
-void bs_poll(void) { brick_poll(&link, hal_now_ms()); }
+void bs_poll(void) { brick_poll(&link); }
 
 void bs_rx_frame(unsigned id, const unsigned char *data, unsigned len)
 {
@@ -54,7 +54,7 @@ void bs_rx_frame(unsigned id, const unsigned char *data, unsigned len)
     f.len = (qu8)len;
     for (i = 0; i < len; i++)
         f.data[i] = data[i];
-    brick_rx(&link, &f, hal_now_ms());
+    brick_rx(&link, &f);
 }
 
 /* Returns the frame's length, or -1 when nothing is queued. */

@@ -51,7 +51,7 @@ static qu32 wall_ms(void)
 static void to_brick(void *ctx, const proto_frame *f)
 {
     (void)ctx;
-    brick_rx(&blink, f, hal_now_ms());
+    brick_rx(&blink, f);
 }
 
 static void flush_out(void)
@@ -255,7 +255,7 @@ int main(int argc, char **argv)
     load_store();
     tony_app_default_params(&p, (qu32)seed);
     tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS);
-    brick_init(&blink, &app, (qu8)node, 64, 0, 0);
+    brick_init(&blink, &app, (qu8)node, 64, 0);
     stream_rx_init(&srx, to_brick, 0);
     if (tcp >= 0)
         open_tcp(tcp);
@@ -274,13 +274,13 @@ int main(int argc, char **argv)
                 hal_mem_set_time(app.next_ms);
             if (sim_step()) {
                 qu32 before = app.steps;
-                brick_poll(&blink, hal_now_ms());
+                brick_poll(&blink);
                 if (app.steps != before)
                     report_motors();
             }
         } else {
             hal_mem_set_time(hal_now_ms() + (now - last_wall));
-            brick_poll(&blink, hal_now_ms());
+            brick_poll(&blink);
         }
         last_wall = now;
         save_store();

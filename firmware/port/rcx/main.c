@@ -24,7 +24,7 @@ static rcx_buttons buttons;
 /* What the host's Control could ask, asked by the buttons. */
 static void control(qu8 op)
 {
-    brick_control(&link, op, 0, hal_now_ms());
+    brick_control(&link, op, 0);
 }
 
 static void on_buttons(void)
@@ -56,16 +56,15 @@ int main(int argc, char **argv)
     if (tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS))
         return 1;
     /* 64-byte frames: fewer LNP packets, so fewer echo turnarounds on IR. */
-    brick_init(&link, &app, 1, 64, 0, hal_now_ms());
+    brick_init(&link, &app, 1, 64, 0);
     link_rcx_init();
     rcx_buttons_init(&buttons, (qu8)dkey);
     control(OP(START));
     while (!shutdown_requested()) {
-        qu32 now = hal_now_ms();
         on_buttons();
         while (link_rcx_recv(&f))
-            brick_rx(&link, &f, now);
-        brick_poll(&link, now);
+            brick_rx(&link, &f);
+        brick_poll(&link);
         while (brick_tx(&link, &f))
             link_rcx_send(&f);
         msleep(2);
