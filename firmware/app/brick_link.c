@@ -21,7 +21,6 @@ typedef char xfer_fits_isotp[(XFER_SIZE <= ISOTP_MAX) ? 1 : -1];
 static int enqueue(brick_link *b, qu16 id, const qu8 *data, int len, qu8 reserve)
 {
     proto_frame *f;
-    qu8 i;
     if (len < 0 || b->tx_count + reserve >= BRICK_TXQ) {
         b->drops++;
         return 0;
@@ -29,8 +28,7 @@ static int enqueue(brick_link *b, qu16 id, const qu8 *data, int len, qu8 reserve
     f = &b->txq[(qu8)((b->tx_head + b->tx_count) % BRICK_TXQ)];
     f->id = id;
     f->len = (qu8)len;
-    for (i = 0; i < (qu8)len; i++)
-        f->data[i] = data[i];
+    memcpy(f->data, data, (qu8)len);
     b->tx_count++;
     return 1;
 }
@@ -89,6 +87,7 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
     b->tx_head = 0;
     b->tx_count = 0;
     b->next_status = hal_now_ms();
+    b->sensors_in = 1;
     st = store_restore(app, &b->node);
     b->store_ok = (qu8)(st == QC_OK);
     if (b->node > PROTO_MAX_NODE)
@@ -278,7 +277,10 @@ static void telemetry(brick_link *b)
     buf[AT(TELEMETRY, REWARD)] = (qu8)a->last_reward;
     buf[AT(TELEMETRY, EXPLORED)] = (qu8)(a->last_explored & BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK);
     enqueue(b, FRAME_ID(TELEMETRY), buf, LENGTH(TELEMETRY), RESERVED);
-    if (a->steps % 10 == 1) {
+    /* every tenth step from the first; counted down, as the H8/300 has no
+     * 32-bit divide of its own */
+    if (--b->sensors_in == 0) {
+        b->sensors_in = 10;
         buf[AT(SENSORS, NODE)] = b->node;
         buf[AT(SENSORS, LIGHT_LEFT)] = a->last_sense.light_left;
         buf[AT(SENSORS, LIGHT_RIGHT)] = a->last_sense.light_right;

@@ -17,6 +17,7 @@ typedef struct {
     qu8 errors;
     qu8 store_ok;
     qu16 drops; /* telemetry frames not sent for lack of room */
+    qu8 sensors_in; /* steps to the next Sensors message */
     qu32 next_status;
     isotp_link tp;
     proto_frame txq[BRICK_TXQ];

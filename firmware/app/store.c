@@ -1,4 +1,5 @@
 #include <string.h>
+#include <stddef.h> /* after string.h: brickOS's mem.h defines NULL unguarded */
 
 #include "store.h"
 #include "msg_bytes.h"
@@ -8,6 +9,11 @@
 #define CELLS (TONY_STATES * TONY_ACTIONS)
 
 typedef char store_fits_every_port[(STORE_SIZE <= HAL_STORE_MAX) ? 1 : -1];
+/* The five parameter bytes travel as one block: algo, rounding, alpha,
+ * gamma, epsilon, in this order and unpadded (checked here). */
+#define PARAMS 5
+typedef char params_are_a_block[(offsetof(qc_params, algo) == 0 &&
+                                 offsetof(qc_params, epsilon) == PARAMS - 1) ? 1 : -1];
 
 void store_pack(const tony_app *app, qu8 node, qu8 *blob)
 {
@@ -15,11 +21,7 @@ void store_pack(const tony_app *app, qu8 node, qu8 *blob)
     blob[0] = STORE_MAGIC;
     blob[1] = STORE_VERSION;
     blob[2] = node;
-    blob[3] = p->algo;
-    blob[4] = p->rounding;
-    blob[5] = p->alpha;
-    blob[6] = p->gamma;
-    blob[7] = p->epsilon;
+    memcpy(blob + 3, p, PARAMS);
     msg_put(blob + 8, p->seed, 4);
     memcpy(blob + STORE_HEAD, app->table, CELLS);
     crc16_append(blob, STORE_HEAD + CELLS);
@@ -40,11 +42,7 @@ int store_apply(tony_app *app, const qu8 *blob, qu8 *node)
     int err = store_check(blob);
     if (err)
         return err;
-    p.algo = blob[3];
-    p.rounding = blob[4];
-    p.alpha = blob[5];
-    p.gamma = blob[6];
-    p.epsilon = blob[7];
+    memcpy(&p, blob + 3, PARAMS);
     p.seed = msg_get(blob + 8, 4);
     err = qc_set_params(&app->core, &p);
     if (err)

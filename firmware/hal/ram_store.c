@@ -1,3 +1,5 @@
+#include <string.h>
+
 #include "ram_store.h"
 
 qu16 ram_store_len(const ram_store *s)
@@ -19,24 +21,20 @@ qu8 *ram_store_bytes(const ram_store *s)
 
 int ram_store_write(const ram_store *s, const qu8 *data, qu16 len)
 {
-    qu16 i;
     if (len > s->cap)
         return -1;
     /* no length while the bytes change: a reset halfway leaves "nothing
      * stored", never a length over half-written bytes */
     ram_store_set_len(s, 0);
-    for (i = 0; i < len; i++)
-        s->mem[RAM_STORE_HEAD + i] = data[i];
+    memcpy(s->mem + RAM_STORE_HEAD, data, len);
     ram_store_set_len(s, len);
     return 0;
 }
 
 int ram_store_read(const ram_store *s, qu8 *data, qu16 len)
 {
-    qu16 i;
     if (len == 0 || ram_store_len(s) != len)
         return -1;
-    for (i = 0; i < len; i++)
-        data[i] = s->mem[RAM_STORE_HEAD + i];
+    memcpy(data, s->mem + RAM_STORE_HEAD, len);
     return 0;
 }

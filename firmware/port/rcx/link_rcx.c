@@ -13,9 +13,14 @@
 static proto_frame rxq[RXQ];
 static volatile qu8 rx_in, rx_out, rx_lost;
 
+static qu8 after(qu8 i)
+{
+    return (qu8)(i + 1 == RXQ ? 0 : i + 1); /* no divide on the H8/300 */
+}
+
 static void on_packet(const unsigned char *data, unsigned char len)
 {
-    qu8 next = (qu8)((rx_in + 1) % RXQ);
+    qu8 next = after(rx_in);
     if (next == rx_out) {
         rx_lost++; /* the protocol retries what a full queue drops */
         return;
@@ -35,7 +40,7 @@ int link_rcx_recv(proto_frame *f)
     if (rx_out == rx_in)
         return 0;
     *f = rxq[rx_out];
-    rx_out = (qu8)((rx_out + 1) % RXQ);
+    rx_out = after(rx_out);
     return 1;
 }
 
