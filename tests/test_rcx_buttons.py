@@ -64,9 +64,24 @@ def test_both_buttons_in_one_poll_give_both_events() -> None:
     assert _run([(0, VIEW), (5, VIEW), (100, PRGM)]) == [(100, EV_PAUSE | EV_VIEW)]
 
 
-@settings(max_examples=200, deadline=None)
-@given(st.integers(0, 0xFFFFFFFF), st.integers(0, 23), st.integers(0, 8))
-def test_lcd_numbers(step: int, state: int, action: int) -> None:
+@settings(max_examples=100, deadline=None)
+@given(st.integers(0, 23), st.integers(0, 8), st.integers(0, 9999))
+def test_lcd_shows_state_and_action_or_the_step_digits(state: int, action: int, digits: int) -> None:
     so = lib()
-    assert so.rcx_lcd_number(0, ctypes.c_uint32(step), state, action) == state * 100 + action
-    assert so.rcx_lcd_number(1, ctypes.c_uint32(step), state, action) == step % 10000
+    assert so.rcx_lcd_number(0, digits, state, action) == state * 100 + action
+    assert so.rcx_lcd_number(1, digits, state, action) == digits
+
+
+@settings(max_examples=100, deadline=None)
+@given(st.lists(st.integers(0, 65535), min_size=1, max_size=80))
+def test_step_digits_follow_the_step_count_past_the_16_bit_wrap(gaps: list[int]) -> None:
+    # hal_show passes every step; gaps up to 65535 steps still come out right
+    so = lib()
+    digits, last = 0, 0
+    for gap in gaps:
+        step = last + gap
+        if step > 0xFFFFFFFF:
+            break
+        digits = so.rcx_step_digits(digits, ctypes.c_uint32(last), ctypes.c_uint32(step))
+        assert digits == step % 10000, (last, step)
+        last = step

@@ -80,7 +80,7 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
 {
     int st;
     b->app = app;
-    b->node = node <= PROTO_MAX_NODE ? node : 1;
+    b->node = node; /* checked below, after the store had its say */
     b->running = 0;
     b->errors = 0;
     b->drops = 0;
@@ -99,7 +99,6 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
         error(b, (qu8)st, 0);
 }
 
-/* A consistent snapshot: the table is copied before the first frame goes. */
 /* A consistent snapshot: the table is copied before the first frame goes. */
 static int start_dump(brick_link *b, qu8 seq)
 {

@@ -37,9 +37,13 @@ void hal_sense(tony_sense *out)
     out->light_right = last_right;
 }
 
+/* brickOS's fwd and rev follow TONY_FWD and TONY_BWD by one; anything
+ * else brakes. */
+typedef char directions_line_up[(fwd == TONY_FWD + 1 && rev == TONY_BWD + 1 && TONY_BWD == 1) ? 1 : -1];
+
 static MotorDirection direction(qu8 mode)
 {
-    return mode == TONY_FWD ? fwd : (mode == TONY_BWD ? rev : brake);
+    return mode <= TONY_BWD ? (MotorDirection)(mode + 1) : brake;
 }
 
 void hal_drive(qu8 mode_a, qu8 mode_c)
@@ -80,12 +84,13 @@ int hal_store_read(qu8 *data, qu16 len)
 
 qu8 rcx_view;
 static qu32 shown_step;
+static qu16 shown_digits;
 static qu8 shown_state, shown_action;
 
 void rcx_redraw(qu8 running)
 {
     if (running)
-        lcd_unsigned(rcx_lcd_number(rcx_view, shown_step, shown_state, shown_action));
+        lcd_unsigned(rcx_lcd_number(rcx_view, shown_digits, shown_state, shown_action));
     else
         cputs("PAUS");
     lcd_refresh();
@@ -95,6 +100,7 @@ void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored)
 {
     (void)reward;
     (void)explored;
+    shown_digits = rcx_step_digits(shown_digits, shown_step, step);
     shown_step = step;
     shown_state = state;
     shown_action = action;

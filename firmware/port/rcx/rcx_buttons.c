@@ -27,27 +27,13 @@ qu8 rcx_buttons_poll(rcx_buttons *b, qu8 keys, qu16 now_ms)
     return ev;
 }
 
-/* a * b mod 10000 in 16 bits: the packaged kernel has no 32-bit division
- * helper, and a product of two 16-bit numbers needs 32 */
-static qu16 mulmod(qu16 a, qu16 b)
+qu16 rcx_step_digits(qu16 digits, qu32 last, qu32 step)
 {
-    qu16 r = 0;
-    for (; b; b >>= 1) {
-        if (b & 1u) {
-            r = (qu16)(r + a);
-            if (r >= 10000u)
-                r = (qu16)(r - 10000u);
-        }
-        a = (qu16)(a + a);
-        if (a >= 10000u)
-            a = (qu16)(a - 10000u);
-    }
-    return r;
+    qu16 since = (qu16)(step - last);
+    return (qu16)((digits + since % 10000u) % 10000u);
 }
 
-qu16 rcx_lcd_number(qu8 view, qu32 step, qu8 state, qu8 action)
+qu16 rcx_lcd_number(qu8 view, qu16 digits, qu8 state, qu8 action)
 {
-    if (view == 1) /* the last four digits: hi * 65536 + lo, 65536 = 5536 mod 10000 */
-        return (qu16)((mulmod((qu16)((qu16)(step >> 16) % 10000u), 5536u) + (qu16)step % 10000u) % 10000u);
-    return (qu16)(state * 100u + action);
+    return view == 1 ? digits : (qu16)(state * 100u + action);
 }

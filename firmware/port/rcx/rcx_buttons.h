@@ -29,7 +29,11 @@ typedef struct {
 void rcx_buttons_init(rcx_buttons *b, qu8 keys);
 /* keys: the debounced key bits now; returns RCX_EV_ bits. */
 qu8 rcx_buttons_poll(rcx_buttons *b, qu8 keys, qu16 now_ms);
+/* The step count's last four digits, carried from the last shown step to
+ * this one (hal_show sees every step, so two differ by far less than
+ * 65536): the H8/300 has no 32-bit division. Start from 0 at step 0. */
+qu16 rcx_step_digits(qu16 digits, qu32 last, qu32 step);
 /* The number the LCD shows in a view (0..9999). */
-qu16 rcx_lcd_number(qu8 view, qu32 step, qu8 state, qu8 action);
+qu16 rcx_lcd_number(qu8 view, qu16 digits, qu8 state, qu8 action);
 
 #endif
