@@ -18,17 +18,15 @@ typedef char xfer_fits_isotp[(XFER_SIZE <= ISOTP_MAX) ? 1 : -1];
 /* Keep room for acks and transfers: telemetry may not fill the queue. */
 #define RESERVED 3
 
-static int enqueue(brick_link *b, qu16 id, const qu8 *data, int len, qu8 reserve)
+static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve)
 {
     proto_frame *f;
-    if (len < 0 || b->tx_count + reserve >= BRICK_TXQ) {
-        b->drops++;
-        return 0;
-    }
+    if (b->tx_count + reserve >= BRICK_TXQ)
+        return 0; /* telemetry is sent again next step; commands are retried */
     f = &b->txq[(qu8)((b->tx_head + b->tx_count) % BRICK_TXQ)];
     f->id = id;
-    f->len = (qu8)len;
-    memcpy(f->data, data, (qu8)len);
+    f->len = len;
+    memcpy(f->data, data, len);
     b->tx_count++;
     return 1;
 }
@@ -83,10 +81,9 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
     b->node = node; /* checked below, after the store had its say */
     b->running = 0;
     b->errors = 0;
-    b->drops = 0;
     b->tx_head = 0;
     b->tx_count = 0;
-    b->next_status = hal_now_ms();
+    b->next_status = (qu16)hal_now_ms();
     b->sensors_in = 1;
     st = store_restore(app, &b->node);
     b->store_ok = (qu8)(st == QC_OK);
@@ -297,7 +294,7 @@ void brick_poll(brick_link *b)
     int ev = isotp_poll(&b->tp, (qu16)now);
     if (ev == ISOTP_RX_ERROR || ev == ISOTP_TX_ERROR)
         error(b, ST(BAD_LENGTH), (qu8)ev);
-    if ((qs32)(now - b->next_status) >= 0) {
+    if ((qs16)(qu16)((qu16)now - b->next_status) >= 0) {
         qu8 buf[LENGTH(STATUS)];
         buf[AT(STATUS, NODE)] = b->node;
         buf[AT(STATUS, RUNNING)] = b->running;
@@ -305,7 +302,7 @@ void brick_poll(brick_link *b)
         buf[AT(STATUS, ERRORS)] = b->errors;
         buf[AT(STATUS, TABLE_CRC_OK)] = b->store_ok;
         enqueue(b, FRAME_ID(STATUS), buf, sizeof buf, RESERVED);
-        b->next_status = now + PROTO_STATUS_PERIOD_MS;
+        b->next_status = (qu16)(now + PROTO_STATUS_PERIOD_MS);
     }
     if (b->running && (qs32)(now - b->app->next_ms) >= 0) {
         if (tony_app_step(b->app) == QC_OK)

@@ -16,9 +16,8 @@ typedef struct {
     qu8 running;
     qu8 errors;
     qu8 store_ok;
-    qu16 drops; /* telemetry frames not sent for lack of room */
     qu8 sensors_in; /* steps to the next Sensors message */
-    qu32 next_status;
+    qu16 next_status; /* 16-bit ms: the period is far below the 32 s wrap */
     isotp_link tp;
     proto_frame txq[BRICK_TXQ];
     qu8 tx_head, tx_count;

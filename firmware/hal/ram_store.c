@@ -14,11 +14,6 @@ void ram_store_set_len(const ram_store *s, qu16 len)
     s->mem[1] = (qu8)len;
 }
 
-qu8 *ram_store_bytes(const ram_store *s)
-{
-    return s->mem + RAM_STORE_HEAD;
-}
-
 int ram_store_write(const ram_store *s, const qu8 *data, qu16 len)
 {
     if (len > s->cap)

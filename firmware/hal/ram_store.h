@@ -22,7 +22,7 @@ int ram_store_read(const ram_store *s, qu8 *data, qu16 len);
 /* Bytes stored (0: nothing, or a length the memory cannot hold). */
 qu16 ram_store_len(const ram_store *s);
 /* The stored bytes, for a port that saves or loads them elsewhere. */
-qu8 *ram_store_bytes(const ram_store *s);
+#define ram_store_bytes(s) ((s)->mem + RAM_STORE_HEAD)
 void ram_store_set_len(const ram_store *s, qu16 len);
 
 #endif

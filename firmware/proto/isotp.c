@@ -47,11 +47,6 @@ void isotp_init(isotp_link *l, qu16 rx_id, qu16 tx_id, qu8 frame_len, qu8 pad, f
     l->rx_len = 0;
 }
 
-int isotp_tx_busy(const isotp_link *l)
-{
-    return l->tx_state != ST_IDLE;
-}
-
 static void copy(qu8 *dst, const qu8 *src, qu16 n)
 {
     while (n--)

@@ -11,7 +11,7 @@
 #define WRITE_TRIES 4
 
 static proto_frame rxq[RXQ];
-static volatile qu8 rx_in, rx_out, rx_lost;
+static volatile qu8 rx_in, rx_out;
 
 static qu8 after(qu8 i)
 {
@@ -21,10 +21,8 @@ static qu8 after(qu8 i)
 static void on_packet(const unsigned char *data, unsigned char len)
 {
     qu8 next = after(rx_in);
-    if (next == rx_out) {
-        rx_lost++; /* the protocol retries what a full queue drops */
-        return;
-    }
+    if (next == rx_out)
+        return; /* full: the protocol retries what is dropped here */
     if (lnp_payload_decode(data, len, &rxq[rx_in]))
         rx_in = next;
 }
