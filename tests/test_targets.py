@@ -40,8 +40,8 @@ def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignor
     lx = rcx_build / "tonyq.lx"
     assert lx.stat().st_size > 0
     text, data, _ = _sizes(rcx_build / "tonyq.dc1")
-    # brickOS leaves programs about 14 KB; issue 5 asks for 8 KB (not met yet)
-    assert 0 < text + data <= 14 * 1024
+    # the budget: 8 KB of the RCX's program memory (brickOS leaves about 14)
+    assert 0 < text + data <= 8 * 1024, f"RCX program {text} + {data} B over 8 KB"
     syms = subprocess.run(
         ["h8300-hms-nm", "-u", str(rcx_build / "tonyq.dc1")], capture_output=True, text=True, check=True
     ).stdout

@@ -24,15 +24,19 @@ void hal_init(void)
     motor_c_speed(MAX_SPEED);
 }
 
+/* One input: its touch sensor's state, and its light when that is open. */
+static qu8 side(unsigned raw, qu8 *light)
+{
+    qu8 touch = rcx_touch_closed((qu16)raw);
+    if (!touch)
+        *light = rcx_light_pct((qu16)raw);
+    return touch;
+}
+
 void hal_sense(tony_sense *out)
 {
-    qu16 left = (qu16)ds_scale(SENSOR_1), right = (qu16)ds_scale(SENSOR_3);
-    out->front = rcx_touch_closed(left);
-    out->rear = rcx_touch_closed(right);
-    if (!out->front)
-        last_left = rcx_light_pct(left);
-    if (!out->rear)
-        last_right = rcx_light_pct(right);
+    out->front = side(ds_scale(SENSOR_1), &last_left);
+    out->rear = side(ds_scale(SENSOR_3), &last_right);
     out->light_left = last_left;
     out->light_right = last_right;
 }
