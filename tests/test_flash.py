@@ -1,7 +1,8 @@
 """`brickrl flash` against a fake tower on a pty that answers as an RCX
-with brickOS would, stays silent, has no brick behind it, or garbles its
-answers: each ends in the right outcome and message. The real Debian
-`dll` and `firmdl3` do the talking."""
+with brickOS would, as a brick with only its ROM (no brickOS yet), stays
+silent, has no brick behind it, or garbles its answers: each ends in the
+right outcome and message. The real Debian `dll` and `firmdl3` do the
+talking."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from brickrl.cli import main
 from brickrl.flash import FlashError, flash
 from brickrl.paths import RCX_BUILD
 
-from .fake_tower import CMD_CREATE, CMD_DATA, fake_tower
+from .fake_tower import CMD_CREATE, CMD_DATA, ROM_TRANSFER, ROM_UNLOCK, fake_tower
 
 LX = RCX_BUILD / "tonyq.lx"
 
@@ -24,6 +25,27 @@ def test_program_goes_into_the_slot() -> None:
     assert "program slot 2" in done
     assert CMD_CREATE in fake.commands and fake.commands.count(CMD_DATA) >= 2
     assert fake.data_bytes > 8000  # text and data of the .lx went over
+
+
+@pytest.mark.parametrize("slow", [False, True])
+def test_a_brick_without_brickos_gets_it_then_the_program(slow: bool) -> None:
+    said: list[str] = []
+    with fake_tower("rom") as (port, fake):
+        done = flash(LX, port, program=1, firmware="auto", retries=1, say=said.append, slow=slow)
+    assert "program slot 1" in done
+    assert fake.brickos and fake.firmware_bytes > 10_000  # the whole kernel went over
+    speeds = {speed for speed, op in fake.rom_commands if op == ROM_TRANSFER}
+    assert speeds == ({"slow"} if slow else {"slow", "fast"})  # fast: the stub goes slow first
+    assert ("slow" if slow else "fast", ROM_UNLOCK) == fake.rom_commands[-1]
+    assert any("putting brickOS on the RCX" in s for s in said)
+    assert "  100%" in said  # firmdl3's progress came through
+    assert fake.data_bytes > 8000  # and then the program
+
+
+def test_a_brick_without_brickos_and_firmware_never_is_told_so() -> None:
+    with fake_tower("rom") as (port, fake), pytest.raises(FlashError, match="with brickOS\\?"):
+        flash(LX, port, firmware="never", retries=1, say=lambda _: None)
+    assert fake.rom_commands == [] and not fake.brickos
 
 
 def test_silent_tower_is_named() -> None:

@@ -137,7 +137,9 @@ def cmd_flash(args: argparse.Namespace, console: Console) -> int:
     from .flash import FlashError, flash
 
     try:
-        done = flash(Path(args.file), args.tty, args.program, args.firmware, args.retries, console.print)
+        done = flash(
+            Path(args.file), args.tty, args.program, args.firmware, args.retries, console.print, args.slow
+        )
     except FlashError as e:
         print(f"brickrl flash: {e}", file=sys.stderr)
         return 1

@@ -6,9 +6,11 @@ says what did not answer."""
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import subprocess
 import termios
+import threading
 import tty
 from collections.abc import Callable
 from pathlib import Path
@@ -16,6 +18,7 @@ from pathlib import Path
 KERNEL = Path("/usr/lib/brickos/brickOS.srec")
 DLL_TIMEOUT = 120  # s; a 10 KB program takes about a minute at 2400 baud
 FIRMDL_TIMEOUT = 600
+_PERCENT = re.compile(r"(\d{1,3})%")
 
 
 class FlashError(RuntimeError):
@@ -59,18 +62,53 @@ def _reset_line(port: str) -> None:
         os.close(fd)
 
 
-def _run(cmd: list[str], timeout: float) -> tuple[int, str]:
+def _run(cmd: list[str], timeout: float, progress: Callable[[int], None] | None = None) -> tuple[int, str]:
+    """Runs a brickOS tool; its "NN%" lines go to progress as they come."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    killed = threading.Event()
+
+    def kill() -> None:
+        killed.set()
+        proc.kill()
+
+    timer = threading.Timer(timeout, kill)
+    timer.start()
+    lines: list[str] = []
     try:
-        res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=False)
-    except subprocess.TimeoutExpired:
+        assert proc.stdout is not None
+        for raw in proc.stdout:
+            for line in raw.replace("\r", "\n").splitlines():
+                m = _PERCENT.fullmatch(line.strip())
+                if m and progress:
+                    progress(int(m.group(1)))
+                elif line.strip():
+                    lines.append(line.strip())
+        rc = proc.wait()
+    finally:
+        timer.cancel()
+    if killed.is_set():
         return -1, f"{Path(cmd[0]).name} took longer than {timeout:.0f} s"
-    lines = [ln for ln in (res.stdout + res.stderr).splitlines() if ln.strip()]
-    return res.returncode, lines[-1] if lines else ""
+    return rc, lines[-1] if lines else ""
 
 
-def download_firmware(port: str, kernel: Path = KERNEL) -> None:
+def _tenths(say: Callable[[str], None]) -> Callable[[int], None]:
+    """Progress in steps of ten percent, not a line per block."""
+    shown = [-1]
+
+    def show(pct: int) -> None:
+        if pct // 10 > shown[0]:
+            shown[0] = pct // 10
+            say(f"  {pct}%")
+
+    return show
+
+
+def download_firmware(
+    port: str, kernel: Path = KERNEL, slow: bool = False, say: Callable[[str], None] = print
+) -> None:
     _reset_line(port)
-    rc, last = _run([_tool("firmdl3"), f"--tty={port}", str(kernel)], FIRMDL_TIMEOUT)
+    cmd = [_tool("firmdl3"), f"--tty={port}", *(["--slow"] if slow else []), str(kernel)]
+    rc, last = _run(cmd, FIRMDL_TIMEOUT, _tenths(say))
     if rc == 0:
         return
     if "tower not responding" in last:
@@ -79,7 +117,7 @@ def download_firmware(port: str, kernel: Path = KERNEL) -> None:
         )
     if "no response from rcx" in last.lower():
         raise FlashError(f"no RCX answered through the tower on {port}: is it on and facing the tower?")
-    raise FlashError(f"firmdl3 failed on {port}: {last}")
+    raise FlashError(f"firmdl3 failed on {port}: {last}" + ("" if slow else " (--slow may help)"))
 
 
 def flash(
@@ -89,6 +127,7 @@ def flash(
     firmware: str = "auto",
     retries: int = 3,
     say: Callable[[str], None] = print,
+    slow: bool = False,
 ) -> str:
     """Returns what was done; FlashError says what did not answer."""
     if not lx.exists():
@@ -101,14 +140,16 @@ def flash(
     dll = _tool("dll")
     if firmware == "always":
         say(f"downloading brickOS to the RCX on {port} (about two minutes)...")
-        download_firmware(port)
+        download_firmware(port, slow=slow, say=say)
     tried_firmware = firmware == "always"
     last = ""
     while True:
         for attempt in range(1, retries + 1):
             say(f"downloading {lx.name} to program {program} on {port} (try {attempt} of {retries})...")
             _reset_line(port)
-            rc, last = _run([dll, f"--tty={port}", f"--program={program}", str(lx)], DLL_TIMEOUT)
+            rc, last = _run(
+                [dll, f"--tty={port}", f"--program={program}", str(lx)], DLL_TIMEOUT, _tenths(say)
+            )
             if rc == 0:
                 return f"{lx.name} is in program slot {program}: press PRGM to choose it and RUN to start it"
             if "tcsetattr" in last or "open" in last.lower():
@@ -117,7 +158,7 @@ def flash(
             break
         # brickOS answers the loader; a brick with LEGO's firmware (or none) does not
         say("no answer from brickOS: putting brickOS on the RCX first (about two minutes)...")
-        download_firmware(port)
+        download_firmware(port, slow=slow, say=say)
         tried_firmware = True
     raise FlashError(
         f"no brick answered the program loader on {port} after {retries} tries ({last}): "
