@@ -107,7 +107,7 @@ def protocol_sizes() -> list[list[str]]:
     rows = []
     for label, tool, obj in [
         (
-            "RCX: LNP payload codec, ISO-TP, generated codecs, brick link",
+            "RCX: LNP payload codec, ISO-TP, message bytes, brick link, store",
             "h8300-hms-size",
             RCX_BUILD / "proto.o",
         ),

@@ -12,7 +12,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
 from brickrl.protocol import defs
-from brickrl.protocol.framing import lnp_encode, stream_encode
+from brickrl.protocol.framing import crc16, lnp_checksum, lnp_encode, lnp_payload, stream_encode
 
 
 def samples(msg):  # type: ignore[no-untyped-def]
@@ -27,8 +27,67 @@ def samples(msg):  # type: ignore[no-untyped-def]
     return [lo, hi, mid]
 
 
+def _wrap(payload: bytes) -> bytes:
+    """An LNP integrity packet around any payload, good or bad."""
+    head = bytes([0xF0, len(payload)]) + payload
+    return head + bytes([lnp_checksum(head)])
+
+
+def lnp_cases() -> dict:
+    """What the host hears through the IR tower (its own echo first), what
+    the brick's side hears, and which frames each must take from it."""
+    ping = lnp_encode(0x100, bytes([1, 7, 1]))
+    pong_data = bytes([1, 7, 1, 1, 24, 9, 0, 1])
+    pong, ack = lnp_encode(0x181, pong_data), lnp_encode(0x180, bytes([1, 7, 1, 0, 0]))
+    bad_sum = pong[:-1] + bytes([pong[-1] ^ 0x01])
+    p = bytearray(lnp_payload(0x181, pong_data))
+    p[-1] ^= 0x01
+    bad_crc = _wrap(bytes(p))
+    garbled_echo = ping[:1] + bytes([ping[1] ^ 0x40]) + ping[2:]
+    good = [[0x180, "0107010000"]]
+    streams = [
+        ("a clean echo, then the reply", ping, pong, [[0x181, pong_data.hex()]]),
+        (
+            "an echo garbled in its second byte, then the reply",
+            garbled_echo,
+            pong,
+            [[0x181, pong_data.hex()]],
+        ),
+        ("a reply with a bad LNP checksum, then a good one", ping, bad_sum + ack, good),
+        (
+            "a reply whose LNP checksum holds but its CRC-16 does not, then a good one",
+            ping,
+            bad_crc + ack,
+            good,
+        ),
+        ("a reply cut short, then a whole one", ping, pong[:-3] + ack, good),
+        ("noise, then a reply", ping, b"\x55\xaa\xf0" + ack, good),
+    ]
+    long_ok = lnp_payload(0x6FF, bytes(range(64)))
+    body = bytes([0x08, 0x00, 1, 2])
+    payloads = [
+        ("a Pong", lnp_payload(0x181, pong_data), [0x181, pong_data.hex()]),
+        ("64 data bytes, the most", long_ok, [0x6FF, bytes(range(64)).hex()]),
+        ("a CRC-16 off by one bit", bytes(p), None),
+        ("an id over 11 bits", body + crc16(body).to_bytes(2, "big"), None),
+        ("three bytes, under id and CRC", lnp_payload(0x181, b"")[:3], None),
+        (
+            "65 data bytes, one too many",
+            b"\x01\x81" + bytes(65) + crc16(b"\x01\x81" + bytes(65)).to_bytes(2, "big"),
+            None,
+        ),
+    ]
+    return {
+        "streams": [
+            {"what": w, "sent": ping.hex(), "echo": echo.hex(), "from_brick": brick.hex(), "frames": frames}
+            for w, echo, brick, frames in streams
+        ],
+        "payloads": [{"what": w, "payload": pl.hex(), "frame": fr} for w, pl, fr in payloads],
+    }
+
+
 def main() -> None:
-    out = {"protocol_version": defs.PROTOCOL_VERSION, "messages": []}
+    out = {"protocol_version": defs.PROTOCOL_VERSION, "messages": [], "lnp": lnp_cases()}
     for msg in defs.db().messages:
         for sig in samples(msg):
             data = msg.encode(sig)
