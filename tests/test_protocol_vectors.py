@@ -11,10 +11,12 @@ import pytest
 from brickrl import fixedpoint as fp
 from brickrl.paths import BUILD, ROOT
 from brickrl.protocol import defs
-from brickrl.protocol.framing import Deframer, lnp_encode, stream_encode
+from brickrl.protocol.buses import LnpBus
+from brickrl.protocol.framing import Deframer, lnp_checksum, lnp_encode, stream_encode
 from brickrl.vectors import run_binary
 
-VECTORS = json.loads((ROOT / "protocol" / "vectors.json").read_text())["messages"]
+ALL = json.loads((ROOT / "protocol" / "vectors.json").read_text())
+VECTORS, LNP = ALL["messages"], ALL["lnp"]
 BRICK_RECEIVES = {"Ping", "Control", "SetParams", "SetSeed", "SetNode", "TableHeader"}
 BRICK_SENDS = {"Ack", "Pong", "Telemetry", "Status", "Sensors", "Error", "TableHeader"}
 
@@ -49,6 +51,42 @@ def test_c_framings_match_vectors() -> None:
         assert lnp == f"lnp {v['lnp']}"
         assert parsed_s.split() == ["parsed-stream", str(v["id"]), v["data"]][: 3 if v["data"] else 2]
         assert parsed_l.split() == ["parsed-lnp", str(v["id"]), v["data"]][: 3 if v["data"] else 2]
+
+
+@pytest.mark.parametrize("case", LNP["streams"], ids=lambda c: c["what"])
+def test_the_host_lnp_link_drops_its_echo_and_takes_the_right_frames(case: dict) -> None:
+    bus = LnpBus("loop://", keepalive=None)
+    try:
+        bus._echo += bytes.fromhex(case["sent"])  # as if just written to the tower
+        rest = bus._drop_echo(bytes.fromhex(case["echo"] + case["from_brick"]))
+        assert [[i, d.hex()] for i, d in bus._deframer.feed(rest)] == case["frames"]
+    finally:
+        bus.shutdown()
+
+
+@pytest.mark.parametrize("case", LNP["streams"], ids=lambda c: c["what"])
+def test_the_c_lnp_parser_takes_the_same_frames(case: dict) -> None:
+    # the emulated brick's side: it hears no tower echo, only the damage
+    out = _protovec([f"feed {case['from_brick']}"])
+    got = [line.split()[1:] for line in out if line.startswith("parsed-lnp")]
+    assert got == [[str(i), d] for i, d in case["frames"]]
+
+
+def test_the_rcx_payload_decoder_and_the_host_agree_on_every_payload() -> None:
+    # on the RCX brickOS checks the LNP sum; the payload's id and CRC-16 are ours
+    out = _protovec([f"payload {c['payload']}" for c in LNP["payloads"]])
+    for case, line in zip(LNP["payloads"], out, strict=True):
+        want = (
+            ["payload", "rejected"]
+            if case["frame"] is None
+            else ["payload", str(case["frame"][0]), case["frame"][1]]
+        )
+        assert line.split() == want, case["what"]
+        head = bytes([0xF0, len(bytes.fromhex(case["payload"]))]) + bytes.fromhex(case["payload"])
+        host = Deframer(lnp=True).feed(head + bytes([lnp_checksum(head)]))
+        assert host == (
+            [] if case["frame"] is None else [(case["frame"][0], bytes.fromhex(case["frame"][1]))]
+        )
 
 
 def _layout() -> dict[str, int]:

@@ -3,6 +3,7 @@
  * them with protocol/vectors.json.
  *   frame ID HEX        -> stream HEX / lnp HEX / parsed-stream ID HEX / parsed-lnp ID HEX
  *   feed HEX            -> raw bytes into both framings' parsers: parsed-* lines
+ *   payload HEX         -> the RCX's LNP payload decoder: payload ID HEX, or payload rejected
  *   tp ID HEX           -> one frame into node 1's ISO-TP receiver (64-byte frames): tp EVENT LEN
  *   brick ID HEX        -> one frame into the whole brick: out ID HEX lines
  *   state               -> state CRC-of-table node running algo rounding alpha gamma epsilon
@@ -140,7 +141,16 @@ int main(void)
             continue;
         if (!strcmp(cmd, "frame"))
             frame(line + 6);
-        else if (!strcmp(cmd, "feed"))
+        else if (!strcmp(cmd, "payload")) {
+            proto_frame f;
+            int n = hex_in(line + 8, buf, sizeof buf);
+            if (n <= 255 && lnp_payload_decode(buf, (qu8)n, &f)) {
+                printf("payload %u ", (unsigned)f.id);
+                hex_out("", f.data, f.len);
+            } else {
+                printf("payload rejected\n");
+            }
+        } else if (!strcmp(cmd, "feed"))
             feed(line + 5);
         else if (!strcmp(cmd, "tp"))
             one_frame(line + 3, 0);
