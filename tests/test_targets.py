@@ -71,3 +71,12 @@ def test_rcx_store_lives_where_brickos_leaves_it(rcx_build) -> None:  # type: ig
     ).stdout.split("\n")
     kinds = {line.split()[2]: line.split()[1] for line in syms if len(line.split()) == 3}
     assert kinds["_persist"] == "t"
+
+
+def test_rcx_program_needs_no_32_bit_unsigned_division(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    # the packaged kernel exports none; libmint's would go through a ROM
+    # vector: the program is written to need neither
+    syms = subprocess.run(
+        ["h8300-hms-nm", str(rcx_build / "tonyq.dc1")], capture_output=True, text=True, check=True
+    ).stdout.split()
+    assert not {"___udivsi3", "___umodsi3", "___modsi3"} & set(syms)
