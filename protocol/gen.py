@@ -52,6 +52,7 @@ def header(db: cantools.database.can.Database) -> str:
         name = f"{PREFIX.upper()}_{camel_to_snake_case(msg.name).upper()}"
         out.append(f"#define {name}_FRAME_ID (0x{msg.frame_id:x}u)")
         out.append(f"#define {name}_LENGTH ({msg.length}u)")
+        out.append(f"#define {name}_SIGNALS {len(msg.signals)}")
         for sig in msg.signals:
             s = f"{name}_{sig.name.upper()}"
             out.append(f"#define {s}_BYTE {sig.start // 8}")

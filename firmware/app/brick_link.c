@@ -15,6 +15,26 @@ typedef char xfer_head_matches_dbc[(BRICK_XFER_HEAD == LENGTH(TABLE_HEADER)) ? 1
 typedef char telemetry_fits_8[(LENGTH(TELEMETRY) <= 8 && LENGTH(SENSORS) <= 8) ? 1 : -1];
 typedef char xfer_fits_isotp[(XFER_SIZE <= ISOTP_MAX) ? 1 : -1];
 
+/* Every signal of these is written or read below. */
+MESSAGE_HAS(ACK, 5);
+MESSAGE_HAS(ERROR, 3);
+MESSAGE_HAS(PING, 3);
+MESSAGE_HAS(PONG, 8);
+MESSAGE_HAS(CONTROL, 3);
+MESSAGE_HAS(SET_PARAMS, 7);
+MESSAGE_HAS(SET_SEED, 3);
+MESSAGE_HAS(SET_NODE, 3);
+MESSAGE_HAS(TELEMETRY, 6);
+MESSAGE_HAS(SENSORS, 7);
+MESSAGE_HAS(STATUS, 5);
+MESSAGE_HAS(TABLE_HEADER, 7);
+/* Commands carry node and seq in bytes 0 and 1, which for_me and command
+ * read before they know which command it is. */
+#define NODE_SEQ_FIRST(M) (AT(M, NODE) == 0 && AT(M, SEQ) == 1)
+typedef char commands_start_with_node_and_seq[(NODE_SEQ_FIRST(PING) && NODE_SEQ_FIRST(CONTROL) &&
+                                               NODE_SEQ_FIRST(SET_PARAMS) && NODE_SEQ_FIRST(SET_SEED) &&
+                                               NODE_SEQ_FIRST(SET_NODE)) ? 1 : -1];
+
 /* Keep room for acks and transfers: telemetry may not fill the queue. */
 #define RESERVED 3
 

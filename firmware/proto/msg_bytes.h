@@ -14,6 +14,9 @@
 #define PUT(buf, M, S, v) msg_put((buf) + AT(M, S), (qu32)(v), BRICKRL_MSGS_##M##_##S##_SIZE)
 #define GET(buf, M, S) msg_get((buf) + AT(M, S), BRICKRL_MSGS_##M##_##S##_SIZE)
 #define LENGTH(M) BRICKRL_MSGS_##M##_LENGTH
+/* The signals the code below a MESSAGE_HAS line reads or writes: a DBC that
+ * gains or loses one fails the build until the code follows. */
+#define MESSAGE_HAS(M, n) typedef char M##_code_follows_the_dbc[(BRICKRL_MSGS_##M##_SIGNALS == (n)) ? 1 : -1]
 #define FRAME_ID(M) BRICKRL_MSGS_##M##_FRAME_ID
 
 void msg_put(qu8 *p, qu32 v, qu8 n);
