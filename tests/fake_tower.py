@@ -15,7 +15,7 @@ import tty
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
-CMD_ACK, CMD_CREATE, CMD_DATA = 0, 2, 4
+CMD_ACK, CMD_CREATE, CMD_DATA, CMD_RUN = 0, 2, 4, 5
 # RCX ROM opcodes (toggle bit 0x08 masked): payload bytes after the opcode
 ROM_ALIVE, ROM_DELETE, ROM_START, ROM_TRANSFER, ROM_UNLOCK = 0x10, 0x65, 0x75, 0x45, 0xA5
 ROM_ARGS = {ROM_ALIVE: 0, ROM_DELETE: 5, ROM_START: 5, ROM_UNLOCK: 5}

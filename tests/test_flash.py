@@ -14,7 +14,7 @@ from brickrl.cli import main
 from brickrl.flash import FlashError, flash
 from brickrl.paths import RCX_BUILD
 
-from .fake_tower import CMD_CREATE, CMD_DATA, ROM_TRANSFER, ROM_UNLOCK, fake_tower
+from .fake_tower import CMD_CREATE, CMD_DATA, CMD_RUN, ROM_TRANSFER, ROM_UNLOCK, fake_tower
 
 LX = RCX_BUILD / "tonyq.lx"
 
@@ -25,6 +25,14 @@ def test_program_goes_into_the_slot() -> None:
     assert "program slot 2" in done
     assert CMD_CREATE in fake.commands and fake.commands.count(CMD_DATA) >= 2
     assert fake.data_bytes > 8000  # text and data of the .lx went over
+    assert CMD_RUN not in fake.commands
+
+
+def test_run_starts_the_program_after_the_download() -> None:
+    with fake_tower("rcx") as (port, fake):
+        done = flash(LX, port, program=3, firmware="never", say=lambda _: None, run=True)
+    assert "program slot 3 and running" in done
+    assert fake.commands[-1] == CMD_RUN
 
 
 @pytest.mark.parametrize("slow", [False, True])

@@ -123,6 +123,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("--retries", type=int, default=3)
     p.add_argument("--slow", action="store_true", help="firmdl3's 2400-baud mode, for a weak IR link")
+    p.add_argument("--run", action="store_true", help="start the program once it is on the brick")
     p = sub.add_parser("monitor", help="live view of a running brick or emulator")
     _link_args(p)
     p.add_argument("--duration", type=float, help="stop after this many seconds")

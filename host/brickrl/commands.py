@@ -138,7 +138,14 @@ def cmd_flash(args: argparse.Namespace, console: Console) -> int:
 
     try:
         done = flash(
-            Path(args.file), args.tty, args.program, args.firmware, args.retries, console.print, args.slow
+            Path(args.file),
+            args.tty,
+            args.program,
+            args.firmware,
+            args.retries,
+            console.print,
+            args.slow,
+            args.run,
         )
     except FlashError as e:
         print(f"brickrl flash: {e}", file=sys.stderr)

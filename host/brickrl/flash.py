@@ -128,6 +128,7 @@ def flash(
     retries: int = 3,
     say: Callable[[str], None] = print,
     slow: bool = False,
+    run: bool = False,
 ) -> str:
     """Returns what was done; FlashError says what did not answer."""
     if not lx.exists():
@@ -147,9 +148,12 @@ def flash(
         for attempt in range(1, retries + 1):
             say(f"downloading {lx.name} to program {program} on {port} (try {attempt} of {retries})...")
             _reset_line(port)
-            rc, last = _run(
-                [dll, f"--tty={port}", f"--program={program}", str(lx)], DLL_TIMEOUT, _tenths(say)
-            )
+            cmd = [dll, f"--tty={port}", f"--program={program}", *(["--execute"] if run else []), str(lx)]
+            rc, last = _run(cmd, DLL_TIMEOUT, _tenths(say))
+            if rc == 0 and run:
+                return (
+                    f"{lx.name} is in program slot {program} and running: RUN stops it (and saves its table)"
+                )
             if rc == 0:
                 return f"{lx.name} is in program slot {program}: press PRGM to choose it and RUN to start it"
             if "tcsetattr" in last or "open" in last.lower():
