@@ -12,6 +12,9 @@ from pathlib import Path
 from rich.console import Console
 from rich.table import Table
 
+from brickrl.paths import RCX_BUILD
+
+from . import rcx_stack
 from .cliff_table import cliff_rows
 from .perf_table import instructions_per_step, protocol_sizes, sizes, throughput
 from .protocol_bench import HEAD as PROTO_HEAD
@@ -78,6 +81,19 @@ def core(console: Console) -> None:
         ("Steps per second (this machine, one run)", ["learner", "learners", "steps/s"], throughput())
     )
     sections.append(("Code and RAM size (bytes)", ["part", "text", "data", "bss"], sizes()))
+    st = rcx_stack.measure(RCX_BUILD / "tonyq.dc1")
+    sections.append(
+        (
+            "RCX stack, worst case from the disassembly (bench/rcx_stack.py)",
+            ["part", "bytes"],
+            [
+                ["main loop, deepest call path", str(st["main"])],
+                ["LNP packet handler, on the same stack", str(st["isr"])],
+                [f"with kernel allowances, of makelx's {rcx_stack.STACK}", str(st["total"])],
+            ],
+        )
+    )
+    notes.append("RCX stack's deepest path: " + " -> ".join(str(x) for x in st["main_path"]))
     write(console, "core.md", "Core benchmark", sections, notes, t0)
 
 

@@ -80,3 +80,34 @@ def test_rcx_program_needs_no_32_bit_unsigned_division(rcx_build) -> None:  # ty
         ["h8300-hms-nm", str(rcx_build / "tonyq.dc1")], capture_output=True, text=True, check=True
     ).stdout.split()
     assert not {"___udivsi3", "___umodsi3", "___modsi3"} & set(syms)
+
+
+def test_stack_reader_counts_pushes_frames_and_calls() -> None:
+    from bench import rcx_stack
+
+    dis = "\n".join(
+        [
+            "00000100 <_f>:",
+            "     100:\t6d f4 \tmov.w\tr4,@-r7",
+            "     102:\t79 03 ff f0 \tmov.w\t#0xfff0,r3",
+            "     106:\t09 37 \tadd.w\tr3,r7",
+            "     108:\t5e 00 02 00 \tjsr\t@0x200:24",
+            "     10c:\t5e 00 90 00 \tjsr\t@0x9000:24",
+            "     110:\t54 70 \trts",
+            "00000200 <_g>:",
+            "     200:\t1b 87 \tsubs\t#2,r7",
+            "     202:\t54 70 \trts",
+        ]
+    )
+    funcs = rcx_stack.parse(dis, 0x100, 0x300)
+    assert funcs["_f"].frame == 18 and funcs["_g"].frame == 2
+    assert funcs["_f"].calls == [(20, "_g"), (20, "<kernel>")]
+    assert rcx_stack.worst(funcs, "_f") == (20 + rcx_stack.KERNEL_CALL, ["_f", "<kernel>"])
+
+
+def test_rcx_stack_fits_with_room(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    from bench import rcx_stack
+
+    r = rcx_stack.measure(rcx_build / "tonyq.dc1")
+    assert r["main_path"][0] == "_main" and len(r["main_path"]) > 3
+    assert r["total"] <= rcx_stack.STACK * 3 // 4, r
