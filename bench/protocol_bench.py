@@ -32,16 +32,24 @@ def can_bits(n: int, fd: bool) -> tuple[float, float]:
     return 30, 8 * n + crc + 10
 
 
-def dump_frames(kind: str) -> list[tuple[int, int]]:
-    log = Collect()
-    with open_link(kind, log=log, timeout=3.0) as link:  # no retry in the count
-        link.client.ping()
-        time.sleep(0.05)
-        log.frames.clear()
-        dump = link.client.dump_table()
-        assert dump.table == link.brick.table()
+def dump_frames(kind: str, tries: int = 5) -> list[tuple[int, int]]:
+    """The frames of one dump that needed no retry: a request the client
+    sent again (a busy machine can delay the emulator past its timeout)
+    is the machine's cost, not the protocol's, so that dump is measured
+    again."""
     ours = {defs.frame_id("Control"), defs.TO_BRICK_BASE + 1, defs.TO_HOST_BASE + 1}
-    return [f for f in log.frames if f[0] in ours]
+    for _ in range(tries):
+        log = Collect()
+        with open_link(kind, log=log, timeout=3.0) as link:
+            link.client.ping()
+            time.sleep(0.05)
+            log.frames.clear()
+            dump = link.client.dump_table()
+            assert dump.table == link.brick.table()
+        frames = [f for f in log.frames if f[0] in ours]
+        if sum(f[0] == defs.frame_id("Control") for f in frames) == 1:
+            return frames
+    raise SystemExit(f"{kind}: every one of {tries} dumps needed a retry")
 
 
 def rows() -> list[list[str]]:
