@@ -16,6 +16,7 @@
 #define OP(name) BRICKRL_MSGS_CONTROL_OP_##name##_CHOICE
 
 typedef char two_views[(RCX_VIEWS == 2) ? 1 : -1]; /* VIEW toggles */
+typedef char keys_are_brickos_keys[(RCX_KEY_VIEW == KEY_VIEW && RCX_KEY_PRGM == KEY_PRGM) ? 1 : -1];
 
 static tony_app app;
 static brick_link link;
