@@ -1,6 +1,6 @@
 #include "isotp.h"
 
-#define ST_IDLE 0
+#define ST_IDLE ISOTP_IDLE
 #define ST_WAIT_FC 1
 #define ST_SENDING 2
 #define ST_RECEIVING 1

@@ -45,7 +45,8 @@ void isotp_init(isotp_link *l, qu16 rx_id, qu16 tx_id, qu8 frame_len, qu8 pad, f
  * 65 s wrap, and the H8/300 passes 16 bits in one register). */
 /* Starts sending tx_len bytes the caller put in tx_buf; 0 when busy or too long. */
 int isotp_start(isotp_link *l, qu16 tx_len, qu16 now);
-#define isotp_tx_busy(l) ((l)->tx_state != 0) /* a macro: one byte test */
+#define ISOTP_IDLE 0 /* rx_state and tx_state between transfers */
+#define isotp_tx_busy(l) ((l)->tx_state != ISOTP_IDLE) /* a macro: one byte test */
 /* A frame with id rx_id; returns one of the ISOTP_ results. */
 int isotp_on_frame(isotp_link *l, const proto_frame *f, qu16 now);
 /* Sends what flow control allows and enforces timeouts. */
