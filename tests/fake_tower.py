@@ -28,7 +28,7 @@ def _chk(b: bytes) -> int:
 
 @dataclass
 class FakeTower:
-    mode: str  # "rcx", "silent" (no tower), "tower-only" (echo, no brick), "garbled", "rom"
+    mode: str  # "rcx", "silent" (no tower), "tower-only" (echo, no brick), "garbled", "rom", "rom-garbled"
     commands: list[int] = field(default_factory=list)
     data_bytes: int = 0
     rom_commands: list[tuple[str, int]] = field(default_factory=list)  # (speed, opcode)
@@ -37,7 +37,7 @@ class FakeTower:
     brickos: bool = False  # a firmware download completed
 
     def __post_init__(self) -> None:
-        self.brickos = self.mode != "rom"
+        self.brickos = not self.mode.startswith("rom")
 
     def serve(self, master: int, stop: threading.Event) -> None:
         buf = bytearray()
@@ -114,7 +114,10 @@ class FakeTower:
                     self.brickos = True
                 elif not fast:
                     self.fast_stub = True
-            os.write(master, self._rom_reply(reply, fast))
+            out = self._rom_reply(reply, fast)
+            if self.mode == "rom-garbled" and op == ROM_TRANSFER:
+                out = out[:-1] + bytes([out[-1] ^ 0x5A])  # the ROM's answers to data arrive damaged
+            os.write(master, out)
 
     @staticmethod
     def _rom_reply(payload: bytes, fast: bool) -> bytes:

@@ -56,6 +56,15 @@ def test_a_brick_without_brickos_and_firmware_never_is_told_so() -> None:
     assert fake.rom_commands == [] and not fake.brickos
 
 
+def test_a_firmware_download_that_keeps_failing_says_so() -> None:
+    with (
+        fake_tower("rom-garbled") as (port, fake),
+        pytest.raises(FlashError, match=r"firmdl3 failed on .*--slow may help"),
+    ):
+        flash(LX, port, firmware="always", retries=1, say=lambda _: None)
+    assert not fake.brickos
+
+
 def test_silent_tower_is_named() -> None:
     with fake_tower("silent") as (port, _), pytest.raises(FlashError, match="does not answer \\(no echo\\)"):
         flash(LX, port, firmware="always", say=lambda _: None)
