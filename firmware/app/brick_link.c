@@ -42,7 +42,7 @@ static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve
 {
     proto_frame *f;
     if (b->tx_count + reserve >= BRICK_TXQ)
-        return 0; /* telemetry is sent again next step; commands are retried */
+        return 0; /* dropped: telemetry comes again next step, the host retries commands */
     f = &b->txq[(qu8)((b->tx_head + b->tx_count) % BRICK_TXQ)];
     f->id = id;
     f->len = len;
