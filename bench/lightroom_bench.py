@@ -70,26 +70,15 @@ def emulator_run(steps: int, p: fp.Params) -> tuple[float, bytes]:
 def throughput() -> list[list[str]]:
     room = load_room(ROOM)
     rows = []
-    for n, steps in [(10_000, 60), (1_000, 200)]:
-        b = MirrorBrain(n, params(fp.QLEARN), np.arange(n) + 1)
-        rows.append(
-            [
-                "vectorised mirror + simulator",
-                f"{n:,} rooms",
-                f"{_rate(lambda b=b, n=n, s=steps: train(b, room, n, s, 1), n * steps):,.0f}",
-                ">= 1,000,000",
-            ]
-        )
-    for n, steps in [(1_000, 200), (1, 3000)]:
-        c = CBrain(n, params(fp.QLEARN), np.arange(n) + 1)
-        rows.append(
-            [
-                "C firmware in-process (tony_batch) + simulator",
-                f"{n:,} rooms",
-                f"{_rate(lambda c=c, n=n, s=steps: train(c, room, n, s, 1), n * steps):,.0f}",
-                ">= 50,000",
-            ]
-        )
+    paths = [
+        ("vectorised mirror + simulator", MirrorBrain, [(10_000, 60), (1_000, 200)], ">= 1,000,000"),
+        ("C firmware in-process (tony_batch) + simulator", CBrain, [(1_000, 200), (1, 3000)], ">= 50,000"),
+    ]
+    for label, kind, sizes, target in paths:
+        for n, steps in sizes:
+            b = kind(n, params(fp.QLEARN), np.arange(n) + 1)
+            rate = _rate(lambda b=b, n=n, s=steps: train(b, room, n, s, 1), n * steps)
+            rows.append([label, f"{n:,} rooms", f"{rate:,.0f}", target])
     rate, _ = emulator_run(10_000, params(fp.QLEARN))
     rows.append(["emulator process over its pty link", "1 room", f"{rate:,.0f}", ">= 5,000"])
     rows.append(

@@ -7,6 +7,7 @@ import json
 import re
 
 import pytest
+from cantools.database.can.c_source import camel_to_snake_case
 
 from brickrl import fixedpoint as fp
 from brickrl.paths import BUILD, ROOT
@@ -102,7 +103,7 @@ def test_the_bricks_byte_layout_reads_every_vector_as_cantools_wrote_it() -> Non
     layout = _layout()
     for v in VECTORS:
         msg = defs.db().get_message_by_name(v["name"])
-        m = re.sub(r"(?<!^)(?=[A-Z])", "_", v["name"]).upper()
+        m = camel_to_snake_case(v["name"]).upper()
         data = bytes.fromhex(v["data"])
         assert layout[f"{m}_FRAME_ID"] == v["id"] and layout[f"{m}_LENGTH"] == len(data)
         for sig in msg.signals:

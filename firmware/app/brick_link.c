@@ -314,7 +314,7 @@ void brick_poll(brick_link *b)
     int ev = isotp_poll(&b->tp, (qu16)now);
     if (ev == ISOTP_RX_ERROR || ev == ISOTP_TX_ERROR)
         error(b, ST(BAD_LENGTH), (qu8)ev);
-    if ((qs16)(qu16)((qu16)now - b->next_status) >= 0) {
+    if (MS16_REACHED(now, b->next_status)) {
         qu8 buf[LENGTH(STATUS)];
         buf[AT(STATUS, NODE)] = b->node;
         buf[AT(STATUS, RUNNING)] = b->running;

@@ -5,9 +5,6 @@
 #define ST_SENDING 2
 #define ST_RECEIVING 1
 
-/* t has passed the deadline d (16-bit clock, wrap-safe) */
-#define PAST(t, d) ((qs16)(qu16)((qu16)(t) - (d)) > 0)
-#define REACHED(t, d) ((qs16)(qu16)((qu16)(t) - (d)) >= 0)
 
 #ifndef ISOTP_NO_PAD
 /* CAN FD data lengths above 8; a frame is padded up to the next one. */
@@ -117,15 +114,15 @@ static int on_fc(isotp_link *l, const proto_frame *f, qu16 now)
 
 int isotp_poll(isotp_link *l, qu16 now)
 {
-    if (l->tx_state == ST_WAIT_FC && PAST(now, l->tx_deadline)) {
+    if (l->tx_state == ST_WAIT_FC && MS16_PAST(now, l->tx_deadline)) {
         l->tx_state = ST_IDLE;
         return ISOTP_TX_ERROR;
     }
-    if (l->rx_state == ST_RECEIVING && PAST(now, l->rx_deadline)) {
+    if (l->rx_state == ST_RECEIVING && MS16_PAST(now, l->rx_deadline)) {
         l->rx_state = ST_IDLE;
         return ISOTP_RX_ERROR;
     }
-    while (l->tx_state == ST_SENDING && REACHED(now, l->tx_next)) {
+    while (l->tx_state == ST_SENDING && MS16_REACHED(now, l->tx_next)) {
         proto_frame f;
         qu16 left = (qu16)(l->tx_len - l->tx_pos);
         qu16 room = (qu16)(l->frame_len - 1);

@@ -11,6 +11,11 @@
 #define ISOTP_TIMEOUT 1000 /* N_Bs and N_Cr, ms */
 #define ISOTP_PAD 0xCC
 
+/* Deadlines on a 16-bit millisecond clock, wrap-safe for waits under 32 s:
+ * t has passed d, or reached it. */
+#define MS16_PAST(t, d) ((qs16)(qu16)((qu16)(t) - (d)) > 0)
+#define MS16_REACHED(t, d) ((qs16)(qu16)((qu16)(t) - (d)) >= 0)
+
 /* isotp_on_frame results */
 #define ISOTP_NONE 0
 #define ISOTP_RX_DONE 1  /* rx_buf holds rx_len bytes */

@@ -134,10 +134,8 @@ int main(void)
     brick_init(&brick, &app, 1, 64, 0);
     static char line[1024];
     while (fgets(line, sizeof line, stdin)) {
-        char cmd[16], name[32];
-        int used = 0;
-        name[0] = 0;
-        if (sscanf(line, "%15s %31s %n", cmd, name, &used) < 1)
+        char cmd[16];
+        if (sscanf(line, "%15s", cmd) < 1)
             continue;
         if (!strcmp(cmd, "frame"))
             frame(line + 6);
