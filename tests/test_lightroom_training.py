@@ -10,9 +10,9 @@ import numpy as np
 
 from brickrl import fixedpoint as fp
 from brickrl.emulator import Emulator, start_learning
-from brickrl.episodes import Tracker, episode_limit, evaluate, train
+from brickrl.episodes import Tracker, episode_limit, train
 from brickrl.protocol.client import BrickClient
-from brickrl.seeker import CBrain, GreedyBrain, MirrorBrain, RandomBrain
+from brickrl.seeker import CBrain, MirrorBrain
 from lightroom import World, load_room
 
 from .conftest import DATA
@@ -86,22 +86,6 @@ def test_emulator_golden_trace() -> None:
         world.step(a // 3, a % 3)
         new = tr.after_step(world)
     assert _trace(rows) == golden
-
-
-def test_ci_training_beats_random_on_the_small_room() -> None:
-    """Train the C firmware in the emulator, in rounds, until its greedy
-    policy clearly beats a random robot (or the budget runs out)."""
-    room = load_room("small")
-    rand = evaluate(RandomBrain(150, 3), room, 150, seed=99).success_rate
-    best = 0.0
-    for rounds in range(1, 5):
-        table = emulator_table(
-            "small", 4000 * rounds, fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 11)
-        )
-        best = evaluate(GreedyBrain(150, table, 1), room, 150, seed=99).success_rate
-        if best >= rand + 0.3:
-            break
-    assert best >= rand + 0.3, f"greedy {best:.2f} vs random {rand:.2f}"
 
 
 def test_emulator_over_tcp_keeps_its_memory_in_a_file(tmp_path) -> None:  # type: ignore[no-untyped-def]

@@ -22,6 +22,7 @@ from .commands import (
 )
 from .paths import RCX_BUILD
 from .tablelog import LogError
+from .tasks import TASKS
 from .train_cliff import train_cliff
 from .train_light import train_light
 
@@ -50,7 +51,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="brickrl", description=__doc__)
     sub = ap.add_subparsers(dest="cmd", required=True)
     t = sub.add_parser("train", help="train the light seeker in the simulator (or --task cliff)")
-    t.add_argument("--task", choices=["lightroom", "cliff"], default="lightroom")
+    t.add_argument(
+        "--task",
+        choices=[*TASKS, "lightroom", "cliff"],
+        default="tony",
+        help="tony: the seed's task (24 states); seeker: the improved one (72 states); lightroom = tony",
+    )
     t.add_argument("--room", default="default", help="a shipped room's name or a TOML file")
     t.add_argument(
         "--backend",
@@ -59,7 +65,15 @@ def main(argv: list[str] | None = None) -> int:
         help="the firmware as a process over a pty, the same C in-process, or the Python mirror",
     )
     t.add_argument("--steps", type=int, default=30000, help="control steps (10 per second of robot time)")
-    t.add_argument("--dump-every", type=int, default=2000, help="steps between table dumps into the log")
+    t.add_argument(
+        "--dump-every", type=int, default=2000, help="steps between candidate tables (dumped into the log)"
+    )
+    t.add_argument(
+        "--curve-seeds",
+        type=int,
+        default=16,
+        help="other seeds trained on the vectorised mirror for the learning curve's spread (0: none)",
+    )
     t.add_argument("--eval-starts", type=int, default=200)
     t.add_argument("--algo", choices=list(ALGOS), default="qlearn")
     t.add_argument("--rounding", choices=list(ROUNDINGS), default="stochastic")
@@ -109,7 +123,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("file")
     p.add_argument("--room", default="default")
     p.add_argument("--starts", type=int, default=200)
-    p.add_argument("--seed", type=int, default=1000)
+    p.add_argument(
+        "--seed", type=int, default=5000, help="start seed (5000: the test starts training reports on)"
+    )
+    p.add_argument("--json", action="store_true", help="the scores as JSON")
     _pick_args(p)
     p = sub.add_parser("flash", help="put brickOS (when missing) and the learner on an RCX")
     p.add_argument("file", nargs="?", default=str(RCX_BUILD / "tonyq.lx"))
@@ -144,7 +161,9 @@ def main(argv: list[str] | None = None) -> int:
         "flash": cmd_flash,
     }
     if args.cmd == "train":
-        light = args.task == "lightroom"
+        if args.task == "lightroom":
+            args.task = "tony"
+        light = args.task != "cliff"
         args.alpha = args.alpha if args.alpha is not None else (0.45 if light else 0.5)
         args.gamma = args.gamma if args.gamma is not None else (0.9 if light else 1.0)
         args.epsilon = args.epsilon if args.epsilon is not None else (0.15 if light else 0.1)

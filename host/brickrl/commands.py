@@ -4,6 +4,7 @@ plot, upload, monitor, run and evaluate (wired up in cli.py)."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -107,27 +108,66 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
 
     from lightroom import load_room
 
-    from .episodes import evaluate
-    from .seeker import BraitenbergBrain, GreedyBrain, RandomBrain
+    from . import evaluation as ev
+    from . import fixedpoint as fp
     from .snapshot import load
+    from .tasks import task_for_shape
 
     snap = load(args.file, args.step, args.salvage)
-    if (snap.n_states, snap.n_actions) != (24, 9):
-        raise ValueError(
-            f"{snap.label}: a {snap.n_states}x{snap.n_actions} table is not a Tony Tank table (24x9)"
-        )
+    task = task_for_shape(snap.n_states, snap.n_actions, snap.label)
     room = load_room(args.room)
-    t = Table(title=f"room '{room.name}': {args.starts} seeded random starts, {room.time_limit:.0f} s limit")
-    for col in ("policy", "success rate", "median time to the light"):
+    if args.starts < 1:
+        raise ValueError(f"--starts {args.starts}: at least one start")
+    if args.seed == ev.VALIDATION_SEED:
+        console.print(
+            f"[yellow]note:[/] start seed {args.seed} holds the validation starts that chose kept tables"
+        )
+    p = snap.meta.get("params") if isinstance(snap.meta.get("params"), dict) else {}
+    try:
+        params = fp.Params(
+            int(p.get("algo", fp.QLEARN)),
+            int(p.get("rounding", fp.ROUND_STOCHASTIC)),
+            int(p.get("alpha", 115)),
+            int(p.get("gamma", 115)),
+            int(p.get("epsilon", 38)),
+            int(p.get("seed", 1)),
+        )
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{snap.label}: parameters {p} are not the core's bytes") from e
+    if params.check():
+        raise ValueError(f"{snap.label}: parameters out of range: {params.describe()}")
+    rows = [
+        (
+            f"{snap.label}, frozen (greedy)",
+            ev.greedy_scores(snap.table, task, room, args.starts, args.seed)[0],
+        ),
+        (
+            f"{snap.label}, still learning ({params.describe()})",
+            ev.learning_scores(snap.table, task, params, room, args.starts, args.seed)[0],
+        ),
+        (
+            "tabula rasa: an empty table learning online",
+            ev.tabula_rasa(task, params, room, args.starts, args.seed),
+        ),
+    ]
+    base = ev.baseline_scores(room, args.starts, args.seed)
+    rows += [("Braitenberg (crossed wiring)", base["Braitenberg"]), ("random", base["random"])]
+    if args.json:
+        keys = ["frozen", "learning", "tabula_rasa", "braitenberg", "random"]
+        print(json.dumps({k: s.as_dict() for k, (_, s) in zip(keys, rows, strict=True)}, indent=1))
+        return 0
+    t = Table(
+        title=f"{task.name} task, room '{room.name}': {args.starts} starts (seed {args.seed}), "
+        f"{room.time_limit:.0f} s limit"
+    )
+    for col in ("policy", "success rate", "median time (found)", "median time (all starts)"):
         t.add_column(col)
-    for name, brain in [
-        (snap.label, GreedyBrain(args.starts, snap.table, args.seed)),
-        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.starts)),
-        ("random", RandomBrain(args.starts, args.seed)),
-    ]:
-        ev = evaluate(brain, room, args.starts, seed=args.seed)
+    for name, s in rows:
         t.add_row(
-            name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s"
+            name,
+            f"{s.success_rate:.0%}",
+            "-" if s.median_time is None else f"{s.median_time:.1f} s",
+            "-" if s.median_all is None else f"{s.median_all:.1f} s",
         )
     console.print(t)
     return 0

@@ -103,32 +103,3 @@ def train(
             on_every(tr, light_sum / every)
             light_sum = 0.0
     return tr
-
-
-@dataclass(frozen=True)
-class Evaluation:
-    success_rate: float
-    median_time: float | None  # s of robot time to the light, successes only
-    starts: int
-
-
-def evaluate(brain: Brain, room: Room, starts: int = 200, seed: int = 1000) -> Evaluation:
-    """Each of `starts` seeded random starts runs once, until the light or
-    the time limit; the same seed gives every brain the same starts."""
-    world = make_world(room, starts, seed)
-    limit = episode_limit(room)
-    done = np.zeros(starts, dtype=bool)
-    found_at = np.full(starts, -1)
-    new = np.zeros(starts, dtype=bool)
-    for t in range(limit):
-        s = world.sense()
-        a, c = brain.decide(s, new)
-        world.step(np.where(done, 2, a), np.where(done, 2, c))
-        hit = world.found() & ~done
-        found_at[hit] = t + 1
-        done |= hit
-        if done.all():
-            break
-    ok = found_at > 0
-    med = float(np.median(found_at[ok]) * room.robot.period) if ok.any() else None
-    return Evaluation(float(ok.mean()), med, starts)

@@ -14,8 +14,8 @@ from lightroom.world import Sense
 from . import fixedpoint as fp
 from .mirror_vec import VecQCore
 from .protocol.cbrick import lib as brick_lib
-from .tony import ACTIONS, BWD, FWD, STATES, STOP
-from .tony_vec import VecTonyTask
+from .tasks import TASKS, TaskSpec
+from .tony import ACTIONS, BWD, FWD, STOP
 from .trace import APP_TOLERANCE
 
 B = npt.NDArray[np.bool_]
@@ -23,13 +23,23 @@ Ints = npt.NDArray[np.int64]
 
 
 class MirrorBrain:
-    """The Python mirror of the brick: bit-exact with the C app."""
+    """The Python mirror of the brick: bit-exact with the C app. `tables`
+    (one per learner, or one for all) start the learners from a table
+    instead of an empty one."""
 
-    def __init__(self, n: int, params: fp.Params, seeds: npt.ArrayLike) -> None:
+    def __init__(
+        self,
+        n: int,
+        params: fp.Params,
+        seeds: npt.ArrayLike,
+        task: TaskSpec = TASKS["tony"],
+        tables: npt.ArrayLike | None = None,
+    ) -> None:
+        self.spec = task
         self.core = VecQCore(
             n,
-            STATES,
-            ACTIONS,
+            task.n_states,
+            task.n_actions,
             params.algo,
             params.rounding,
             params.alpha,
@@ -37,7 +47,9 @@ class MirrorBrain:
             params.epsilon,
             seeds,
         )
-        self.task = VecTonyTask(n, APP_TOLERANCE)
+        if tables is not None:
+            self.core.q[:] = as_tables(tables, task)
+        self.task = task.vec(n, APP_TOLERANCE)
 
     def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
         self.task.new_episode(new_episode)
@@ -54,7 +66,10 @@ class MirrorBrain:
 class CBrain:
     """The firmware's own tony_app, n of them, stepped through one C call."""
 
-    def __init__(self, n: int, params: fp.Params, seeds: npt.ArrayLike) -> None:
+    def __init__(
+        self, n: int, params: fp.Params, seeds: npt.ArrayLike, task: TaskSpec = TASKS["tony"]
+    ) -> None:
+        self.spec = task
         so = brick_lib()
         so.tb_app_size.restype = ctypes.c_uint
         self.so, self.n = so, n
@@ -64,6 +79,7 @@ class CBrain:
         rc = so.tb_init(
             self.apps,
             n,
+            task.id,
             params.algo,
             params.rounding,
             params.alpha,
@@ -92,19 +108,43 @@ class CBrain:
         return out[0].astype(np.int64), out[1].astype(np.int64)
 
     def table(self, i: int) -> bytes:
-        buf = ctypes.create_string_buffer(STATES * ACTIONS)
+        buf = ctypes.create_string_buffer(self.spec.n_states * self.spec.n_actions)
         self.so.tb_table(self.apps, i, buf)
         return buf.raw
 
 
-class GreedyBrain(MirrorBrain):
-    """A fixed table acting greedily (epsilon 0, alpha 0: it learns nothing)."""
+def as_tables(tables: npt.ArrayLike | bytes, task: TaskSpec) -> npt.NDArray[np.int8]:
+    """Tables as int8 (count, states, actions); bytes are one table."""
+    if isinstance(tables, bytes | bytearray):
+        tables = np.frombuffer(bytes(tables), dtype=np.int8)
+    arr = np.asarray(tables)
+    if arr.dtype != np.int8:
+        arr = np.array([np.frombuffer(bytes(t), dtype=np.int8) for t in tables])  # type: ignore[union-attr]
+    cells = task.n_states * task.n_actions
+    if arr.size % cells or arr.size == 0:
+        raise ValueError(f"{arr.size} table bytes are no whole number of {task.name} tables ({cells} bytes)")
+    return arr.reshape(-1, task.n_states, task.n_actions)
 
-    def __init__(self, n: int, table: bytes, seed: int = 1) -> None:
-        super().__init__(
-            n, fp.Params(fp.QLEARN, fp.ROUND_FLOOR, 0, fp.GAMMA_ONE, 0, seed), np.arange(n) + seed
-        )
-        self.core.q[:] = np.frombuffer(table, dtype=np.int8).reshape(STATES, ACTIONS)
+
+class GreedyBrain:
+    """Fixed tables acting greedily, as the brick's greedy mode does: the
+    lowest-index best action (qc_greedy), no exploring, no learning, no
+    PRNG. Robots are table-major: table k drives robots k*starts ..
+    k*starts + starts - 1."""
+
+    def __init__(self, tables: npt.ArrayLike | bytes, starts: int, task: TaskSpec = TASKS["tony"]) -> None:
+        q = as_tables(tables, task)
+        self.q = np.repeat(q, starts, axis=0)
+        self.n = len(self.q)
+        self._idx = np.arange(self.n)
+        self.task = task.vec(self.n, APP_TOLERANCE)
+
+    def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
+        self.task.new_episode(new_episode)
+        state, _ = self.task.observe(s.left, s.right, s.front, s.rear)
+        a = np.argmax(self.q[self._idx, state], axis=1).astype(np.int64)
+        self.task.act(a)
+        return a // 3, a % 3
 
 
 class RandomBrain:

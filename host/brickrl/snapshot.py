@@ -16,6 +16,7 @@ import numpy as np
 from . import cliff, tony
 from .tablefile import read_table
 from .tablelog import LogError, read_log
+from .tasks import TASKS_BY_SHAPE
 
 
 @dataclass(frozen=True)
@@ -37,14 +38,15 @@ class Snapshot:
         return [int(x) for x in v] if isinstance(v, list) and len(v) == self.n_states else None
 
     def state_name(self, s: int) -> str:
-        if (self.n_states, self.n_actions) == (tony.STATES, tony.ACTIONS):
-            return tony.state_name(s)
+        task = TASKS_BY_SHAPE.get((self.n_states, self.n_actions))
+        if task is not None:
+            return task.state_name(s)
         if (self.n_states, self.n_actions) == (cliff.N_STATES, cliff.N_ACTIONS):
             return f"row {s // cliff.COLS} col {s % cliff.COLS}"
         return f"state {s}"
 
     def action_name(self, a: int) -> str:
-        if (self.n_states, self.n_actions) == (tony.STATES, tony.ACTIONS):
+        if (self.n_states, self.n_actions) in TASKS_BY_SHAPE:
             return tony.action_name(a)
         if (self.n_states, self.n_actions) == (cliff.N_STATES, cliff.N_ACTIONS):
             return cliff.ACTION_NAMES[a]

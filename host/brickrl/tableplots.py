@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .fixedpoint import ALGO_NAMES
 from .snapshot import Snapshot
 from .tablelog import Record
 from .tableview import greedy
@@ -75,3 +76,63 @@ def learning_curve(records: list[Record], out: Path) -> bool:
     ax.set_title("learning curve")
     _save(fig, out)
     return True
+
+
+def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
+    """Held-out greedy success and median time to the light against robot
+    minutes: this run, the band across the other seeds (median and
+    10-90%), the baselines as lines, the kept table marked."""
+    minutes = np.asarray(report["minutes"])
+
+    def series(key: str, what: str) -> list[float]:
+        return [np.nan if c[what] is None else c[what] for c in report[key]]
+
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    band = report.get("band")
+    if band:
+        bm = np.asarray(band["steps"]) * (minutes[0] / report["steps"][0])
+        bs = np.asarray(band["success"], dtype=float)
+        bt = np.asarray(
+            [[np.nan if v is None else v for v in row] for row in band["median_all"]], dtype=float
+        )
+        label = f"table kept so far, {len(band['seeds'])} other seeds: median, 10-90%"
+        for a, v in ((ax, bs), (ax2, bt)):
+            with np.errstate(all="ignore"):
+                lo, mid, hi = np.nanpercentile(v, [10, 50, 90], axis=0)
+            a.fill_between(bm, lo, hi, color="tab:blue", alpha=0.2, label=label)
+            a.plot(bm, mid, color="tab:blue", lw=1.5)
+    seed = report["params"]["seed"]
+    ax.plot(minutes, series("curve", "success_rate"), color="gray", lw=0.8, marker=".", label="each snapshot")
+    ax2.plot(minutes, series("curve", "median_all"), color="gray", lw=0.8, marker=".")
+    success = series("kept_curve", "success_rate")
+    med = series("kept_curve", "median_all")
+    ax.plot(minutes, success, color="black", lw=2, label=f"table kept so far (seed {seed})")
+    ax2.plot(minutes, med, color="black", lw=2)
+    k = report["chosen"]["index"]
+    ax.plot(minutes[k], success[-1], "r*", ms=14, label="kept table (chosen on validation starts)")
+    ax2.plot(minutes[k], med[-1], "r*", ms=14)
+    styles = {"Braitenberg": "tab:green", "random": "tab:gray"}
+    for name, colour in styles.items():
+        b = report["baselines"][name]
+        ax.axhline(b["success_rate"], color=colour, ls="--", label=name)
+        if b["median_all"] is not None:
+            ax2.axhline(b["median_all"], color=colour, ls="--")
+    rasa = report["tabula_rasa"]
+    ax.axhline(
+        rasa["success_rate"], color="tab:orange", ls=":", label="tabula rasa (empty table learning online)"
+    )
+    if rasa["median_all"] is not None:
+        ax2.axhline(rasa["median_all"], color="tab:orange", ls=":")
+    ax.set_ylim(0, 1.05)
+    ax.set_ylabel("greedy success, test starts")
+    ax2.set_ylabel("median time to the light (s)\n(all starts; a miss = never)")
+    ax2.set_xlabel("robot minutes of training (10 steps a second)")
+    p = report["params"]
+    rule = ALGO_NAMES.get(p["algo"], p["algo"])
+    ax.set_title(
+        f"{report['task']} task, room '{report['room']}': {rule}, alpha {p['alpha']}/256, "
+        f"gamma {p['gamma']}/128, epsilon {p['epsilon']}/256",
+        fontsize=9,
+    )
+    ax.legend(fontsize=7, loc="lower right")
+    _save(fig, out)

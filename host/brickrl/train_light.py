@@ -1,29 +1,40 @@
 """`brickrl train` in the light room: the Tony Tank learns to find the
 light, as the real firmware in the emulator (default), the same C code
-in-process, or the Python mirror; then its table is evaluated greedily
-beside a random and a Braitenberg robot."""
+in-process, or the Python mirror. Training keeps a candidate table every
+--dump-every steps; the table kept is the candidate that does best frozen
+on the validation starts; everything reported is measured on test starts
+that chose nothing, beside the baselines, and the learning curve shows
+held-out success against robot minutes, with the spread across
+--curve-seeds other seeds."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import time
 from pathlib import Path
 
 import can
+import numpy as np
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from lightroom import load_room
+from lightroom import Room, load_room
 
+from . import evaluation as ev
 from . import fixedpoint as fp
 from .emulator import Emulator, start_learning
-from .episodes import Tracker, evaluate, train
+from .episodes import Tracker, train
+from .paths import host_binary
+from .protocol.cbrick import lib as brick_lib
 from .protocol.client import BrickClient
-from .seeker import BraitenbergBrain, CBrain, GreedyBrain, MirrorBrain, RandomBrain
-from .tablelog import TableLog, read_log
-from .tableplots import learning_curve
-from .tony import ACTIONS, STATES
+from .seeker import CBrain, MirrorBrain
+from .selection import choose, kept_so_far
+from .study import SeedRun, study
+from .tablelog import TableLog
+from .tableplots import selection_curve
+from .tasks import TaskSpec, task_named
 
 
 def _progress(console: Console, quiet: bool) -> Progress:
@@ -40,87 +51,95 @@ def _progress(console: Console, quiet: bool) -> Progress:
 
 def _info(tr: Tracker, light: float) -> str:
     sr = tr.recent_success()
-    return f"light {light:5.1f}  episodes {tr.episodes}  success {'-' if sr is None else f'{sr:.0%}'}"
+    return (
+        f"light {light:5.1f}  episodes {tr.episodes}  exploring success {'-' if sr is None else f'{sr:.0%}'}"
+    )
+
+
+def _check_backend(backend: str) -> None:
+    """Fail before anything is created when the firmware is not built."""
+    if backend == "emulator":
+        host_binary("brick_emu")
+    elif backend == "in-process":
+        brick_lib()
 
 
 def train_light(args: argparse.Namespace, console: Console) -> int:
+    task = task_named(args.task)
     room = load_room(args.room)
     params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
+    if args.steps < args.dump_every:
+        raise ValueError(
+            f"--steps {args.steps} is shorter than --dump-every {args.dump_every}: no candidate table"
+        )
+    _check_backend(args.backend)
     out_dir = Path(args.out) / time.strftime(f"{room.name}-%Y%m%d-%H%M%S")
     out_dir.mkdir(parents=True, exist_ok=True)
     log_path = out_dir / "tables.qlog"
-    pdict = params.as_dict()
-    robot_time = args.steps * room.robot.period
+    pdict = {**params.as_dict(), "task": task.id}
     console.print(
-        f"[bold]training[/] the Tony Tank in room '{room.name}' ({room.width} x {room.height} m) with "
-        f"the {args.backend}: {params.describe()}; {args.steps} steps = {robot_time / 60:.1f} min of "
-        "robot time"
+        f"[bold]training[/] the {task.name} task in room '{room.name}' ({room.width} x {room.height} m) with "
+        f"the {args.backend}: {params.describe()}; {args.steps} steps = "
+        f"{args.steps * room.robot.period / 60:.1f} min of robot time"
     )
     t0 = time.monotonic()
+    steps: list[int] = []
+    tables: list[bytes] = []
     with TableLog(log_path) as log, _progress(console, args.quiet) as bar:
         job = bar.add_task("training", total=args.steps, info="")
+
+        def keep(table: bytes, step: int, source: str, stats: dict[str, float | None]) -> None:
+            steps.append(step)
+            tables.append(table)
+            log.append(table, (task.n_states, task.n_actions), step, source, pdict, stats=stats)
+
         if args.backend == "emulator":
-            table = _train_emulator(args, room, params, log, pdict, bar, job)
+            _train_emulator(args, room, task, params, keep, bar, job)
         else:
-            brain = (CBrain if args.backend == "in-process" else MirrorBrain)(1, params, [args.seed])
-            source = f"{args.backend}:{room.name}"
-
-            def snap(tr: Tracker, light: float) -> None:
-                bar.update(job, completed=tr.steps, info=_info(tr, light))
-                if tr.steps % args.dump_every == 0 or tr.steps == args.steps:
-                    log.append(
-                        brain.table(0),
-                        (STATES, ACTIONS),
-                        tr.steps,
-                        source,
-                        pdict,
-                        stats={"light": light, "success": tr.recent_success()},
-                    )
-
-            train(brain, room, 1, args.steps, args.seed, every=min(args.dump_every, 500), on_every=snap)
-            table = brain.table(0)
+            _train_in_process(args, room, task, params, keep, bar, job)
     secs = time.monotonic() - t0
     console.print(f"trained {args.steps} steps in {secs:.1f} s ({args.steps / secs:,.0f} steps/s)")
-    curve = out_dir / "learning-curve.png"
-    learning_curve(read_log(log_path).records, curve)
-    res = Table(title=f"greedy evaluation: {args.eval_starts} random starts, {room.time_limit:.0f} s limit")
-    for col in ("policy", "success rate", "median time to the light"):
-        res.add_column(col)
-    evals = {}
-    for name, brain in [
-        ("learned table", GreedyBrain(args.eval_starts, table, args.seed)),
-        ("Braitenberg (crossed wiring)", BraitenbergBrain(args.eval_starts)),
-        ("random", RandomBrain(args.eval_starts, args.seed)),
-    ]:
-        ev = evaluate(brain, room, args.eval_starts, seed=1000 + args.seed)
-        evals[name] = ev
-        res.add_row(
-            name, f"{ev.success_rate:.0%}", "-" if ev.median_time is None else f"{ev.median_time:.1f} s"
+    report = _report(args, console, room, task, params, steps, tables)
+    chosen = report["chosen"]
+    with TableLog(log_path) as log:
+        log.append(
+            tables[chosen["index"]],
+            (task.n_states, task.n_actions),
+            chosen["step"],
+            f"chosen:{args.backend}:{room.name}",
+            pdict,
+            stats={"chosen": chosen, "test": report["test"]},
         )
-    console.print(res)
-    learned, brait = evals["learned table"].success_rate, evals["Braitenberg (crossed wiring)"].success_rate
-    if brait:
-        console.print(f"learned / Braitenberg: {learned / brait:.0%} (goal: at least 90%)")
-    console.print(f"table log: {log_path}\nlearning curve: {curve}")
+    (out_dir / "evaluation.json").write_text(json.dumps(report, indent=1))
+    curve = out_dir / "learning-curve.png"
+    selection_curve(report, curve)
+    console.print(f"table log: {log_path} (its last record is the kept table)\nlearning curve: {curve}")
     console.print(f"look at the table: brickrl inspect {log_path}")
+    console.print(
+        f"put it on a brick: brickrl upload {log_path} --channel ... (then greedy mode: use it as chosen)"
+    )
     return 0
 
 
-def _train_emulator(
-    args: argparse.Namespace,
-    room,
-    params: fp.Params,
-    log: TableLog,  # type: ignore[no-untyped-def]
-    pdict: dict[str, int],
-    bar: Progress,
-    job,
-) -> bytes:  # type: ignore[no-untyped-def]
+def _train_in_process(args, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job) -> None:  # type: ignore[no-untyped-def]
+    brain = (CBrain if args.backend == "in-process" else MirrorBrain)(1, params, [args.seed], task)
+    source = f"{args.backend}:{room.name}"
+
+    def snap(tr: Tracker, light: float) -> None:
+        bar.update(job, completed=tr.steps, info=_info(tr, light))
+        if tr.steps % args.dump_every == 0 or tr.steps == args.steps:
+            keep(brain.table(0), tr.steps, source, {"light": light, "success": tr.recent_success()})
+
+    train(brain, room, 1, args.steps, args.seed, every=min(args.dump_every, 500), on_every=snap)
+
+
+def _train_emulator(args, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job) -> None:  # type: ignore[no-untyped-def]
     with Emulator(room, args.steps, seed=args.seed) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
             with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
                 brick.ping()
-                start_learning(brick, params)
+                start_learning(brick, params, task.id)
                 next_dump = args.dump_every
                 source = f"emulator:{emu.link}"
                 last_steps, last_light = 0, 0.0
@@ -132,10 +151,89 @@ def _train_emulator(
                     bar.update(job, completed=tr.steps, info=_info(tr, light))
                     if tr.steps >= next_dump or done:
                         d = brick.dump_table()
-                        log.append_dump(d, source, pdict, {"light": light, "success": tr.recent_success()})
+                        keep(d.table, d.steps, source, {"light": light, "success": tr.recent_success()})
                         next_dump = (d.steps // args.dump_every + 1) * args.dump_every
                         last_steps, last_light = tr.steps, emu.light_sum
                     if done:
-                        return d.table
+                        return
         finally:
             bus.shutdown()
+
+
+def _report(args, console: Console, room: Room, task: TaskSpec, params: fp.Params, steps, tables) -> dict:  # type: ignore[no-untyped-def]
+    q = np.array([np.frombuffer(t, dtype=np.int8) for t in tables]).reshape(-1, task.n_states, task.n_actions)
+    choice = choose(q, steps, task, room)
+    n_test = args.eval_starts
+    curve = ev.greedy_scores(q, task, room, n_test, ev.TEST_SEED)
+    kept, final = curve[choice.index], curve[-1]
+    learning = ev.learning_scores(q[choice.index], task, params, room, n_test, ev.TEST_SEED)[0]
+    rasa = ev.tabula_rasa(task, params, room, n_test, ev.TEST_SEED)
+    base = ev.baseline_scores(room, n_test, ev.TEST_SEED)
+    rows = [
+        (f"kept table (step {choice.step}), frozen", kept),
+        ("kept table, still learning", learning),
+        (f"last table (step {steps[-1]}), frozen", final),
+        ("tabula rasa: an empty table learning online", rasa),
+        ("Braitenberg (crossed wiring)", base["Braitenberg"]),
+        ("random", base["random"]),
+    ]
+    t = Table(
+        title=f"{n_test} test starts (seed {ev.TEST_SEED}, never used to choose), "
+        f"{room.time_limit:.0f} s limit; "
+        f"kept table chosen from {len(steps)} candidates on {choice.validation.starts} validation starts "
+        f"({choice.validation.success_rate:.0%} there)"
+    )
+    for col in ("policy", "success rate", "median time (found)", "median time (all starts)"):
+        t.add_column(col)
+    for name, s in rows:
+        t.add_row(name, f"{s.success_rate:.0%}", _secs(s.median_time), _secs(s.median_all))
+    console.print(t)
+    brait = base["Braitenberg"].success_rate
+    if brait:
+        console.print(f"kept / Braitenberg: {kept.success_rate / brait:.0%} (the seed's task's goal: 90%)")
+    report = {
+        "room": room.name,
+        "task": task.name,
+        "params": params.as_dict(),
+        "backend": args.backend,
+        "steps": list(steps),
+        "minutes": [s * room.robot.period / 60 for s in steps],
+        "curve": [s.as_dict() for s in curve],
+        "kept_curve": [s.as_dict() for s in kept_so_far(choice.candidates, steps, curve)],
+        "chosen": {"index": choice.index, "step": choice.step, "validation": choice.validation.as_dict()},
+        "test": {name: s.as_dict() for name, s in rows},
+        "baselines": {k: v.as_dict() for k, v in base.items()},
+        "tabula_rasa": rasa.as_dict(),
+        "band": None,
+    }
+    if args.curve_seeds:
+        seeds = list(range(args.seed + 1, args.seed + 1 + args.curve_seeds))
+        console.print(
+            f"the spread: {len(seeds)} more seeds ({seeds[0]}..{seeds[-1]}) on the vectorised mirror"
+        )
+        runs = study(
+            task, params, room, seeds, args.steps, args.dump_every, world_seed=args.seed, test_starts=n_test
+        )
+        report["band"] = {
+            "seeds": seeds,
+            "steps": runs[0].steps,
+            "success": [[s.success_rate for s in _kept(r)] for r in runs],
+            "median_all": [[s.median_all for s in _kept(r)] for r in runs],
+            "chosen": [r.chosen.as_dict() for r in runs],
+        }
+        kept_all = ev.Spread.of([r.chosen.success_rate for r in runs])
+        final_all = ev.Spread.of([r.final.success_rate for r in runs])
+        good = sum(r.chosen.success_rate >= 0.9 * brait for r in runs)
+        console.print(
+            f"across those seeds: kept table {kept_all.pct()}, {good} of {len(runs)} at 90% of "
+            f"Braitenberg or more; last table {final_all.pct()}"
+        )
+    return report
+
+
+def _kept(r: SeedRun) -> list[ev.Score]:
+    return kept_so_far(r.choice.candidates, r.steps, r.curve)
+
+
+def _secs(v: float | None) -> str:
+    return "-" if v is None else f"{v:.1f} s"

@@ -33,7 +33,7 @@ class Sense:
 class World:
     def __init__(self, room: Room, n: int = 1, seed: int = 1) -> None:
         self.room, self.n = room, n
-        self.rng = np.random.default_rng(seed)
+        self.rng = self._make_rng(seed)
         self.x = np.zeros(n)
         self.y = np.zeros(n)
         self.th = np.zeros(n)
@@ -42,6 +42,9 @@ class World:
         self.rear = np.zeros(n, dtype=np.int64)
         self._lights = np.array([[lt.x, lt.y, lt.intensity] for lt in room.lights])
         self.reset(np.ones(n, dtype=bool))
+
+    def _make_rng(self, seed: int):  # type: ignore[no-untyped-def]
+        return np.random.default_rng(seed)
 
     # -- placement ---------------------------------------------------------
     def _free(self, x: F, y: F) -> npt.NDArray[np.bool_]:
