@@ -34,6 +34,7 @@ test: firmware lint
 
 bench: firmware
 	$(VENV)/python -m bench.core_bench core protocol lightroom
+	$(VENV)/python -m bench.cliff_gym
 
 # brickOS (when missing) and the learner onto the RCX through the tower in
 # $$RCXTTY (or: make flash RCXTTY=/dev/ttyUSB0)
