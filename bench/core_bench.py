@@ -112,13 +112,15 @@ def protocol(console: Console) -> None:
 
 
 def lightroom(console: Console) -> None:
-    from .lightroom_bench import LEARN_HEAD, THROUGHPUT_HEAD, learning, throughput
+    from .lightroom_bench import BUDGET_HEAD, LEARN_HEAD, SAME_HEAD, THROUGHPUT_HEAD, learning, throughput
 
     t0 = time.time()
-    rows, notes = learning()
+    rows, budgets, same, notes = learning()
     sections = [
         ("Training throughput, control steps per second (one run)", THROUGHPUT_HEAD, throughput()),
-        ("What the Tony Tank learns in the default room", LEARN_HEAD, rows),
+        ("What the kept tables do in the default room, on held-out test starts", LEARN_HEAD, rows),
+        ("Seeds (of 16) whose table kept so far reaches the bar, by training budget", BUDGET_HEAD, budgets),
+        ("One seed's kept table through each path", SAME_HEAD, same),
     ]
     write(console, "lightroom.md", "Light-room benchmark", sections, notes, t0)
 

@@ -8,17 +8,21 @@ import time
 import can
 import numpy as np
 
+from brickrl import evaluation as ev
 from brickrl import fixedpoint as fp
 from brickrl.emulator import Emulator, start_learning
-from brickrl.episodes import evaluate, train
+from brickrl.episodes import train
 from brickrl.protocol.client import BrickClient
-from brickrl.seeker import BraitenbergBrain, CBrain, GreedyBrain, MirrorBrain, RandomBrain
+from brickrl.seeker import CBrain, MirrorBrain
+from brickrl.selection import VALIDATION_STARTS, choose, kept_so_far
+from brickrl.study import snapshots, study
+from brickrl.tablefile import crc16
+from brickrl.tasks import TASKS
 from lightroom import load_room
 from lightroom.gym import LightRoomEnv
 
 ROOM = "default"
 TRAIN_STEPS = 30_000
-SEEDS = 8
 EVAL_STARTS = 200
 
 
@@ -92,67 +96,168 @@ def throughput() -> list[list[str]]:
     return rows
 
 
-def learning() -> tuple[list[list[str]], list[str]]:
+SETS = [(range(1, 17), 1), (range(101, 117), 2)]  # (learner seeds, room seed: training starts and noise)
+EVERY = 500  # brickrl train's --dump-every: a candidate table every 50 s of robot time
+BUDGETS = (3000, 6000, 10000, 20000, 30000)
+RULES = {"tony": [fp.QLEARN, fp.SARSA, fp.SEED], "seeker": [fp.QLEARN, fp.SARSA]}
+
+
+def _pct(v: np.ndarray) -> str:
+    return f"{np.median(v):.0%} ({np.percentile(v, 10):.0%}-{np.percentile(v, 90):.0%}, min {v.min():.0%})"
+
+
+def _med(values: list[float | None]) -> str:
+    v = [np.inf if x is None else x for x in values]
+    m = float(np.median(v))
+    return "never" if not np.isfinite(m) else f"{m:.1f} s"
+
+
+def learning() -> tuple[list[list[str]], list[list[str]], list[list[str]], list[str]]:
+    """The tables `brickrl train` keeps, across seed sets and room seeds,
+    on test starts that chose nothing, beside the baselines."""
     room = load_room(ROOM)
-    brait = evaluate(BraitenbergBrain(EVAL_STARTS), room, EVAL_STARTS, seed=1000)
-    rand = evaluate(RandomBrain(EVAL_STARTS, 1), room, EVAL_STARTS, seed=1000)
+    base = ev.baseline_scores(room, EVAL_STARTS, ev.TEST_SEED)
+    brait = base["Braitenberg"]
     rows = [
-        ["Braitenberg (hand-coded)", "-", "-", f"{brait.success_rate:.0%}", "-", "-"],
-        ["random", "-", "-", f"{rand.success_rate:.0%}", "-", "-"],
-    ]
-    goal = 0.9 * brait.success_rate
-    for name, algo in [("Q-learning", fp.QLEARN), ("SARSA", fp.SARSA), ("seed rule (gamma 1)", fp.SEED)]:
-        brain = MirrorBrain(SEEDS, params(algo), np.arange(SEEDS) + 1)
-        train(brain, room, SEEDS, TRAIN_STEPS, 1)
-        ev = np.array(
-            [
-                evaluate(
-                    GreedyBrain(EVAL_STARTS, brain.table(i), 1), room, EVAL_STARTS, seed=1000
-                ).success_rate
-                for i in range(SEEDS)
-            ]
-        )
-        rows.append(
-            [
-                f"{name}, mirror",
-                f"{TRAIN_STEPS:,}",
-                f"{TRAIN_STEPS / 600:.0f} min",
-                f"{ev.mean():.0%} (median {np.median(ev):.0%})",
-                f"{ev.max():.0%}",
-                f"{(ev >= goal).sum()} of {SEEDS}",
-            ]
-        )
-    _, table = emulator_run(TRAIN_STEPS, params(fp.QLEARN, 1))
-    mirror1 = MirrorBrain(1, params(fp.QLEARN, 1), [1])
-    train(mirror1, room, 1, TRAIN_STEPS, 1)
-    same = table == mirror1.table(0)
-    ev = evaluate(GreedyBrain(EVAL_STARTS, table, 1), room, EVAL_STARTS, seed=1000).success_rate
-    rows.append(
         [
-            "Q-learning, C firmware in the emulator (seed 1)",
-            f"{TRAIN_STEPS:,}",
-            f"{TRAIN_STEPS / 600:.0f} min",
-            f"{ev:.0%}",
+            "Braitenberg (hand-coded)",
             "-",
-            "yes" if ev >= goal else "no",
-        ]
-    )
-    notes = [
-        f"Goal: a learned policy at least 90% of Braitenberg's success rate ({goal:.0%}).",
-        f"The emulator's table after {TRAIN_STEPS} steps is "
-        f"{'byte-identical to' if same else 'DIFFERENT from'} the mirror's with the same seed.",
-        f"Learners: {SEEDS} seeds, {TRAIN_STEPS} steps each (10 steps per second of robot time); greedy "
-        f"evaluation from {EVAL_STARTS} seeded random starts, {room.time_limit:.0f} s limit.",
+            "-",
+            f"{brait.success_rate:.0%}",
+            "-",
+            "-",
+            _med([brait.median_all]),
+            f"{brait.median_time:.1f} s",
+            "-",
+        ],
+        ["random", "-", "-", f"{base['random'].success_rate:.0%}", "-", "-", "never", "-", "-"],
     ]
-    return rows, notes
+    budget_rows = []
+    for task_name, rules in RULES.items():
+        task = TASKS[task_name]
+        for algo in rules:
+            p = params(algo)
+            rasa = ev.tabula_rasa(task, p, room, EVAL_STARTS, ev.TEST_SEED)
+            rows.append(
+                [
+                    f"{task_name}, {fp.ALGO_NAMES[algo]}: tabula rasa (empty table learning online)",
+                    "-",
+                    "-",
+                    f"{rasa.success_rate:.0%}",
+                    "-",
+                    "-",
+                    _med([rasa.median_all]),
+                    "-" if rasa.median_time is None else f"{rasa.median_time:.1f} s",
+                    "-",
+                ]
+            )
+            for seeds, world in SETS:
+                label = f"{task_name}, {fp.ALGO_NAMES[algo]}, seeds {seeds[0]}-{seeds[-1]}, room seed {world}"
+                runs = study(
+                    task, p, room, list(seeds), TRAIN_STEPS, EVERY, world_seed=world, test_starts=EVAL_STARTS
+                )
+                kept = np.array([r.chosen.success_rate for r in runs])
+                final = np.array([r.final.success_rate for r in runs])
+                bar = brait.success_rate * (0.9 if task_name == "tony" else 1.0)
+                rows.append(
+                    [
+                        label,
+                        _pct(kept),
+                        _pct(final),
+                        f"{(kept >= 0.9 * brait.success_rate).sum()} of {len(runs)}",
+                        f"{(kept > brait.success_rate).sum()} of {len(runs)}",
+                        f"{np.median(kept) / rasa.success_rate:.2f} x" if rasa.success_rate else "-",
+                        _med([r.chosen.median_all for r in runs]),
+                        _med([r.chosen.median_time for r in runs]),
+                        f"{TRAIN_STEPS:,}",
+                    ]
+                )
+                reach = []
+                for b in BUDGETS:
+                    sofar = [kept_so_far(r.choice.candidates, r.steps, r.curve)[b // EVERY - 1] for r in runs]
+                    reach.append(sum(s.success_rate >= bar for s in sofar))
+                first = next((b for b, n in zip(BUDGETS, reach, strict=True) if n >= 15), None)
+                budget_rows.append(
+                    [
+                        label,
+                        "90% of Braitenberg" if task_name == "tony" else "beats Braitenberg",
+                        *[f"{n}" for n in reach],
+                        "-" if first is None else f"{first * room.robot.period / 60:.1f} min",
+                    ]
+                )
+    same_rows, same_note = same_bytes(room)
+    notes = [
+        f"Test starts: {EVAL_STARTS} (start seed {ev.TEST_SEED}), never used to choose anything; "
+        f"the kept table is chosen among a snapshot every {EVERY} steps on {VALIDATION_STARTS} "
+        f"validation starts (seed "
+        f"{ev.VALIDATION_SEED}), as `brickrl train` does; room '{ROOM}', {room.time_limit:.0f} s limit.",
+        "Success columns: median over 16 seeds (10th-90th percentile, minimum). Median times: the "
+        "median over seeds of each table's median time to the light, over all test starts (a miss "
+        "counts as never) and "
+        "over the starts that found it.",
+        "Rules use alpha 115/256, epsilon 38/256, gamma 115/128 (the seed rule: 1), stochastic rounding.",
+        same_note,
+    ]
+    return rows, budget_rows, same_rows, notes
+
+
+def same_bytes(room) -> tuple[list[list[str]], str]:  # type: ignore[no-untyped-def]
+    """The kept table of one seed through the emulator, the C core
+    in-process and the mirror: the same candidates, the same choice, the
+    same test score."""
+    task, p = TASKS["tony"], params(fp.QLEARN, 1)
+    out = []
+    tables = {}
+    for backend in ("mirror", "in-process"):
+        at, t = snapshots(task, p, room, [1], TRAIN_STEPS, EVERY, 1, backend)
+        tables[backend] = (at, t[0])
+    with Emulator(room, TRAIN_STEPS, seed=1) as emu:
+        bus = can.Bus(interface="brickrl-stream", channel=emu.link)
+        try:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+                start_learning(brick, p, task.id)
+                got = []
+                at = []
+                while not emu.finished.wait(0.05):
+                    if emu.tracker.steps >= (len(at) + 1) * EVERY:
+                        d = brick.dump_table()
+                        at.append(d.steps)
+                        got.append(np.frombuffer(d.table, dtype=np.int8))
+                emu.finished.wait(60)
+        finally:
+            bus.shutdown()
+    for backend, (at, t) in tables.items():
+        c = choose(t, at, task, room)
+        s = ev.greedy_scores(t[c.index], task, room, EVAL_STARTS, ev.TEST_SEED)[0]
+        out.append([backend, f"{c.step}", f"{s.success_rate:.0%}", f"{crc16(t[c.index].tobytes()):04x}"])
+    same = np.array_equal(tables["mirror"][1], tables["in-process"][1])
+    note = (
+        f"Mirror and in-process C: {len(tables['mirror'][0])} candidate tables "
+        f"{'byte-identical' if same else 'DIFFERENT'}; the emulator's dumps (taken while it runs, at the "
+        f"steps it had reached) {'match' if _match(got, at, tables['mirror']) else 'DO NOT match'} the "
+        "mirror's tables at the same steps."
+    )
+    return out, note
+
+
+def _match(got: list, at: list[int], mirror: tuple) -> bool:  # type: ignore[type-arg]
+    steps, tabs = mirror
+    idx = {s: i for i, s in enumerate(steps)}
+    pairs = [(g, tabs[idx[s]]) for g, s in zip(got, at, strict=True) if s in idx]
+    return bool(pairs) and all(np.array_equal(g, t) for g, t in pairs)
 
 
 THROUGHPUT_HEAD = ["path", "robots", "steps/s", "target"]
 LEARN_HEAD = [
     "learner",
+    "kept table, frozen",
+    "last table, frozen",
+    "seeds at 90% of Braitenberg",
+    "seeds beating Braitenberg",
+    "kept / tabula rasa",
+    "median time, all starts",
+    "median time, found",
     "training steps",
-    "robot time",
-    "greedy success",
-    "best seed",
-    "reaches 90% of Braitenberg",
 ]
+BUDGET_HEAD = ["learner", "bar", *[f"{b:,} steps" for b in BUDGETS], "robot time to 15 of 16"]
+SAME_HEAD = ["path (seed 1, tony, Q-learning)", "kept step", "test success", "kept table CRC-16"]

@@ -3,7 +3,7 @@
 BUILD ?= ../build
 PYTHON ?= ../.venv/bin/python
 GEN := $(BUILD)/gen
-CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/crc16.c
+CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/seek.c core/crc16.c
 APP_SRC := app/tony_app.c
 PROTO_SRC := proto/msg_bytes.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_stream.c proto/isotp.c
 # brickOS parses LNP itself: the RCX needs only the payload codec
@@ -61,7 +61,7 @@ $(H)/bench_core: $(CORE_SRC) tools/bench_core.c $(HDRS) | $(H)
 ARM_CC ?= arm-none-eabi-gcc
 ARM_CFLAGS := -std=c99 -Wall -Wextra -Werror -Os -mcpu=arm7tdmi $(INC) -Iport/host
 A := $(BUILD)/arm
-arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/learner.o $(A)/core.o $(A)/proto.o
+arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/learner.o $(A)/core.o $(A)/tasks.o $(A)/proto.o
 
 $(A)/vecrun.elf: $(CORE_SRC) tools/vecrun.c $(HDRS) | $(A)
 	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(CORE_SRC) tools/vecrun.c -o $@
@@ -81,6 +81,9 @@ $(A)/learner.o: $(A)/core/qrng.o $(A)/core/qcore.o
 $(A)/core.o: $(patsubst %.c,$(A)/%.o,$(CORE_SRC))
 	arm-none-eabi-ld -r $^ -o $@
 
+$(A)/tasks.o: $(A)/core/tony.o $(A)/core/seek.o
+	arm-none-eabi-ld -r $^ -o $@
+
 # What a bare ARM brick would carry: every framing, ISO-TP, codecs, the link.
 $(A)/proto.o: $(patsubst %.c,$(A)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC))
 	arm-none-eabi-ld -r $^ -o $@
@@ -96,7 +99,7 @@ RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c p
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
 RCX_OBJ := $(patsubst %.c,$(R)/%.o,$(RCX_SRC))
-rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/proto.o $(R)/tools/ram_probe.o
+rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/tasks.o $(R)/proto.o $(R)/tools/ram_probe.o
 
 $(R)/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
@@ -110,6 +113,10 @@ $(R)/learner.o: $(R)/core/qrng.o $(R)/core/qcore.o
 	h8300-hms-ld -r $^ -o $@
 
 $(R)/core.o: $(patsubst %.c,$(R)/%.o,$(CORE_SRC))
+	h8300-hms-ld -r $^ -o $@
+
+# tasks.o: both light-seeker tasks (the seeker shares tony.c's observe).
+$(R)/tasks.o: $(R)/core/tony.o $(R)/core/seek.o
 	h8300-hms-ld -r $^ -o $@
 
 # The packaged archives have no index; link against indexed copies.
@@ -134,17 +141,24 @@ $(H) $(A) $(R):
 	mkdir -p $@
 
 SIZE_ROW = awk -v name="$(1)" 'NR==2{printf "%-28s %6d %5d %5d\n",name,$$1,$$2,$$3}'
+# The RCX budget (tests/test_targets.py holds it): text + data at most 12 KB,
+# and with bss and the 1 KB stack makelx gives a program at most 16 KB.
+RCX_STACK := 1024
+BUDGET_ROW = awk -v stack=$(RCX_STACK) 'NR==2{printf "rcx budget: text+data %d of 12288 B, with bss and stack %d of 16384 B\n",$$1+$$2,$$1+$$2+$$3+stack}'
 sizes: arm rcx
 	@echo "target/part                    text  data   bss"
 	@h8300-hms-size $(R)/learner.o | $(call SIZE_ROW,rcx learner (qrng+qcore))
+	@h8300-hms-size $(R)/tasks.o | $(call SIZE_ROW,rcx tasks (tony+seek))
 	@h8300-hms-size $(R)/core.o | $(call SIZE_ROW,rcx firmware/core)
 	@h8300-hms-size $(R)/proto.o | $(call SIZE_ROW,rcx protocol (codecs+link))
 	@h8300-hms-size $(R)/tools/ram_probe.o | $(call SIZE_ROW,rcx learner RAM (tony_app))
 	@h8300-hms-size $(R)/port/rcx/main.o | $(call SIZE_ROW,rcx app + link RAM)
 	@h8300-hms-size $(R)/tonyq.dc1 | $(call SIZE_ROW,rcx whole program)
 	@arm-none-eabi-size $(A)/learner.o | $(call SIZE_ROW,arm learner (qrng+qcore))
+	@arm-none-eabi-size $(A)/tasks.o | $(call SIZE_ROW,arm tasks (tony+seek))
 	@arm-none-eabi-size $(A)/core.o | $(call SIZE_ROW,arm firmware/core)
 	@arm-none-eabi-size $(A)/proto.o | $(call SIZE_ROW,arm protocol (codecs+link))
+	@h8300-hms-size $(R)/tonyq.dc1 | $(BUDGET_ROW)
 
 all: host arm rcx sizes
 

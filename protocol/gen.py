@@ -2,8 +2,8 @@
 
 Writes, into the folder given:
 - brickrl_msgs.h: per message its frame id and length, per signal its
-  first byte and its width in bytes on the wire (and a mask for a signal of
-  under a byte), and the signals' choices. The brick reads and writes the
+  first byte and its width in bytes on the wire (and for a signal of under
+  a byte its mask and its shift inside that byte), and the signals' choices. The brick reads and writes the
   bytes itself (firmware/proto/msg_bytes.h): on the RCX that costs a store
   per byte, where cantools' generated C, a function per message with a
   struct to fill, took 1.9 KB of an 8 KB program.
@@ -35,8 +35,11 @@ def _check(msg: cantools.database.can.Message) -> None:
         where = f"{msg.name}.{sig.name}"
         if sig.byte_order != "little_endian":
             raise SystemExit(f"{where}: the brick handles little-endian (@1) signals only")
-        if sig.start % 8 or (sig.length % 8 and sig.length > 8) or sig.length > 32:
-            raise SystemExit(f"{where}: the brick needs whole bytes from a byte boundary (or one short byte)")
+        if sig.length < 8:  # a flag or field inside one byte, beside others
+            if sig.start // 8 != (sig.start + sig.length - 1) // 8:
+                raise SystemExit(f"{where}: a signal under a byte must stay inside one byte")
+        elif sig.start % 8 or sig.length % 8 or sig.length > 32:
+            raise SystemExit(f"{where}: whole bytes from a byte boundary, or bits inside one byte")
         if sig.scale != 1 or sig.offset != 0 or sig.is_float or sig.is_multiplexer:
             raise SystemExit(f"{where}: the brick carries raw integers only")
 
@@ -55,6 +58,7 @@ def header(db: cantools.database.can.Database) -> str:
             out.append(f"#define {s}_SIZE {(sig.length + 7) // 8}")
             if sig.length < 8:
                 out.append(f"#define {s}_MASK 0x{(1 << sig.length) - 1:02x}u")
+                out.append(f"#define {s}_SHIFT {sig.start % 8}")
             for value, choice in sorted((sig.choices or {}).items()):
                 label = re.sub(r"\W", "_", str(choice)).upper()
                 out.append(f"#define {s}_{label}_CHOICE ({value}u)")

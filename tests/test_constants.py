@@ -62,3 +62,24 @@ def test_task_constants_match_tony_h() -> None:
         "TONY_APP_PERIOD_MS": trace.APP_PERIOD_MS,
     }
     assert {k: d[k] for k in expected} == expected
+
+
+def test_seeker_constants_match_seek_h() -> None:
+    from brickrl import seek
+    from brickrl.tasks import TASKS
+
+    d = defines("core/seek.h") | defines("core/tony.h")
+    expected = {
+        "SEEK_STATES": seek.STATES,
+        "SEEK_ACTIONS": seek.ACTIONS,
+        "SEEK_LEVELS": len(seek.LEVEL_NAMES),
+        "SEEK_LEVEL_MID": seek.LEVELS[0],
+        "SEEK_LEVEL_BRIGHT": seek.LEVELS[1],
+        "SEEK_R_STEP": seek.R_STEP,
+        "SEEK_R_COLLISION": seek.R_COLLISION,
+        "SEEK_REWARD_SCALE": seek.REWARD_SCALE,
+        "TONY_TASK_TONY": TASKS["tony"].id,
+        "TONY_TASK_SEEK": TASKS["seeker"].id,
+        "TONY_TASK_COUNT": len(TASKS),
+    }
+    assert {k: d[k] for k in expected} == expected

@@ -106,3 +106,28 @@ def test_evaluate_command(monkeypatch, capsys) -> None:  # type: ignore[no-untyp
     assert main(["evaluate", "tests/data/tony.qlog", "--room", "small", "--starts", "40"]) == 0
     out = capsys.readouterr().out
     assert "Braitenberg" in out and "random" in out and "success rate" in out
+
+
+def test_upload_of_a_kept_seeker_table_switches_the_task_and_acts_greedily(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import can
+
+    from brickrl.protocol.client import BrickClient
+
+    argv = ["train", "--task", "seeker", "--backend", "mirror", "--room", "small", "--steps", "1000"]
+    assert main([*argv, "--curve-seeds", "0", "--eval-starts", "20", "--out", str(tmp_path), "--quiet"]) == 0
+    log = str(next(tmp_path.iterdir()) / "tables.qlog")
+    kept = load(log)
+    assert (kept.n_states, kept.n_actions) == (72, 9) and kept.meta["stats"]["chosen"]
+    with brick_on_pty() as (brick, pty):
+        capsys.readouterr()
+        assert main(["upload", log, "--channel", pty, "--fd"]) == 1
+        assert "--set-task" in capsys.readouterr().err
+        assert main(["upload", log, "--channel", pty, "--fd", "--set-task", "--greedy"]) == 0
+        assert brick.table()[: 72 * 9] == kept.table
+        bus = can.Bus(interface="brickrl-stream", channel=pty)
+        try:
+            with BrickClient(bus, node=1, fd=True) as c:
+                pong = c.ping()
+        finally:
+            bus.shutdown()
+        assert (pong["n_states"], pong["mode"]) == (72, 1)

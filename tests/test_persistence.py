@@ -12,6 +12,9 @@ from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.client import pack_table
 
 TABLE = bytes((i * 11 + 3) & 0xFF for i in range(216))
+# app/store.h: 14 head bytes (magic, version, node, params, seed, task,
+# mode), room for the seeker's 72 x 9 table, CRC
+STORE_SIZE = 14 + defs.MAX_TABLE_CELLS + 2
 
 
 def _upload_and_save(b: CBrick) -> None:
@@ -36,13 +39,13 @@ def test_table_params_and_node_survive_a_restart() -> None:
     assert again.table() == TABLE
 
 
-@pytest.mark.parametrize("where", [0, 1, 5, 12, 100, 229])
+@pytest.mark.parametrize("where", [0, 1, 5, 12, 13, 100, 229, 400, STORE_SIZE - 1])
 def test_a_damaged_store_is_reported_and_never_used(where: int) -> None:
     b = CBrick(node=1, frame_len=64)
     _upload_and_save(b)
     n = ctypes.c_uint()
     mem = b.so.bs_store(ctypes.byref(n))
-    assert n.value == 230
+    assert n.value == STORE_SIZE
     mem[where] ^= 0x5A
     again = CBrick(node=1, frame_len=64, keep_store=True)
     assert not again.store_ok

@@ -66,10 +66,11 @@ def test_framings_accept_only_whole_valid_frames(frames, seed, damage, noise) ->
 def test_isotp_receiver_survives_any_frames(frames: list[bytes]) -> None:
     script = "".join(f"tp {defs.TO_BRICK_BASE + 1} {f.hex()}\n" for f in frames)
     out = run_binary([PROTOVEC], script).splitlines()
+    largest = defs.HEADER_LEN + defs.MAX_TABLE_CELLS + 2  # the receive buffer: a 72 x 9 table transfer
     for line in out:
         if line.startswith("tp "):
             _, event, length = line.split()
-            assert event in {"0", "1", "2", "3", "4"} and 0 <= int(length) <= 240
+            assert event in {"0", "1", "2", "3", "4"} and 0 <= int(length) <= largest
 
 
 COMMAND_IDS = [defs.frame_id(n) for n in ("Ping", "Control", "SetParams", "SetSeed", "SetNode")]

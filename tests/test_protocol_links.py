@@ -121,6 +121,7 @@ def test_missing_device_is_a_clear_error() -> None:
 def test_isotp_overflow_is_refused_by_the_brick() -> None:
     with open_link("vcan") as link:
         with pytest.raises(isotp.BlockingSendFailure):
-            link.client.stack.send(bytes(600), send_timeout=2)
+            # over the largest transfer the brick takes (a 72 x 9 table with header and CRC)
+            link.client.stack.send(bytes(defs.HEADER_LEN + defs.MAX_TABLE_CELLS + 3), send_timeout=2)
         ack = link.client._wait("Ack", 0, defs.UPLOAD_CMD, 1.0)
         assert ack is not None and defs.status_name(ack["status"]) == "bad_length"

@@ -109,8 +109,9 @@ def test_the_bricks_byte_layout_reads_every_vector_as_cantools_wrote_it() -> Non
         for sig in msg.signals:
             at, size = layout[f"{m}_{sig.name.upper()}_BYTE"], layout[f"{m}_{sig.name.upper()}_SIZE"]
             raw = int.from_bytes(data[at : at + size], "little", signed=sig.is_signed)
-            if sig.length < 8:
-                raw &= layout[f"{m}_{sig.name.upper()}_MASK"]
+            if sig.length < 8:  # bits inside one byte, beside others
+                name = f"{m}_{sig.name.upper()}"
+                raw = (raw >> layout[f"{name}_SHIFT"]) & layout[f"{name}_MASK"]
             assert raw == v["signals"][sig.name], (v["name"], sig.name)
 
 
@@ -120,6 +121,7 @@ def test_the_bricks_byte_layout_reads_every_vector_as_cantools_wrote_it() -> Non
         ('SG_ x : 0|16@0+ (1,0) [0|0] "" BRICK', "little-endian"),
         ('SG_ x : 4|8@1+ (1,0) [0|0] "" BRICK', "whole bytes"),
         ('SG_ x : 0|12@1+ (1,0) [0|0] "" BRICK', "whole bytes"),
+        ('SG_ x : 6|4@1+ (1,0) [0|0] "" BRICK', "inside one byte"),
         ('SG_ x : 0|8@1+ (2,0) [0|0] "" BRICK', "raw integers"),
     ],
 )
@@ -138,6 +140,7 @@ def test_generated_constants_follow_the_dbc() -> None:
     assert int(consts["PROTOCOL_VERSION"]) == defs.PROTOCOL_VERSION
     assert int(consts["ISO_TP_TO_BRICK_BASE"]) == defs.TO_BRICK_BASE
     assert int(consts["UPLOAD_CMD"]) == defs.UPLOAD_CMD
+    assert int(consts["MAX_TABLE_CELLS"]) == defs.MAX_TABLE_CELLS == 72 * 9
 
 
 def test_core_error_codes_are_the_protocol_status_codes() -> None:

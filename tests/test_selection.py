@@ -82,6 +82,7 @@ def test_the_kept_table_never_depends_on_the_test_starts(tmp_path, monkeypatch) 
 
 def test_the_curve_numbers_are_brickrl_evaluates(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     rep, log = _train(tmp_path, "c")
+    assert (log.parent / "learning-curve.png").stat().st_size > 20_000
     kept = rep["kept_curve"][-1]
     assert kept == rep["curve"][rep["chosen"]["index"]]
     capsys.readouterr()

@@ -26,22 +26,28 @@ def _sizes(obj) -> tuple[int, int, int]:  # type: ignore[no-untyped-def]
     return text, data, bss
 
 
-def test_rcx_core_fits_2k_text_and_512_ram(rcx_build) -> None:  # type: ignore[no-untyped-def]
-    text, data, bss = _sizes(rcx_build / "core.o")  # all of firmware/core
+def test_rcx_core_fits_2k_text_and_768_ram(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    text, data, bss = _sizes(rcx_build / "core.o")  # all of firmware/core, both tasks
     assert text <= 2048, f"core text {text} B over 2 KB"
-    # The core keeps no state of its own: its RAM is the table, qc_core and
-    # the task, all in the application's tony_app (plus the stack).
+    # The core keeps no state of its own: its RAM is the table (room for the
+    # seeker's 72 x 9), qc_core and the task, all in the application's
+    # tony_app (plus the stack).
     assert data + bss == 0
     _, app_data, app_bss = _sizes(rcx_build / "tools" / "ram_probe.o")
-    assert 216 < app_data + app_bss <= 512
+    assert 72 * 9 < app_data + app_bss <= 768
 
 
 def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    from bench import rcx_stack
+
     lx = rcx_build / "tonyq.lx"
     assert lx.stat().st_size > 0
-    text, data, _ = _sizes(rcx_build / "tonyq.dc1")
-    # the budget: 8 KB of the RCX's program memory (brickOS leaves about 14)
-    assert 0 < text + data <= 8 * 1024, f"RCX program {text} + {data} B over 8 KB"
+    text, data, bss = _sizes(rcx_build / "tonyq.dc1")
+    # the budget: 12 KB of text and data, 16 KB with bss and the 1 KB
+    # stack makelx gives the program
+    assert 0 < text + data <= 12 * 1024, f"RCX program {text} + {data} B over 12 KB"
+    whole = text + data + bss + rcx_stack.STACK
+    assert whole <= 16 * 1024, f"RCX program with bss and stack {whole} B over 16 KB"
     syms = subprocess.run(
         ["h8300-hms-nm", "-u", str(rcx_build / "tonyq.dc1")], capture_output=True, text=True, check=True
     ).stdout

@@ -7,26 +7,28 @@
 #include "proto_consts.h"
 #include "store.h"
 
-#define CELLS (TONY_STATES * TONY_ACTIONS)
-#define XFER_SIZE (BRICK_XFER_HEAD + CELLS + 2)
+/* The largest transfer: the seeker's table; the current task's may be less. */
+#define XFER_SIZE (BRICK_XFER_HEAD + TONY_APP_CELLS + 2)
 #define ST(name) ((int)BRICKRL_MSGS_ACK_STATUS_##name##_CHOICE)
 
 typedef char xfer_head_matches_dbc[(BRICK_XFER_HEAD == LENGTH(TABLE_HEADER)) ? 1 : -1];
 typedef char telemetry_fits_8[(LENGTH(TELEMETRY) <= 8 && LENGTH(SENSORS) <= 8) ? 1 : -1];
 typedef char xfer_fits_isotp[(XFER_SIZE <= ISOTP_MAX) ? 1 : -1];
+/* The DBC's MaxTableCells names the largest table a brick holds: this one's. */
+typedef char largest_table_is_the_dbcs[(TONY_APP_CELLS == PROTO_MAX_TABLE_CELLS) ? 1 : -1];
 
 /* Every signal of these is written or read below. */
 MESSAGE_HAS(ACK, 5);
 MESSAGE_HAS(ERROR, 3);
 MESSAGE_HAS(PING, 3);
-MESSAGE_HAS(PONG, 8);
+MESSAGE_HAS(PONG, 9);
 MESSAGE_HAS(CONTROL, 3);
-MESSAGE_HAS(SET_PARAMS, 7);
+MESSAGE_HAS(SET_PARAMS, 8);
 MESSAGE_HAS(SET_SEED, 3);
 MESSAGE_HAS(SET_NODE, 3);
 MESSAGE_HAS(TELEMETRY, 6);
 MESSAGE_HAS(SENSORS, 7);
-MESSAGE_HAS(STATUS, 5);
+MESSAGE_HAS(STATUS, 6);
 MESSAGE_HAS(TABLE_HEADER, 7);
 /* Commands carry node and seq in bytes 0 and 1, which for_me and command
  * read before they know which command it is. */
@@ -34,6 +36,24 @@ MESSAGE_HAS(TABLE_HEADER, 7);
 typedef char commands_start_with_node_and_seq[(NODE_SEQ_FIRST(PING) && NODE_SEQ_FIRST(CONTROL) &&
                                                NODE_SEQ_FIRST(SET_PARAMS) && NODE_SEQ_FIRST(SET_SEED) &&
                                                NODE_SEQ_FIRST(SET_NODE)) ? 1 : -1];
+
+/* running and mode share a byte in Pong and Status, in the same places;
+ * a dump's header flags carry them alike (bit 0 running, bit 1 greedy). */
+#define SAME_BITS(S) (BRICKRL_MSGS_PONG_##S##_SHIFT == BRICKRL_MSGS_STATUS_##S##_SHIFT)
+typedef char mode_shares_running_byte[(AT(PONG, MODE) == AT(PONG, RUNNING) && AT(STATUS, MODE) == AT(STATUS, RUNNING) &&
+                                       SAME_BITS(RUNNING) && SAME_BITS(MODE) &&
+                                       BRICKRL_MSGS_STATUS_RUNNING_SHIFT == 0 && BRICKRL_MSGS_STATUS_MODE_SHIFT == 1) ? 1 : -1];
+
+static qu8 mode_byte(const brick_link *b)
+{
+    return (qu8)(BITS(STATUS, RUNNING, b->running) | BITS(STATUS, MODE, b->app->greedy));
+}
+
+/* The current task's table: n_states x n_actions of the core. */
+static qu16 cells(const brick_link *b)
+{
+    return (qu16)((qu16)b->app->core.n_states * b->app->core.n_actions);
+}
 
 /* Keep room for acks and transfers: telemetry may not fill the queue. */
 #define RESERVED 3
@@ -120,18 +140,19 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
 static int start_dump(brick_link *b, qu8 seq)
 {
     qu8 *p = b->tp.tx_buf;
+    qu16 n = cells(b);
     if (isotp_tx_busy(&b->tp))
         return ST(BUSY);
     p[AT(TABLE_HEADER, VERSION)] = PROTO_PROTOCOL_VERSION;
     p[AT(TABLE_HEADER, SEQ)] = seq;
     p[AT(TABLE_HEADER, FORMAT)] = PROTO_TABLE_FORMAT_INT8;
-    p[AT(TABLE_HEADER, N_STATES)] = TONY_STATES;
-    p[AT(TABLE_HEADER, N_ACTIONS)] = TONY_ACTIONS;
+    p[AT(TABLE_HEADER, N_STATES)] = b->app->core.n_states;
+    p[AT(TABLE_HEADER, N_ACTIONS)] = b->app->core.n_actions;
     PUT(p, TABLE_HEADER, STEPS, b->app->steps);
-    p[AT(TABLE_HEADER, FLAGS)] = b->running;
-    memcpy(p + BRICK_XFER_HEAD, b->app->table, CELLS);
-    crc16_append(p, BRICK_XFER_HEAD + CELLS);
-    return isotp_start(&b->tp, XFER_SIZE, (qu16)hal_now_ms()) ? QC_OK : ST(BUSY);
+    p[AT(TABLE_HEADER, FLAGS)] = mode_byte(b);
+    memcpy(p + BRICK_XFER_HEAD, b->app->table, n);
+    crc16_append(p, (qu16)(BRICK_XFER_HEAD + n));
+    return isotp_start(&b->tp, (qu16)(BRICK_XFER_HEAD + n + 2), (qu16)hal_now_ms()) ? QC_OK : ST(BUSY);
 }
 
 /* An upload lands in the ISO-TP buffer; the live table changes only after
@@ -139,7 +160,7 @@ static int start_dump(brick_link *b, qu8 seq)
 static void finish_upload(brick_link *b)
 {
     const qu8 *p = b->tp.rx_buf;
-    qu16 n = b->tp.rx_len;
+    qu16 n = b->tp.rx_len, cn = cells(b);
     int status = QC_OK;
     qu8 seq = n >= BRICK_XFER_HEAD + 2 ? p[AT(TABLE_HEADER, SEQ)] : 0;
     if (n < BRICK_XFER_HEAD + 2)
@@ -148,14 +169,15 @@ static void finish_upload(brick_link *b)
         status = ST(BAD_VERSION);
     else if (p[AT(TABLE_HEADER, FORMAT)] != PROTO_TABLE_FORMAT_INT8)
         status = ST(BAD_FORMAT);
-    else if (p[AT(TABLE_HEADER, N_STATES)] != TONY_STATES || p[AT(TABLE_HEADER, N_ACTIONS)] != TONY_ACTIONS)
-        status = ST(BAD_SHAPE);
-    else if (n != XFER_SIZE)
+    else if (p[AT(TABLE_HEADER, N_STATES)] != b->app->core.n_states ||
+             p[AT(TABLE_HEADER, N_ACTIONS)] != b->app->core.n_actions)
+        status = ST(BAD_SHAPE); /* the current task's shape, no other */
+    else if (n != BRICK_XFER_HEAD + cn + 2)
         status = ST(BAD_LENGTH);
-    else if (!crc16_matches(p, BRICK_XFER_HEAD + CELLS))
+    else if (!crc16_matches(p, (qu16)(BRICK_XFER_HEAD + cn)))
         status = ST(BAD_CRC);
     if (status == QC_OK) {
-        memcpy(b->app->table, p + BRICK_XFER_HEAD, CELLS);
+        memcpy(b->app->table, p + BRICK_XFER_HEAD, cn);
         qc_episode_start(&b->app->core); /* the old transition is not in this table */
     }
     ack(b, seq, PROTO_UPLOAD_CMD, status, 0);
@@ -182,6 +204,10 @@ int brick_control(brick_link *b, qu8 op, qu8 seq)
         return store_restore(b->app, &b->node);
     case BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE:
         return start_dump(b, seq);
+    case BRICKRL_MSGS_CONTROL_OP_GREEDY_CHOICE:
+    case BRICKRL_MSGS_CONTROL_OP_LEARN_CHOICE:
+        tony_app_set_greedy(b->app, (qu8)(op == BRICKRL_MSGS_CONTROL_OP_GREEDY_CHOICE));
+        return QC_OK;
     default:
         return ST(BAD_OP);
     }
@@ -209,9 +235,9 @@ static void command(brick_link *b, const proto_frame *f)
         buf[AT(PONG, SEQ)] = d[AT(PING, SEQ)];
         buf[AT(PONG, PROTOCOL_VERSION)] = PROTO_PROTOCOL_VERSION;
         buf[AT(PONG, FIRMWARE_VERSION)] = PROTO_FIRMWARE_VERSION;
-        buf[AT(PONG, N_STATES)] = TONY_STATES;
-        buf[AT(PONG, N_ACTIONS)] = TONY_ACTIONS;
-        buf[AT(PONG, RUNNING)] = b->running;
+        buf[AT(PONG, N_STATES)] = b->app->core.n_states;
+        buf[AT(PONG, N_ACTIONS)] = b->app->core.n_actions;
+        buf[AT(PONG, RUNNING)] = mode_byte(b); /* and MODE */
         buf[AT(PONG, HOST_VERSION_SEEN)] = d[AT(PING, HOST_VERSION)];
         enqueue(b, FRAME_ID(PONG), buf, sizeof buf, 0);
         return;
@@ -236,7 +262,7 @@ static void command(brick_link *b, const proto_frame *f)
         p.alpha = d[AT(SET_PARAMS, ALPHA)];
         p.gamma = d[AT(SET_PARAMS, GAMMA)];
         p.epsilon = d[AT(SET_PARAMS, EPSILON)];
-        st = qc_set_params(&b->app->core, &p);
+        st = tony_app_set(b->app, &p, d[AT(SET_PARAMS, TASK)]);
         break;
     case FRAME_ID(SET_SEED):
         if (f->len < LENGTH(SET_SEED)) {
@@ -317,7 +343,7 @@ void brick_poll(brick_link *b)
     if (MS16_REACHED(now, b->next_status)) {
         qu8 buf[LENGTH(STATUS)];
         buf[AT(STATUS, NODE)] = b->node;
-        buf[AT(STATUS, RUNNING)] = b->running;
+        buf[AT(STATUS, RUNNING)] = mode_byte(b); /* and MODE */
         PUT(buf, STATUS, STEPS, b->app->steps);
         buf[AT(STATUS, ERRORS)] = b->errors;
         buf[AT(STATUS, TABLE_CRC_OK)] = b->store_ok;

@@ -6,7 +6,13 @@
 #include "crc16.h"
 #include "hal.h"
 
-#define CELLS (TONY_STATES * TONY_ACTIONS)
+#define CELLS TONY_APP_CELLS
+/* blob: magic, version, node, the five parameter bytes, the seed (4,
+ * little-endian), task, mode, the table buffer, CRC-16 (big-endian) */
+#define AT_SEED 8
+#define AT_TASK 12
+#define AT_MODE 13
+typedef char head_is_whole[(AT_MODE + 1 == STORE_HEAD) ? 1 : -1];
 
 typedef char store_fits_every_port[(STORE_SIZE <= HAL_STORE_MAX) ? 1 : -1];
 /* The five parameter bytes travel as one block: algo, rounding, alpha,
@@ -22,7 +28,9 @@ void store_pack(const tony_app *app, qu8 node, qu8 *blob)
     blob[1] = STORE_VERSION;
     blob[2] = node;
     memcpy(blob + 3, p, PARAMS);
-    msg_put(blob + 8, p->seed, 4);
+    msg_put(blob + AT_SEED, p->seed, 4);
+    blob[AT_TASK] = app->task_id;
+    blob[AT_MODE] = app->greedy;
     memcpy(blob + STORE_HEAD, app->table, CELLS);
     crc16_append(blob, STORE_HEAD + CELLS);
 }
@@ -43,11 +51,15 @@ int store_apply(tony_app *app, const qu8 *blob, qu8 *node)
     if (err)
         return err;
     memcpy(&p, blob + 3, PARAMS);
-    p.seed = msg_get(blob + 8, 4);
-    err = qc_set_params(&app->core, &p);
+    p.seed = msg_get(blob + AT_SEED, 4);
+    if (blob[AT_MODE] > 1)
+        return QC_E_PARAM;
+    err = tony_app_set(app, &p, blob[AT_TASK]); /* checks all before it changes any */
     if (err)
         return err;
     memcpy(app->table, blob + STORE_HEAD, CELLS);
+    qc_episode_start(&app->core); /* the last transition is not in this table */
+    app->greedy = blob[AT_MODE];
     *node = blob[2];
     return QC_OK;
 }

@@ -1,5 +1,10 @@
+#include <string.h>
+
 #include "tony_app.h"
 #include "hal.h"
+
+/* Both tasks drive the same 9 motor actions. */
+typedef char tasks_share_actions[(SEEK_ACTIONS == TONY_ACTIONS && SEEK_STATES >= TONY_STATES) ? 1 : -1];
 
 void tony_app_default_params(qc_params *p, qu32 seed)
 {
@@ -11,14 +16,28 @@ void tony_app_default_params(qc_params *p, qu32 seed)
     p->seed = seed;
 }
 
+/* The core over the task's shape, the whole table emptied, the task's
+ * memory restarted. */
+static int start_task(tony_app *app, const qc_params *p, qu8 task)
+{
+    int err = qc_init(&app->core, app->table, task ? SEEK_STATES : TONY_STATES, TONY_ACTIONS, p);
+    if (err)
+        return err;
+    app->task_id = task;
+    memset(app->table, 0, sizeof app->table);
+    tony_init(&app->task, app->task.tolerance);
+    return QC_OK;
+}
+
 int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
                   qu16 period_ms)
 {
-    int err = qc_init(&app->core, app->table, TONY_STATES, TONY_ACTIONS, p);
+    int err;
+    app->task.tolerance = tolerance;
+    err = start_task(app, p, TONY_TASK_TONY);
     if (err)
         return err;
-    qc_clear_table(&app->core);
-    tony_init(&app->task, tolerance);
+    app->greedy = 0;
     app->steps = 0;
     app->motor_a = TONY_STOP;
     app->motor_c = TONY_STOP;
@@ -27,15 +46,38 @@ int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
     return QC_OK;
 }
 
+int tony_app_set(tony_app *app, const qc_params *p, qu8 task)
+{
+    int err = qc_check_params(p);
+    if (err)
+        return err;
+    if (task >= TONY_TASK_COUNT)
+        return QC_E_PARAM;
+    if (task != app->task_id)
+        return start_task(app, p, task);
+    return qc_set_params(&app->core, p);
+}
+
+void tony_app_set_greedy(tony_app *app, qu8 greedy)
+{
+    if (greedy != app->greedy)
+        qc_episode_start(&app->core); /* learn nothing across the other mode's steps */
+    app->greedy = greedy;
+}
+
 int tony_app_decide(tony_app *app, const tony_sense *in, qu8 *mode_a, qu8 *mode_c)
 {
     qs8 reward;
     qu8 state, action = 0, explored = 0;
     int err;
-    state = tony_observe(&app->task, in, &reward);
-    err = qc_step(&app->core, state, reward, 0, &action, &explored);
-    if (err)
-        return err;
+    state = tony_task_observe(&app->task, in, &reward, app->task_id);
+    if (app->greedy) {
+        action = qc_greedy(&app->core, state); /* no draw, no update */
+    } else {
+        err = qc_step(&app->core, state, reward, 0, &action, &explored);
+        if (err)
+            return err;
+    }
     tony_act(&app->task, action);
     tony_motors(action, mode_a, mode_c);
     app->last_state = state;

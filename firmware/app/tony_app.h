@@ -3,15 +3,20 @@
 #define TONY_APP_H
 
 #include "qcore.h"
-#include "tony.h"
+#include "seek.h" /* and tony.h */
+
+/* The table has room for the larger task's: the seeker's 72 x 9. */
+#define TONY_APP_CELLS (SEEK_STATES * SEEK_ACTIONS)
 
 typedef struct {
-    qc_core core;
+    qc_core core; /* its n_states x n_actions: the current task's shape */
     tony_task task;
-    qs8 table[TONY_STATES * TONY_ACTIONS];
+    qs8 table[TONY_APP_CELLS]; /* cells past the current shape stay 0 */
     qu32 steps;
     qu32 next_ms;
     qu16 period_ms;
+    qu8 task_id; /* TONY_TASK_TONY or TONY_TASK_SEEK */
+    qu8 greedy;  /* 1: act on the table, neither exploring nor learning */
     /* the last step, for telemetry */
     qu8 last_state, last_action, last_explored;
     qs8 last_reward;
@@ -26,8 +31,17 @@ typedef struct {
 #define TONY_APP_PERIOD_MS 100
 
 void tony_app_default_params(qc_params *p, qu32 seed);
+/* The seed's task (TONY_TASK_TONY), learning, with an empty table. */
 int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
                   qu16 period_ms);
+/* New parameters and task; refused whole (QC_E_PARAM) for an unknown task
+ * or bad parameters. The PRNG restarts from p->seed. Another task than the
+ * current one empties the table (its shape changes) and restarts the
+ * task's memory; the same task keeps both. */
+int tony_app_set(tony_app *app, const qc_params *p, qu8 task);
+/* 1: greedy mode (each step acts on qc_greedy, draws nothing, learns
+ * nothing), 0: learning. A change forgets the last transition. */
+void tony_app_set_greedy(tony_app *app, qu8 greedy);
 /* One control step: sense, learn, act. The caller waits until next_ms. */
 int tony_app_step(tony_app *app);
 /* The step without the hardware: readings in, motor modes out. */

@@ -1,4 +1,4 @@
-#include "tony.h"
+#include "seek.h" /* and tony.h */
 
 void tony_init(tony_task *t, qu8 tolerance)
 {
@@ -19,25 +19,40 @@ static qu8 light_relation(const tony_task *t, const tony_sense *in)
     return TONY_LIGHT_EQUAL;
 }
 
-qu8 tony_observe(tony_task *t, const tony_sense *in, qs8 *reward)
+/* Both tasks' rewards in quarter units, summed before one saturation:
+ * tony's (light change - 2 on a touch - 3 on a long repeat) * 4 is
+ * computed as light change * 4 - 8 - 12, which is the same number. The
+ * seeker scales its light change alike (checked here) and adds its own
+ * terms unscaled. */
+typedef char light_change_scaled_alike[(SEEK_REWARD_SCALE == TONY_REWARD_SCALE) ? 1 : -1];
+
+qu8 tony_task_observe(tony_task *t, const tony_sense *in, qs8 *reward, qu8 task)
 {
     /* The light the robot seeks is the mean of both sensors, floored. */
     qu8 light = (qu8)(((qu16)in->light_left + in->light_right) >> 1);
+    qu8 part = light_relation(t, in);
     qs16 r = 0;
-    qu8 touch = (qu8)(in->front || in->rear);
     if (t->have_last)
-        r = (qs16)light - (qs16)t->last_light;
-    if (touch)
-        r += TONY_R_COLLISION;
-    if (t->run > TONY_REPEAT_LIMIT)
-        r += TONY_R_REPEAT;
+        r = (qs16)(((qs16)light - (qs16)t->last_light) * TONY_REWARD_SCALE);
+    if (in->front || in->rear)
+        r += task ? SEEK_R_COLLISION : TONY_R_COLLISION * TONY_REWARD_SCALE;
+    if (task) { /* TONY_TASK_SEEK */
+        r += SEEK_R_STEP;
+        part = (qu8)(part * SEEK_LEVELS + (light >= SEEK_LEVEL_MID) + (light >= SEEK_LEVEL_BRIGHT));
+    } else if (t->run > TONY_REPEAT_LIMIT) {
+        r += TONY_R_REPEAT * TONY_REWARD_SCALE;
+    }
     t->last_light = light;
     t->have_last = 1;
-    r = (qs16)(r * TONY_REWARD_SCALE);
     if (reward)
         *reward = (qs8)(r > 127 ? 127 : (r < -128 ? -128 : r));
-    return (qu8)(light_relation(t, in) * 8 + (in->front ? 4 : 0) +
-                 (in->rear ? 2 : 0) + (t->run >= TONY_REPEAT_LIMIT ? 1 : 0));
+    return (qu8)(part * 8 + (in->front ? 4 : 0) + (in->rear ? 2 : 0) +
+                 (t->run >= TONY_REPEAT_LIMIT ? 1 : 0));
+}
+
+qu8 tony_observe(tony_task *t, const tony_sense *in, qs8 *reward)
+{
+    return tony_task_observe(t, in, reward, TONY_TASK_TONY);
 }
 
 void tony_act(tony_task *t, qu8 action)

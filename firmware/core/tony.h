@@ -1,6 +1,8 @@
 /* The Tony Tank light seeker as a learning task: sensors -> state and
  * reward, action -> motor modes. 3 light relations x front x rear x
- * "same action 5 times" = 24 states; 3 x 3 motor modes = 9 actions. */
+ * "same action 5 times" = 24 states; 3 x 3 motor modes = 9 actions.
+ * The improved seeker (seek.h) shares its struct, its action side and,
+ * through tony_task_observe, its sensor side. */
 #ifndef TONY_H
 #define TONY_H
 
@@ -8,6 +10,11 @@
 
 #define TONY_STATES 24
 #define TONY_ACTIONS 9
+
+/* The tasks a tony_task can observe for (SetParams.task in the DBC). */
+#define TONY_TASK_TONY 0 /* the seed's task, this header */
+#define TONY_TASK_SEEK 1 /* the improved seeker, seek.h */
+#define TONY_TASK_COUNT 2
 
 /* Light relation, the most significant part of the state index. */
 #define TONY_LIGHT_LEFT 0  /* left brighter than right by more than tol */
@@ -45,6 +52,9 @@ typedef struct {
 void tony_init(tony_task *t, qu8 tolerance);
 /* State of the robot now; *reward is what the previous action earned. */
 qu8 tony_observe(tony_task *t, const tony_sense *in, qs8 *reward);
+/* The same for either task (TONY_TASK_*): one function is smaller on the
+ * H8/300 than a copy per task. Any task but TONY_TASK_TONY is the seeker. */
+qu8 tony_task_observe(tony_task *t, const tony_sense *in, qs8 *reward, qu8 task);
 /* Record the action about to be taken (for the repeat counter). */
 void tony_act(tony_task *t, qu8 action);
 void tony_motors(qu8 action, qu8 *mode_a, qu8 *mode_c);

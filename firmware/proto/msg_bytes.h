@@ -1,7 +1,8 @@
 /* Bus messages as bytes: the brick writes and reads each signal where
  * brickrl_msgs.h (generated from the DBC) says it lives. Signals are whole
- * little-endian bytes (DBC @1) from a byte boundary, or a flag under a
- * byte with its _MASK; gen.py refuses anything else. */
+ * little-endian bytes (DBC @1) from a byte boundary, or a field under a
+ * byte with its _MASK and _SHIFT inside that byte (several may share one);
+ * gen.py refuses anything else. */
 #ifndef MSG_BYTES_H
 #define MSG_BYTES_H
 
@@ -14,6 +15,9 @@
 #define PUT(buf, M, S, v) msg_put((buf) + AT(M, S), (qu32)(v), BRICKRL_MSGS_##M##_##S##_SIZE)
 #define GET(buf, M, S) msg_get((buf) + AT(M, S), BRICKRL_MSGS_##M##_##S##_SIZE)
 #define LENGTH(M) BRICKRL_MSGS_##M##_LENGTH
+/* A field under a byte, in its place in the byte AT(M, S): OR the fields
+ * that share a byte together. */
+#define BITS(M, S, v) ((qu8)(((v) & BRICKRL_MSGS_##M##_##S##_MASK) << BRICKRL_MSGS_##M##_##S##_SHIFT))
 /* The signals the code below a MESSAGE_HAS line reads or writes: a DBC that
  * gains or loses one fails the build until the code follows. */
 #define MESSAGE_HAS(M, n) typedef char M##_code_follows_the_dbc[(BRICKRL_MSGS_##M##_SIGNALS == (n)) ? 1 : -1]

@@ -6,7 +6,7 @@
  *   payload HEX         -> the RCX's LNP payload decoder: payload ID HEX, or payload rejected
  *   tp ID HEX           -> one frame into node 1's ISO-TP receiver (64-byte frames): tp EVENT LEN
  *   brick ID HEX        -> one frame into the whole brick: out ID HEX lines
- *   state               -> state CRC-of-table node running algo rounding alpha gamma epsilon
+ *   state               -> state CRC-of-table node running algo rounding alpha gamma epsilon task greedy n_states
  * Built with ASan and UBSan, so the tests' random input exercises every
  * parser under the sanitizers. */
 #include <ctype.h>
@@ -155,11 +155,12 @@ int main(void)
         else if (!strcmp(cmd, "brick"))
             one_frame(line + 6, 1);
         else if (!strcmp(cmd, "state"))
-            printf("state %04x %u %u %u %u %u %u %u\n",
+            printf("state %04x %u %u %u %u %u %u %u %u %u %u\n",
                    (unsigned)crc16_update(CRC16_INIT, (const qu8 *)app.table, sizeof app.table),
                    (unsigned)brick.node, (unsigned)brick.running, (unsigned)app.core.p.algo,
                    (unsigned)app.core.p.rounding, (unsigned)app.core.p.alpha, (unsigned)app.core.p.gamma,
-                   (unsigned)app.core.p.epsilon);
+                   (unsigned)app.core.p.epsilon, (unsigned)app.task_id, (unsigned)app.greedy,
+                   (unsigned)app.core.n_states);
     }
     return 0;
 }

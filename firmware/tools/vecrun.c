@@ -8,7 +8,7 @@
 
 #include "crc16.h"
 #include "qcore.h"
-#include "tony.h"
+#include "seek.h" /* and tony.h */
 
 #define MAX_CELLS 4096
 #define LINE_MAX_LEN (2 * MAX_CELLS + 64)
@@ -16,6 +16,7 @@
 static qs8 table[MAX_CELLS];
 static qc_core core;
 static tony_task task;
+static qu8 task_id; /* TONY_TASK_TONY after `tony TOL`, TONY_TASK_SEEK after `seek TOL` */
 static char line[LINE_MAX_LEN];
 
 static long arg(char **cursor)
@@ -133,9 +134,10 @@ static void command(char *cur)
             printf("greedy 0 %u\n", (unsigned)qc_greedy(&core, (qu8)s));
     } else if (!strcmp(name, "dump")) {
         dump();
-    } else if (!strcmp(name, "tony")) {
+    } else if (!strcmp(name, "tony") || !strcmp(name, "seek")) {
+        task_id = name[0] == 's' ? TONY_TASK_SEEK : TONY_TASK_TONY;
         tony_init(&task, (qu8)arg(&cur));
-        printf("tony\n");
+        printf("%s\n", name);
     } else if (!strcmp(name, "observe")) {
         tony_sense in;
         qs8 r;
@@ -144,7 +146,7 @@ static void command(char *cur)
         in.light_right = (qu8)arg(&cur);
         in.front = (qu8)arg(&cur);
         in.rear = (qu8)arg(&cur);
-        s = tony_observe(&task, &in, &r);
+        s = task_id == TONY_TASK_SEEK ? seek_observe(&task, &in, &r) : tony_observe(&task, &in, &r);
         printf("observe %u %d\n", (unsigned)s, (int)r);
     } else if (!strcmp(name, "act")) {
         qu8 ma, mc;

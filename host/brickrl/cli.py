@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     t.add_argument("--steps", type=int, default=30000, help="control steps (10 per second of robot time)")
     t.add_argument(
-        "--dump-every", type=int, default=2000, help="steps between candidate tables (dumped into the log)"
+        "--dump-every", type=int, default=500, help="steps between candidate tables (dumped into the log)"
     )
     t.add_argument(
         "--curve-seeds",
@@ -102,7 +102,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", default="plots")
     _pick_args(p)
     p = sub.add_parser("upload", help="send a table file to a brick (applied only whole and verified)")
-    p.add_argument("file")
+    p.add_argument("file", help="a table file, or a run's table log (its last record: the kept table)")
+    p.add_argument("--greedy", action="store_true", help="then act on it: no exploring, no learning")
+    p.add_argument("--set-task", action="store_true", help="switch the brick to the table's task first")
     _pick_args(p)
     _link_args(p)
     p = sub.add_parser("run", help="train on a real brick: start it, log its tables, stop it")

@@ -65,31 +65,64 @@ def cmd_plot(args: argparse.Namespace, console: Console) -> int:
 
 
 def cmd_upload(args: argparse.Namespace, console: Console) -> int:
+    from . import fixedpoint as fp
     from .protocol.client import BrickClient
     from .snapshot import load
+    from .tasks import task_for_shape
 
     snap = load(args.file, args.step, args.salvage)
+    task = task_for_shape(snap.n_states, snap.n_actions, snap.label) if args.set_task else None
     bus = _bus(args)
     try:
         with BrickClient(bus, node=args.node, fd=args.fd) as brick:
+            pong = brick.ping()
+            if (pong["n_states"], pong["n_actions"]) != (snap.n_states, snap.n_actions):
+                if task is None:
+                    raise ValueError(
+                        f"node {args.node} runs a {pong['n_states']}x{pong['n_actions']} task and "
+                        f"{snap.label} is {snap.n_states}x{snap.n_actions}: --set-task switches the brick "
+                        "to the table's task (with the table's parameters) first"
+                    )
+                p = snap.meta.get("params") if isinstance(snap.meta.get("params"), dict) else {}
+                d = fp.Params()
+                brick.set_params(
+                    int(p.get("algo", d.algo)),
+                    int(p.get("rounding", d.rounding)),
+                    int(p.get("alpha", d.alpha)),
+                    int(p.get("gamma", 115)),
+                    int(p.get("epsilon", d.epsilon)),
+                    task.id,
+                )
+                console.print(f"node {args.node} switched to the {task.name} task")
             brick.upload_table(snap.table, snap.n_states, snap.n_actions)
+            if args.greedy:
+                brick.control("greedy")
     finally:
         bus.shutdown()
     console.print(f"{snap.label} uploaded to node {args.node}, verified and applied by the brick")
+    if args.greedy:
+        console.print("the brick is in greedy mode: it acts on this table without exploring or learning")
     return 0
 
 
 def cmd_monitor(args: argparse.Namespace, console: Console) -> int:
     from .monitor import run
-    from .protocol.client import BrickClient
+    from .protocol.client import BrickClient, ProtocolError
 
     bus = _bus(args)
     try:
         with BrickClient(bus, node=args.node, fd=args.fd) as brick:
             brick.ping()
-            run(brick, console, args.duration, args.dump_every, args.plain)
+            heard = run(brick, console, args.duration, args.dump_every, args.plain)
     finally:
         bus.shutdown()
+    if heard.nothing:
+        raise ProtocolError(
+            f"node {args.node} answered Ping, then sent no telemetry, status or table "
+            f"({heard.failed_dumps} dumps failed): is the link dropping its frames?"
+        )
+    if heard.failed_dumps and not heard.dumps:
+        raise ProtocolError(f"node {args.node}: every table dump failed ({heard.failed_dumps})")
     return 0
 
 

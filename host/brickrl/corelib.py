@@ -44,6 +44,8 @@ def lib() -> ctypes.CDLL:
         "tony_task_size": (ctypes.c_uint, []),
         "tony_init": (None, [ctypes.c_void_p, u8]),
         "tony_observe": (u8, [ctypes.c_void_p, P(CTonySense), P(s8)]),
+        "seek_observe": (u8, [ctypes.c_void_p, P(CTonySense), P(s8)]),
+        "tony_task_observe": (u8, [ctypes.c_void_p, P(CTonySense), P(s8), u8]),
         "tony_act": (None, [ctypes.c_void_p, u8]),
         "tony_motors": (None, [u8, P(u8), P(u8)]),
         "rcx_light_pct": (u8, [ctypes.c_uint16]),

@@ -20,11 +20,13 @@ from .paths import host_binary
 from .protocol.client import BrickClient
 
 
-def start_learning(brick: BrickClient, params: fp.Params) -> None:
-    """Parameters, seed, an empty table, go: how every run on the emulator begins."""
-    brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon)
+def start_learning(brick: BrickClient, params: fp.Params, task: int = 0) -> None:
+    """Parameters and task (SetParams.task: 0 tony, 1 seeker), seed, an
+    empty table, learning mode, go: how every run on the emulator begins."""
+    brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon, task)
     brick.set_seed(params.seed)
     brick.control("reset_table")
+    brick.control("learn")
     brick.control("start")
 
 

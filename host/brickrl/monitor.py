@@ -6,6 +6,7 @@ from __future__ import annotations
 import queue
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from rich.console import Console, Group
 from rich.live import Live
@@ -35,6 +36,18 @@ def table_view(s: Snapshot, previous: bytes | None) -> Table:
     return t
 
 
+@dataclass
+class Heard:
+    telemetry: int = 0
+    status: int = 0
+    dumps: int = 0
+    failed_dumps: int = 0
+
+    @property
+    def nothing(self) -> bool:
+        return not (self.telemetry or self.status or self.dumps)
+
+
 def run(
     client: BrickClient,
     console: Console,
@@ -42,9 +55,10 @@ def run(
     dump_every: float,
     plain: bool,
     clock: Callable[[], float] = time.monotonic,
-) -> int:
-    """Returns the number of telemetry records shown."""
+) -> Heard:
+    """What came from the brick while watching it."""
     start = clock()
+    heard = Heard()
     last: dict[str, object] = {}
     shown = 0
     snap: Snapshot | None = None
@@ -74,6 +88,10 @@ def run(
         while duration is None or clock() - start < duration:
             try:
                 msg = client.telemetry.get(timeout=0.05)
+                if msg["kind"] == "Status":
+                    heard.status += 1
+                    if plain:
+                        console.print(f"status: steps {msg['steps']}, running {msg['running']}")
                 if msg["kind"] == "Telemetry":
                     last = msg
                     shown += 1
@@ -89,8 +107,10 @@ def run(
                 try:
                     d = client.dump_table()
                 except ProtocolError as e:
+                    heard.failed_dumps += 1
                     console.print(f"[yellow]dump failed:[/] {e}")
                 else:
+                    heard.dumps += 1
                     prev = snap.table if snap else None
                     snap = Snapshot(d.table, d.n_states, d.n_actions, f"node {client.node}", d.steps)
                     if plain:
@@ -101,4 +121,5 @@ def run(
     finally:
         if live:
             live.stop()
-    return shown
+    heard.telemetry = shown
+    return heard

@@ -15,8 +15,13 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from . import fixedpoint as fp
-from .protocol.client import BrickClient
+from .protocol.client import BrickClient, ProtocolError
 from .tablelog import TableLog
+from .tasks import task_for_shape
+
+# Status comes every 2 s and telemetry every second: this long without
+# either, the brick is gone.
+SILENCE = 10.0
 
 
 def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> int:
@@ -31,11 +36,14 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
         TableLog(log_path) as log,
     ):
         pong = brick.ping()
+        # the brick keeps the task it has (SetParams with another would empty its table)
+        task = task_for_shape(pong["n_states"], pong["n_actions"], f"node {args.node}")
         console.print(
             f"node {args.node}: protocol {pong['protocol_version']}, firmware {pong['firmware_version']}, "
-            f"table {pong['n_states']}x{pong['n_actions']}"
+            f"table {pong['n_states']}x{pong['n_actions']} (task {task.name}"
+            f"{', greedy mode' if pong['mode'] else ''})"
         )
-        brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon)
+        brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon, task.id)
         brick.set_seed(params.seed)
         if args.reset:
             brick.control("reset_table")
@@ -60,12 +68,23 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
             disable=args.quiet,
         ) as bar:
             job = bar.add_task("run", total=args.steps, info="")
+            heard = time.monotonic()
             try:
                 while step < args.steps:
                     try:
                         m = brick.telemetry.get(timeout=0.2)
                     except queue.Empty:
                         m = None
+                    if m:
+                        heard = time.monotonic()
+                    elif time.monotonic() - heard > SILENCE:
+                        raise ProtocolError(
+                            f"node {args.node} sent nothing for {SILENCE:.0f} s (no telemetry, no status) "
+                            f"after step {step}: out of range of the tower, switched off or stopped?"
+                        )
+                    if m and m["kind"] == "Status":
+                        step = max(step, int(m["steps"]))
+                        bar.update(job, completed=min(step, args.steps))
                     if m and m["kind"] == "Telemetry":
                         step = int(m["step"]) + 1
                         rewards = [*rewards, int(m["reward"])][-100:]

@@ -83,12 +83,27 @@ unsigned bs_take(unsigned char *out, unsigned cap, int lnp)
     return n;
 }
 
+/* Bytes in the live table: the current task's n_states x n_actions. */
+unsigned bs_table_size(void) { return (unsigned)app.core.n_states * app.core.n_actions; }
+
 void bs_table(unsigned char *out)
 {
     unsigned i;
-    for (i = 0; i < sizeof app.table; i++)
+    for (i = 0; i < bs_table_size(); i++)
         out[i] = (unsigned char)app.table[i];
 }
+
+/* The live table's cells past the current shape (0 while all is well). */
+unsigned bs_table_tail_nonzero(void)
+{
+    unsigned i, n = 0;
+    for (i = bs_table_size(); i < sizeof app.table; i++)
+        n += app.table[i] != 0;
+    return n;
+}
+
+unsigned bs_task(void) { return app.task_id; }
+unsigned bs_greedy(void) { return app.greedy; }
 
 unsigned long bs_steps(void) { return app.steps; }
 unsigned bs_node(void) { return link.node; }
@@ -105,6 +120,13 @@ unsigned bs_params(unsigned char *out)
 
 /* Forget the persistent store: the next bs_init starts like a new brick. */
 void bs_store_clear(void) { hal_mem_store_set_len(0); }
+
+/* Put bytes in the persistent store, as a brick's memory (or the
+ * emulator's --store file) might hold them; the next bs_init reads them. */
+int bs_store_load(const unsigned char *data, unsigned len)
+{
+    return len > 0xFFFFu ? -1 : hal_store_write(data, (qu16)len);
+}
 
 unsigned char *bs_store(unsigned *len)
 {

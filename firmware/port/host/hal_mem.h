@@ -3,7 +3,7 @@
 
 #include "tony.h"
 
-#define HAL_MEM_STORE_MAX 512
+#define HAL_MEM_STORE_MAX 1024
 
 void hal_mem_set_sense(const tony_sense *in);
 void hal_mem_set_time(qu32 ms);

@@ -8,10 +8,16 @@ unsigned tb_app_size(void)
     return (unsigned)sizeof(tony_app);
 }
 
-int tb_init(tony_app *apps, unsigned n, unsigned algo, unsigned rounding, unsigned alpha,
-            unsigned gamma, unsigned epsilon, const unsigned *seeds, unsigned tolerance)
+/* task: TONY_TASK_TONY (0) or TONY_TASK_SEEK (1); each app then starts
+ * as tony_app_init and tony_app_set leave it, learning from an empty table. */
+int tb_init(tony_app *apps, unsigned n, unsigned task, unsigned algo, unsigned rounding,
+            unsigned alpha, unsigned gamma, unsigned epsilon, const unsigned *seeds,
+            unsigned tolerance)
 {
     unsigned i;
+    if (task >= TONY_TASK_COUNT || algo > 255 || rounding > 255 || alpha > 255 || gamma > 255 ||
+        epsilon > 255 || tolerance > 255)
+        return QC_E_PARAM;
     for (i = 0; i < n; i++) {
         qc_params p;
         int err;
@@ -21,9 +27,9 @@ int tb_init(tony_app *apps, unsigned n, unsigned algo, unsigned rounding, unsign
         p.gamma = (qu8)gamma;
         p.epsilon = (qu8)epsilon;
         p.seed = seeds[i];
-        if (algo > 255 || rounding > 255 || alpha > 255 || gamma > 255 || epsilon > 255)
-            return QC_E_PARAM;
         err = tony_app_init(&apps[i], &p, (qu8)tolerance, TONY_APP_PERIOD_MS);
+        if (!err)
+            err = tony_app_set(&apps[i], &p, (qu8)task);
         if (err)
             return err;
     }
@@ -46,9 +52,16 @@ void tb_step(tony_app *apps, unsigned n, const qu8 *left, const qu8 *right, cons
     }
 }
 
+/* Bytes in app i's table: its task's n_states x n_actions. */
+unsigned tb_table_size(const tony_app *apps, unsigned i)
+{
+    return (unsigned)apps[i].core.n_states * apps[i].core.n_actions;
+}
+
+/* App i's table, tb_table_size bytes. */
 void tb_table(const tony_app *apps, unsigned i, qs8 *out)
 {
-    unsigned k;
-    for (k = 0; k < sizeof apps[i].table; k++)
+    unsigned k, n = tb_table_size(apps, i);
+    for (k = 0; k < n; k++)
         out[k] = apps[i].table[k];
 }

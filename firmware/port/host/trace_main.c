@@ -15,7 +15,7 @@ int main(int argc, char **argv)
 {
     char line[128];
     qc_params p;
-    qu16 i;
+    qu16 i, n;
     tony_app_default_params(&p, argc > 1 ? (qu32)strtoul(argv[1], 0, 0) : 1);
     hal_init();
     if (tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS))
@@ -34,10 +34,9 @@ int main(int argc, char **argv)
             return 3;
         hal_wait_until(app.next_ms);
     }
-    printf("table %04x ", (unsigned)crc16_update(CRC16_INIT,
-                                                (const qu8 *)app.table,
-                                                sizeof app.table));
-    for (i = 0; i < sizeof app.table; i++)
+    n = (qu16)((qu16)app.core.n_states * app.core.n_actions); /* the task's table */
+    printf("table %04x ", (unsigned)crc16_update(CRC16_INIT, (const qu8 *)app.table, n));
+    for (i = 0; i < n; i++)
         printf("%02x", (unsigned)(qu8)app.table[i]);
     printf("\n");
     return 0;

@@ -1,5 +1,6 @@
 /* The RCX's HAL on brickOS. */
 #include <conio.h>
+#include <dlcd.h>
 #include <dmotor.h>
 #include <dsensor.h>
 #include <persistent.h>
@@ -87,16 +88,34 @@ int hal_store_read(qu8 *data, qu16 len)
 }
 
 qu8 rcx_view;
+qu8 rcx_note;
 static qu32 shown_step;
 static qu16 shown_digits;
 static qu8 shown_state, shown_action;
 
 void rcx_redraw(qu8 running)
 {
-    if (running)
+    qu8 greedy = rcx_greedy();
+    if (rcx_note) {
+        rcx_note--;
+        cputs(greedy ? "GrEE" : "LErn");
+    } else if (running) {
         lcd_unsigned(rcx_lcd_number(rcx_view, shown_digits, shown_state, shown_action));
-    else
+    } else {
         cputs("PAUS");
+    }
+    /* greedy mode: the quartered circle, whole, beside whatever is shown */
+    if (greedy) {
+        dlcd_show(LCD_CIRCLE_0);
+        dlcd_show(LCD_CIRCLE_1);
+        dlcd_show(LCD_CIRCLE_2);
+        dlcd_show(LCD_CIRCLE_3);
+    } else {
+        dlcd_hide(LCD_CIRCLE_0);
+        dlcd_hide(LCD_CIRCLE_1);
+        dlcd_hide(LCD_CIRCLE_2);
+        dlcd_hide(LCD_CIRCLE_3);
+    }
     lcd_refresh();
 }
 

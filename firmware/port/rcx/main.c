@@ -1,6 +1,8 @@
-/* The Tony Tank learner as a brickOS program: learns as soon as RUN starts
- * it, steered over IR and by its buttons (rcx_buttons.h), and saves its
- * table when stopped (brickOS asks a program to stop, then waits). */
+/* The Tony Tank learner as a brickOS program: learns (or, in greedy mode,
+ * acts on its table) as soon as RUN starts it, from what it saved last
+ * time, steered over IR and by its buttons (rcx_buttons.h), and saves its
+ * table, task and mode when stopped (brickOS asks a program to stop, then
+ * waits). */
 #include <conio.h>
 #include <dkey.h>
 #include <time.h>
@@ -28,6 +30,11 @@ static void control(qu8 op)
     brick_control(&link, op, 0);
 }
 
+qu8 rcx_greedy(void)
+{
+    return app.greedy;
+}
+
 static void on_buttons(void)
 {
     qu8 ev = rcx_buttons_poll(&buttons, (qu8)dkey, (qu16)hal_now_ms());
@@ -41,6 +48,12 @@ static void on_buttons(void)
     if (ev & RCX_EV_RESET) {
         control(OP(RESET_TABLE));
         control(OP(SAVE));
+    }
+    if (ev & RCX_EV_GREEDY) {
+        control(app.greedy ? OP(LEARN) : OP(GREEDY));
+        /* named while it runs (each step redraws); paused, PAUS stays and
+         * the circle alone tells */
+        rcx_note = link.running ? RCX_NOTE_REDRAWS : 0;
     }
     if (ev)
         rcx_redraw(link.running);

@@ -7,7 +7,9 @@ same for a CAN adapter, a serial port, a pty, a TCP socket or the IR tower.
 
 from __future__ import annotations
 
+import random
 import socket
+import threading
 import time
 from collections import deque
 from typing import Any
@@ -15,6 +17,7 @@ from typing import Any
 import can
 import serial
 
+from .airtime import LinkTiming
 from .framing import Deframer, lnp_encode, stream_encode
 
 TOWER_KEEPALIVE = b"\xff"
@@ -31,6 +34,9 @@ class ByteStreamBus(can.BusABC):
         echo: bool = False,
         keepalive: float | None = None,
         parity: str = serial.PARITY_NONE,
+        listen_before_talk: bool | None = None,
+        max_wait: float = 3.0,
+        lbt_seed: int = 1,
         **kwargs: Any,
     ) -> None:
         try:
@@ -47,6 +53,14 @@ class ByteStreamBus(can.BusABC):
         self._echo = bytearray() if echo else None
         self._keepalive = keepalive
         self._last_tx = time.monotonic()
+        # A link that echoes is one shared medium (IR): listen before talking.
+        self.timing = LinkTiming(baudrate, 10 if parity == serial.PARITY_NONE else 11, lnp, half_duplex=echo)
+        self._lbt = echo if listen_before_talk is None else listen_before_talk
+        self._max_wait = max_wait
+        self._rng = random.Random(lbt_seed)
+        self._last_rx = 0.0  # when the last byte (anyone's) arrived
+        self._tx_lock = threading.Lock()
+        self.waited = 0.0  # seconds spent waiting for a quiet line, for benchmarks
         self.channel_info = f"{'LNP' if lnp else 'stream'} framing on {channel}"
         super().__init__(channel, **kwargs)
 
@@ -63,11 +77,29 @@ class ByteStreamBus(can.BusABC):
             self._echo += data
         self._last_tx = time.monotonic()
 
+    def _wait_quiet(self) -> None:
+        """Half duplex: start only when nobody has sent a byte for the
+        quiet time (plus a random part, so two waiting senders do not start
+        together), or at once while this end's own burst is still going
+        out (its echo not all back yet). Gives up waiting after max_wait."""
+        t = self.timing
+        quiet = t.quiet + self._rng.random() * t.quiet / 2
+        start = time.monotonic()
+        while time.monotonic() - start < self._max_wait:
+            if self._echo:  # mid-burst: carry on
+                break
+            if time.monotonic() - self._last_rx >= quiet:
+                break
+            time.sleep(t.byte_time)
+        self.waited += time.monotonic() - start
+
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         data = bytes(msg.data)
-        self._write(
-            lnp_encode(msg.arbitration_id, data) if self._lnp else stream_encode(msg.arbitration_id, data)
-        )
+        frame = lnp_encode(msg.arbitration_id, data) if self._lnp else stream_encode(msg.arbitration_id, data)
+        with self._tx_lock:
+            if self._lbt:
+                self._wait_quiet()
+            self._write(frame)
 
     def _drop_echo(self, data: bytes) -> bytes:
         """The IR tower hears everything the host sends: drop that echo."""
@@ -87,12 +119,22 @@ class ByteStreamBus(can.BusABC):
         while True:
             if self._pending:
                 return self._pending.popleft(), False
-            if self._keepalive and time.monotonic() - self._last_tx > self._keepalive:
-                self._write(TOWER_KEEPALIVE)
+            if (
+                self._keepalive
+                and time.monotonic() - self._last_tx > self._keepalive
+                and time.monotonic() - self._last_rx > self.timing.quiet
+                and self._tx_lock.acquire(blocking=False)
+            ):
+                try:
+                    self._write(TOWER_KEEPALIVE)
+                finally:
+                    self._tx_lock.release()
             try:
                 data = self._port.read(max(1, self._port.in_waiting))
             except (serial.SerialException, OSError) as e:
                 raise can.CanOperationError(f"read from {self.channel_info} failed: {e}") from e
+            if data:
+                self._last_rx = time.monotonic()
             data = self._drop_echo(data)
             for can_id, payload in self._deframer.feed(data):
                 self._pending.append(

@@ -15,7 +15,6 @@ from functools import lru_cache
 import can
 
 from ..paths import host_binary
-from ..tony import ACTIONS, STATES
 
 
 @lru_cache(maxsize=1)
@@ -32,10 +31,12 @@ def lib() -> ctypes.CDLL:
     so.bs_take.argtypes = [ctypes.c_void_p, c_uint, ctypes.c_int]
     so.bs_take.restype = c_uint
     so.bs_table.argtypes = [ctypes.c_void_p]
+    so.bs_table_size.restype = c_uint
     so.bs_steps.restype = ctypes.c_ulong
     so.bs_params.argtypes = [ctypes.c_void_p]
     so.bs_store.argtypes = [ctypes.POINTER(c_uint)]
     so.bs_store.restype = ctypes.POINTER(ctypes.c_ubyte)
+    so.bs_store_load.argtypes = [c_buf, c_uint]
     return so
 
 
@@ -73,9 +74,16 @@ class CBrick:
         return buf.raw[:n]
 
     def table(self) -> bytes:
-        buf = ctypes.create_string_buffer(STATES * ACTIONS)
+        """The live table, of the current task's shape."""
+        buf = ctypes.create_string_buffer(self.so.bs_table_size())
         self.so.bs_table(buf)
         return buf.raw
+
+    def task(self) -> int:
+        return int(self.so.bs_task())
+
+    def greedy(self) -> bool:
+        return bool(self.so.bs_greedy())
 
     def params(self) -> bytes:
         buf = ctypes.create_string_buffer(5)

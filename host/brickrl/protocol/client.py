@@ -4,6 +4,7 @@ python-can bus (a CAN adapter, or one of brickrl's byte-link interfaces)."""
 from __future__ import annotations
 
 import queue
+import random
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -12,6 +13,7 @@ import can
 import isotp
 
 from . import defs
+from .airtime import LinkTiming, backoff
 from .framing import crc16
 
 
@@ -26,6 +28,7 @@ class TableDump:
     n_actions: int
     steps: int
     running: bool
+    greedy: bool = False  # the brick was in greedy mode (header flags bit 1)
 
 
 def pack_table(
@@ -91,12 +94,24 @@ class BrickClient:
     retried when none comes; refusals raise ProtocolError with the reason."""
 
     def __init__(
-        self, bus: can.BusABC, node: int = 1, fd: bool = False, timeout: float = 1.0, retries: int = 3
+        self,
+        bus: can.BusABC,
+        node: int = 1,
+        fd: bool = False,
+        timeout: float = 1.0,
+        retries: int = 3,
+        seed: int = 0,
     ) -> None:
         if not 0 <= node <= defs.MAX_NODE:
             raise ValueError(f"node {node} outside 0..{defs.MAX_NODE}")
         self.bus, self.node, self.fd = bus, node, fd
         self.timeout, self.retries = timeout, retries
+        # A byte link says how fast it is (buses.ByteStreamBus.timing): every
+        # wait below then counts the bytes on the wire; CAN is fast enough
+        # that `timeout` alone does.
+        self.timing: LinkTiming | None = getattr(bus, "timing", None)
+        self._rng = random.Random(node * 7919 + seed)
+        self.tries: dict[str, list[int]] = {}  # how many sends each answered command took
         self._seq = 0
         self._replies: queue.Queue[can.Message] = queue.Queue()
         self._ids = {defs.frame_id(n) for n in ("Ack", "Pong")}
@@ -172,19 +187,42 @@ class BrickClient:
                 return {k: int(v) for k, v in sig.items()}
         return None
 
+    def _reply_wait(self, request: int, reply: int) -> float:
+        """How long an answer may take: on a half-duplex link the other end
+        may be in the middle of its longest frame, then the request and the
+        reply take their air time."""
+        t = self.timing
+        if t is None or not t.half_duplex:
+            return self.timeout
+        return max(self.timeout, t.quiet * 2 + t.longest_frame + t.air(request) + t.air(reply) + 0.2)
+
+    def _pause(self, attempt: int) -> None:
+        """Before a retry: a random part, so this host and the brick's own
+        periodic traffic (or another host) do not stay in step."""
+        if attempt:
+            base = self.timing.longest_frame if self.timing and self.timing.half_duplex else 0.02
+            time.sleep(backoff(self._rng, attempt, base))
+
+    def _count(self, what: str, tries: int) -> None:
+        self.tries.setdefault(what, []).append(tries)
+
     def command(self, name: str, **signals: int) -> dict[str, int]:
         cmd = defs.frame_id(name) & 0xFF
-        for _ in range(self.retries + 1):
+        msg = defs.db().get_message_by_name(name)
+        wait = self._reply_wait(msg.length, defs.db().get_message_by_name("Ack").length)
+        for attempt in range(self.retries + 1):
+            self._pause(attempt)
             seq = self._send(name, **signals)
-            ack = self._wait("Ack", seq, cmd, self.timeout)
+            ack = self._wait("Ack", seq, cmd, wait)
             if ack is None:
                 continue
+            self._count(name, attempt + 1)
             if ack["status"] != defs.STATUS["ok"]:
                 raise ProtocolError(self._refusal(name, ack["status"]))
             return ack
         raise ProtocolError(
             f"node {self.node} did not answer {name} ({self.retries + 1} tries, "
-            f"{self.timeout:g} s each): is the brick on and on this node id?"
+            f"{wait:.2g} s each): is the brick on and on this node id?"
         )
 
     def _refusal(self, what: str, status: int) -> str:
@@ -192,10 +230,13 @@ class BrickClient:
         return f"node {self.node} refused {what}: {defs.STATUS_TEXT.get(name, name)} ({name})"
 
     def ping(self) -> dict[str, int]:
-        for _ in range(self.retries + 1):
+        wait = self._reply_wait(defs.db().get_message_by_name("Ping").length, 8)
+        for attempt in range(self.retries + 1):
+            self._pause(attempt)
             seq = self._send("Ping", host_version=defs.PROTOCOL_VERSION)
-            pong = self._wait("Pong", seq, None, self.timeout)
+            pong = self._wait("Pong", seq, None, wait)
             if pong is not None:
+                self._count("Ping", attempt + 1)
                 if pong["protocol_version"] != defs.PROTOCOL_VERSION:
                     raise ProtocolError(
                         f"node {self.node} speaks protocol {pong['protocol_version']}, "
@@ -205,16 +246,33 @@ class BrickClient:
         raise ProtocolError(f"node {self.node} did not answer Ping: no brick, wrong node id or a dead link")
 
     def control(self, op: str) -> None:
-        self.command("Control", op=defs.OPS[op])
+        """One of the DBC's ops by name (defs.OPS): start, stop, greedy, ..."""
+        try:
+            code = defs.OPS[op]
+        except KeyError:
+            raise ValueError(f"no control op {op!r}; ops: {', '.join(defs.OPS)}") from None
+        self.command("Control", op=code)
 
-    def set_params(self, algo: int, rounding: int, alpha: int, gamma: int, epsilon: int) -> None:
-        self.command("SetParams", algo=algo, rounding=rounding, alpha=alpha, gamma=gamma, epsilon=epsilon)
+    def set_params(
+        self, algo: int, rounding: int, alpha: int, gamma: int, epsilon: int, task: int = 0
+    ) -> None:
+        """The core's bytes and the task (defs.TASKS: 0 tony, 1 seeker). A
+        task other than the brick's current one empties its table."""
+        self.command(
+            "SetParams", algo=algo, rounding=rounding, alpha=alpha, gamma=gamma, epsilon=epsilon, task=task
+        )
 
     def set_seed(self, seed: int) -> None:
         self.command("SetSeed", seed=seed)
 
     def set_node(self, new_node: int) -> None:
         self.command("SetNode", new_node=new_node)
+
+    def _transfer_time(self, size: int) -> float:
+        """How long sending a transfer of `size` bytes may take: 3 timeouts
+        for each 256 bytes (230 bytes take 1.3 s on IR, a 72 x 9 table's 660
+        about 3.5 s)."""
+        return 3 * self.timeout * -(-size // 256)
 
     def _drain_isotp(self) -> None:
         while self.stack.available():
@@ -225,12 +283,16 @@ class BrickClient:
         The transfer itself answers the request; an Ack only refuses it."""
         problems = []
         control = defs.frame_id("Control") & 0xFF
-        for _ in range(self.retries + 1):
+        begin = self._reply_wait(defs.db().get_message_by_name("Control").length, 64)
+        for attempt in range(self.retries + 1):
+            self._pause(attempt)
             self._drain_isotp()
             seq = self._send("Control", op=defs.OPS["dump"])
-            deadline = time.monotonic() + 3 * self.timeout  # 230 bytes take 1.3 s on IR
+            deadline = time.monotonic() + max(3 * self.timeout, begin)  # for the transfer to begin
             data = None
-            while data is None and time.monotonic() < deadline:
+            # one under way may take longer (a 72 x 9 table on IR): the ISO-TP
+            # stack drops it when a frame is over a second late
+            while data is None and (time.monotonic() < deadline or self.stack.is_rx_active()):
                 data = self.stack.recv(block=True, timeout=0.01)
                 ack = self._wait("Ack", seq, control, 0)
                 if ack is not None and ack["status"] != defs.STATUS["ok"]:
@@ -250,8 +312,14 @@ class BrickClient:
             if head["seq"] != seq:
                 problems.append(f"stale transfer (seq {head['seq']}, asked {seq})")
                 continue
+            self._count("dump", attempt + 1)
             return TableDump(
-                table, head["n_states"], head["n_actions"], head["steps"], bool(head["flags"] & 1)
+                table,
+                head["n_states"],
+                head["n_actions"],
+                head["steps"],
+                bool(head["flags"] & 1),
+                bool(head["flags"] & 2),
             )
         raise ProtocolError(
             f"table dump from node {self.node} failed {self.retries + 1} times: " + "; ".join(problems)
@@ -260,19 +328,25 @@ class BrickClient:
     def upload_table(self, table: bytes, n_states: int, n_actions: int) -> None:
         """Applied by the brick only when it arrived whole and verified."""
         problems = []
-        for _ in range(self.retries + 1):
+        for attempt in range(self.retries + 1):
+            self._pause(attempt)
             seq = self._next_seq()
+            payload = pack_table(table, n_states, n_actions, seq)
             try:
-                self.stack.send(pack_table(table, n_states, n_actions, seq), send_timeout=3 * self.timeout)
+                self.stack.send(payload, send_timeout=self._transfer_time(len(payload)))
             except isotp.BlockingSendFailure as e:
                 problems.append(f"send failed ({e})")
                 continue
-            ack = self._wait("Ack", seq, defs.UPLOAD_CMD, self.timeout)
+            # the stack is done when the port has the bytes, not when the air
+            # has carried them: the wait for the Ack counts their air time
+            air = self.timing.transfer(len(payload)) if self.timing else 0.0
+            ack = self._wait("Ack", seq, defs.UPLOAD_CMD, air + self._reply_wait(0, 5))
             if ack is None:
                 problems.append("no ack")
                 continue
             name = defs.status_name(ack["status"])
             if name == "ok":
+                self._count("upload", attempt + 1)
                 return
             if name in ("bad_crc", "bad_length", "busy"):  # damaged on the way: send again
                 problems.append(name)

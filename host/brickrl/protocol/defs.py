@@ -45,8 +45,11 @@ TABLE_FORMAT_INT8 = attr("TableFormatInt8")
 UPLOAD_CMD = attr("UploadCmd")
 TO_BRICK_BASE = attr("IsoTpToBrickBase")
 TO_HOST_BASE = attr("IsoTpToHostBase")
+MAX_TABLE_CELLS = attr("MaxTableCells")  # the largest table a brick holds (the seeker's 72 x 9)
 HEADER_LEN = db().get_message_by_name("TableHeader").length
 OPS = choices("Control", "op")
+TASKS = choices("SetParams", "task")  # task name -> the id SetParams carries
+MODES = choices("Status", "mode")  # learn, greedy
 STATUS = choices("Ack", "status")
 
 STATUS_TEXT = {
