@@ -98,3 +98,20 @@ def test_short_training_in_the_small_room_reaches_the_bar_on_most_seeds(small_ru
     brait = ev.baseline_scores(room, 100, ev.TEST_SEED)["Braitenberg"].success_rate
     kept = np.array([r.chosen.success_rate for r in small_runs])
     assert (kept >= 0.9 * brait).sum() >= 5, f"kept {kept} vs Braitenberg {brait}"
+
+
+def test_a_kept_table_scores_the_same_through_the_c_brick_in_greedy_mode(small_runs) -> None:  # type: ignore[no-untyped-def]
+    """The mirror's frozen evaluation is the brick's greedy mode: the C apps
+    given the kept table and switched to greedy drive the same robots to
+    the same score."""
+    from brickrl.seeker import CBrain
+
+    room = load_room("small")
+    kept = small_runs[1].tables[small_runs[1].choice.index]
+    starts = 60
+    brain = CBrain(starts, PARAMS, np.arange(starts) + 1, TASKS["tony"])
+    for i in range(starts):
+        brain.load(i, kept.tobytes(), greedy=True)
+    via_c = ev.run_starts(brain, room, starts, ev.TEST_SEED)[0]
+    assert via_c == ev.greedy_scores(kept, TASKS["tony"], room, starts, ev.TEST_SEED)[0]
+    assert all(brain.table(i) == kept.tobytes() for i in range(starts))  # greedy: nothing learned

@@ -107,6 +107,12 @@ class CBrain:
         )
         return out[0].astype(np.int64), out[1].astype(np.int64)
 
+    def load(self, i: int, table: bytes, greedy: bool) -> None:
+        """Table i becomes `table`; greedy: the brick's greedy mode."""
+        if len(table) != self.spec.n_states * self.spec.n_actions:
+            raise ValueError(f"{len(table)} bytes for a {self.spec.name} table")
+        self.so.tb_load(self.apps, i, table, int(greedy))
+
     def table(self, i: int) -> bytes:
         buf = ctypes.create_string_buffer(self.spec.n_states * self.spec.n_actions)
         self.so.tb_table(self.apps, i, buf)

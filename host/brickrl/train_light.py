@@ -116,7 +116,7 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
     console.print(f"table log: {log_path} (its last record is the kept table)\nlearning curve: {curve}")
     console.print(f"look at the table: brickrl inspect {log_path}")
     console.print(
-        f"put it on a brick: brickrl upload {log_path} --channel ... (then greedy mode: use it as chosen)"
+        f"put it on a brick, to act on it as chosen: brickrl upload {log_path} --channel ... --greedy"
     )
     return 0
 

@@ -65,3 +65,13 @@ void tb_table(const tony_app *apps, unsigned i, qs8 *out)
     for (k = 0; k < n; k++)
         out[k] = apps[i].table[k];
 }
+
+/* Load a table into app i (the current task's size) and set its mode: how
+ * a kept table is evaluated through the brick's own greedy mode. */
+void tb_load(tony_app *apps, unsigned i, const qs8 *table, unsigned greedy)
+{
+    unsigned k, n = tb_table_size(apps, i);
+    for (k = 0; k < n; k++)
+        apps[i].table[k] = table[k];
+    tony_app_set_greedy(&apps[i], (qu8)(greedy != 0));
+}
