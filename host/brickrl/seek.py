@@ -17,7 +17,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .tony import LIGHT_EQUAL, LIGHT_LEFT, LIGHT_RIGHT, REPEAT_LIMIT, Sense
+from .tony import LIGHT_EQUAL, LIGHT_LEFT, LIGHT_RIGHT, REPEAT_LIMIT, Sense, TonyTask
+from .tony_vec import VecTonyTask
 
 STATES = 72
 ACTIONS = 9
@@ -34,13 +35,8 @@ def level(light: int) -> int:
     return (light >= LEVELS[0]) + (light >= LEVELS[1])
 
 
-class SeekTask:
-    def __init__(self, tolerance: int = 3) -> None:
-        self.tolerance = tolerance
-        self.last_light = 0
-        self.have_last = False
-        self.last_action = 0
-        self.run = 0
+class SeekTask(TonyTask):
+    """The Tony Tank task's memory and repeat counter, another observe."""
 
     def observe(self, s: Sense) -> tuple[int, int]:
         """(state, reward for the previous action)."""
@@ -48,34 +44,12 @@ class SeekTask:
         r = (light - self.last_light) * REWARD_SCALE if self.have_last else 0
         r += R_STEP + (R_COLLISION if s.front or s.rear else 0)
         self.last_light, self.have_last = light, True
-        d = s.light_left - s.light_right
-        rel = LIGHT_LEFT if d > self.tolerance else LIGHT_RIGHT if -d > self.tolerance else LIGHT_EQUAL
-        state = (rel * 3 + level(light)) * 8 + (4 if s.front else 0) + (2 if s.rear else 0)
+        state = (self.relation(s) * 3 + level(light)) * 8 + (4 if s.front else 0) + (2 if s.rear else 0)
         state += 1 if self.run >= REPEAT_LIMIT else 0
         return state, max(-128, min(127, r))
 
-    def act(self, action: int) -> None:
-        if self.run and action == self.last_action:
-            self.run = min(255, self.run + 1)
-        else:
-            self.run = 1
-        self.last_action = action
 
-
-class VecSeekTask:
-    def __init__(self, n: int, tolerance: int = 3) -> None:
-        self.tolerance = tolerance
-        self.last_light = np.zeros(n, dtype=np.int64)
-        self.have_last = np.zeros(n, dtype=bool)
-        self.last_action = np.zeros(n, dtype=np.int64)
-        self.run = np.zeros(n, dtype=np.int64)
-
-    def new_episode(self, which: npt.NDArray[np.bool_]) -> None:
-        self.last_light[which] = 0
-        self.have_last[which] = False
-        self.last_action[which] = 0
-        self.run[which] = 0
-
+class VecSeekTask(VecTonyTask):
     def observe(self, left: Ints, right: Ints, front: Ints, rear: Ints) -> tuple[Ints, Ints]:
         light = (left + right) >> 1
         touch = (front != 0) | (rear != 0)
@@ -89,8 +63,3 @@ class VecSeekTask:
         lvl = (light >= LEVELS[0]).astype(np.int64) + (light >= LEVELS[1])
         state = (rel * 3 + lvl) * 8 + (front != 0) * 4 + (rear != 0) * 2 + (self.run >= REPEAT_LIMIT)
         return state.astype(np.int64), np.clip(r, -128, 127)
-
-    def act(self, action: Ints) -> None:
-        same = (self.run > 0) & (action == self.last_action)
-        self.run = np.where(same, np.minimum(self.run + 1, 255), 1)
-        self.last_action = action.copy()
