@@ -33,7 +33,7 @@ test: firmware lint
 	$(VENV)/python -m pytest -q
 
 bench: firmware
-	$(VENV)/python -m bench.core_bench core protocol lightroom
+	$(VENV)/python -m bench.core_bench core protocol lightroom link
 	$(VENV)/python -m bench.cliff_gym
 
 # brickOS (when missing) and the learner onto the RCX through the tower in

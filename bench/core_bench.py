@@ -125,11 +125,20 @@ def lightroom(console: Console) -> None:
     write(console, "lightroom.md", "Light-room benchmark", sections, notes, t0)
 
 
+def link(console: Console) -> None:
+    from .link_bench import LINK_HEAD, link_rows
+
+    t0 = time.time()
+    rows, notes = link_rows()
+    sections = [("Talking to a learning brick (one run)", LINK_HEAD, rows)]
+    write(console, "link.md", "Link benchmark", sections, notes, t0)
+
+
 def main() -> None:
     console = Console()
-    parts = sys.argv[1:] or ["core", "protocol", "lightroom"]
+    parts = sys.argv[1:] or ["core", "protocol", "lightroom", "link"]
     for part in parts:
-        {"core": core, "protocol": protocol, "lightroom": lightroom}[part](console)
+        {"core": core, "protocol": protocol, "lightroom": lightroom, "link": link}[part](console)
 
 
 if __name__ == "__main__":

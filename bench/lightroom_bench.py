@@ -202,49 +202,37 @@ def learning() -> tuple[list[list[str]], list[list[str]], list[list[str]], list[
 
 
 def same_bytes(room) -> tuple[list[list[str]], str]:  # type: ignore[no-untyped-def]
-    """The kept table of one seed through the emulator, the C core
-    in-process and the mirror: the same candidates, the same choice, the
-    same test score."""
+    """One seed through the mirror, the C core in-process and the emulator:
+    the same candidates, the same kept table and test score, and the
+    emulator's table at the end byte-identical to theirs."""
     task, p = TASKS["tony"], params(fp.QLEARN, 1)
     out = []
-    tables = {}
+    runs = {}
     for backend in ("mirror", "in-process"):
         at, t = snapshots(task, p, room, [1], TRAIN_STEPS, EVERY, 1, backend)
-        tables[backend] = (at, t[0])
+        runs[backend] = (at, t[0])
     with Emulator(room, TRAIN_STEPS, seed=1) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
             with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
                 start_learning(brick, p, task.id)
-                got = []
-                at = []
-                while not emu.finished.wait(0.05):
-                    if emu.tracker.steps >= (len(at) + 1) * EVERY:
-                        d = brick.dump_table()
-                        at.append(d.steps)
-                        got.append(np.frombuffer(d.table, dtype=np.int8))
-                emu.finished.wait(60)
+                emu.finished.wait(600)
+                last = brick.dump_table()
         finally:
             bus.shutdown()
-    for backend, (at, t) in tables.items():
-        c = choose(t, at, task, room)
+    for backend, (steps, t) in runs.items():
+        c = choose(t, steps, task, room)
         s = ev.greedy_scores(t[c.index], task, room, EVAL_STARTS, ev.TEST_SEED)[0]
         out.append([backend, f"{c.step}", f"{s.success_rate:.0%}", f"{crc16(t[c.index].tobytes()):04x}"])
-    same = np.array_equal(tables["mirror"][1], tables["in-process"][1])
+    same = np.array_equal(runs["mirror"][1], runs["in-process"][1])
+    emu_same = last.steps == TRAIN_STEPS and last.table == runs["mirror"][1][-1].tobytes()
     note = (
-        f"Mirror and in-process C: {len(tables['mirror'][0])} candidate tables "
-        f"{'byte-identical' if same else 'DIFFERENT'}; the emulator's dumps (taken while it runs, at the "
-        f"steps it had reached) {'match' if _match(got, at, tables['mirror']) else 'DO NOT match'} the "
-        "mirror's tables at the same steps."
+        f"Mirror and in-process C: {len(runs['mirror'][0])} candidate tables "
+        f"{'byte-identical' if same else 'DIFFERENT'}; the emulator's table after {last.steps} steps is "
+        f"{'byte-identical to' if emu_same else 'DIFFERENT from'} theirs at {TRAIN_STEPS}; a kept table "
+        "scores the same through the C apps in greedy mode as through the mirror (tests/test_selection.py)."
     )
     return out, note
-
-
-def _match(got: list, at: list[int], mirror: tuple) -> bool:  # type: ignore[type-arg]
-    steps, tabs = mirror
-    idx = {s: i for i, s in enumerate(steps)}
-    pairs = [(g, tabs[idx[s]]) for g, s in zip(got, at, strict=True) if s in idx]
-    return bool(pairs) and all(np.array_equal(g, t) for g, t in pairs)
 
 
 THROUGHPUT_HEAD = ["path", "robots", "steps/s", "target"]

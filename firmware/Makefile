@@ -143,8 +143,11 @@ $(H) $(A) $(R):
 SIZE_ROW = awk -v name="$(1)" 'NR==2{printf "%-28s %6d %5d %5d\n",name,$$1,$$2,$$3}'
 # The RCX budget (tests/test_targets.py holds it): text + data at most 12 KB,
 # and with bss and the 1 KB stack makelx gives a program at most 16 KB.
+# The IR sender task's stack (port/rcx/link_rcx.h) comes from the same
+# memory: it is counted too.
 RCX_STACK := 1024
-BUDGET_ROW = awk -v stack=$(RCX_STACK) 'NR==2{printf "rcx budget: text+data %d of 12288 B, with bss and stack %d of 16384 B\n",$$1+$$2,$$1+$$2+$$3+stack}'
+RCX_SENDER_STACK := $(shell sed -n 's/^\#define LINK_RCX_SENDER_STACK \([0-9]*\).*/\1/p' port/rcx/link_rcx.h)
+BUDGET_ROW = awk -v stack=$(RCX_STACK) -v sender=$(RCX_SENDER_STACK) 'NR==2{printf "rcx budget: text+data %d of 12288 B, with bss, stack and the sender task'"'"'s %d B stack %d of 16384 B\n",$$1+$$2,sender,$$1+$$2+$$3+stack+sender}'
 sizes: arm rcx
 	@echo "target/part                    text  data   bss"
 	@h8300-hms-size $(R)/learner.o | $(call SIZE_ROW,rcx learner (qrng+qcore))

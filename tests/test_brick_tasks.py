@@ -32,13 +32,20 @@ def _decode(can_id: int, data: bytes) -> dict[str, int]:
 
 class Drive:
     """One C brick stepped by hand: commands as frames, a step per call, the
-    simulated clock moved by exactly one control period."""
+    simulated clock moved by exactly one control period. Telemetry comes
+    every step (not the DBC's one in TelemetryEverySteps), and the clock
+    moves on by HostWindowMs after each command, when the brick may send
+    unsolicited frames again: every step's telemetry is seen."""
 
     def __init__(self, keep_store: bool = False) -> None:
         self.b = CBrick(node=1, frame_len=64, keep_store=keep_store)
+        self.b.telemetry_every(1)
         self.so, self.t, self.seq = self.b.so, 0, 0
         self.so.bs_set_time(0)
         self.b.tx_frames()
+
+    def _after_host(self) -> None:
+        self.t += defs.HOST_WINDOW_MS
 
     def send(self, name: str, **signals: int) -> str:
         """A command; the status name of its Ack."""
@@ -47,6 +54,7 @@ class Drive:
         self.b.rx_frame(defs.frame_id(name), data)
         acks = [_decode(i, d) for i, d in self.b.tx_frames() if i == defs.frame_id("Ack")]
         assert len(acks) == 1, name
+        self._after_host()
         return defs.status_name(acks[0]["status"])
 
     def params(self, p: fp.Params, task: int) -> str:
@@ -70,6 +78,7 @@ class Drive:
             pos, sn = pos + 63, (sn + 1) & 0xF
         acks = [_decode(i, d) for i, d in self.b.tx_frames() if i == defs.frame_id("Ack")]
         assert len(acks) == 1
+        self._after_host()
         return defs.status_name(acks[0]["status"])
 
     def step(self, left: int, right: int, front: bool, rear: bool) -> dict[str, int]:
@@ -83,7 +92,9 @@ class Drive:
 
     def ping(self) -> dict[str, int]:
         self.b.rx_frame(defs.frame_id("Ping"), bytes([1, 9, defs.PROTOCOL_VERSION]))
-        return next(_decode(i, d) for i, d in self.b.tx_frames() if i == defs.frame_id("Pong"))
+        pong = next(_decode(i, d) for i, d in self.b.tx_frames() if i == defs.frame_id("Pong"))
+        self._after_host()
+        return pong
 
 
 def _readings(rng: random.Random, n: int) -> list[tuple[int, int, bool, bool]]:
@@ -149,7 +160,7 @@ def test_greedy_and_learn_are_idempotent_and_told_by_pong_status_and_dumps() -> 
         dump = c.dump_table()
         assert dump.greedy and not dump.running
         c.control("start")
-        deadline = time.monotonic() + 3  # the heartbeat comes once a second
+        deadline = time.monotonic() + defs.STATUS_PERIOD_MS / 1000 + 1  # the heartbeat's period
         status: dict = {}
         while not status.get("running") and time.monotonic() < deadline:
             with contextlib.suppress(queue.Empty):

@@ -21,8 +21,10 @@ PARAMS = fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 7)
 
 
 def emulator_table(room_name: str, steps: int, params: fp.Params, telemetry: list | None = None) -> bytes:
+    """The table the emulator learns; with `telemetry`, its Telemetry of
+    every step too (--telemetry-every 1: the DBC's rate sends one in ten)."""
     room = load_room(room_name)
-    with Emulator(room, steps, seed=params.seed) as emu:
+    with Emulator(room, steps, seed=params.seed, telemetry_every=None if telemetry is None else 1) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
             with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
@@ -65,6 +67,7 @@ def test_emulator_golden_trace() -> None:
     mirror's own decisions on the same simulated readings."""
     got: list = []
     emulator_table("small", 80, PARAMS, telemetry=got)
+    assert [m["step"] for m in got] == list(range(80)), "a step's telemetry is missing"
     got_rows = [(m["step"], m["state"], m["action"], m["reward"], m["explored"]) for m in got]
     golden = (DATA / "emulator_trace.golden").read_text()
     assert _trace(got_rows) == golden

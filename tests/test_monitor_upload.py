@@ -46,12 +46,15 @@ def test_monitor_shows_steps_and_the_table(capsys) -> None:  # type: ignore[no-u
             brick.rx_frame(
                 defs.frame_id("Control"), defs.db().encode_message("Control", {"node": 1, "seq": 9, "op": 0})
             )
+        # a Telemetry every TelemetryEverySteps steps (10: one a second)
         assert (
-            main(["monitor", "--channel", pty, "--fd", "--duration", "1.5", "--dump-every", "0.5", "--plain"])
+            main(["monitor", "--channel", pty, "--fd", "--duration", "2.5", "--dump-every", "0.5", "--plain"])
             == 0
         )
     out = capsys.readouterr().out
-    assert out.count("\nstep ") + out.startswith("step ") >= 5
+    steps = [int(line.split()[1]) for line in out.splitlines() if line.startswith("step ")]
+    every = defs.TELEMETRY_EVERY_STEPS
+    assert len(steps) >= 2 and steps == list(range(0, every * len(steps), every)), out
     assert "table at step" in out
 
 
@@ -131,3 +134,25 @@ def test_upload_of_a_kept_seeker_table_switches_the_task_and_acts_greedily(tmp_p
         finally:
             bus.shutdown()
         assert (pong["n_states"], pong["mode"]) == (72, 1)
+
+
+def test_run_against_a_silent_port_fails_in_one_line(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    master, slave = os.openpty()
+    try:
+        argv = [
+            "run",
+            "--channel",
+            os.ttyname(slave),
+            "--steps",
+            "10",
+            "--timeout",
+            "0.2",
+            "--out",
+            str(tmp_path),
+        ]
+        assert main(argv) == 1
+    finally:
+        os.close(slave)
+        os.close(master)
+    err = capsys.readouterr().err
+    assert "did not answer Ping" in err and len(err.strip().splitlines()) == 1

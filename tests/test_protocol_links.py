@@ -43,7 +43,7 @@ def test_commands_and_table_round_trip(kind: str) -> None:
         c.control("stop")
         assert b.so.bs_steps() >= 3
         kinds = set()
-        deadline = time.monotonic() + 2.5  # the heartbeat comes once a second
+        deadline = time.monotonic() + defs.STATUS_PERIOD_MS / 1000 + 1  # the heartbeat's period
         while not {"Telemetry", "Status", "Sensors"} <= kinds and time.monotonic() < deadline:
             with contextlib.suppress(queue.Empty):
                 kinds.add(c.telemetry.get(timeout=0.1)["kind"])

@@ -43,11 +43,11 @@ def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignor
     lx = rcx_build / "tonyq.lx"
     assert lx.stat().st_size > 0
     text, data, bss = _sizes(rcx_build / "tonyq.dc1")
-    # the budget: 12 KB of text and data, 16 KB with bss and the 1 KB
-    # stack makelx gives the program
+    # the budget: 12 KB of text and data, 16 KB with bss, the 1 KB stack
+    # makelx gives the program and the IR sender task's stack
     assert 0 < text + data <= 12 * 1024, f"RCX program {text} + {data} B over 12 KB"
-    whole = text + data + bss + rcx_stack.STACK
-    assert whole <= 16 * 1024, f"RCX program with bss and stack {whole} B over 16 KB"
+    whole = text + data + bss + rcx_stack.STACK + _sender_stack()
+    assert whole <= 16 * 1024, f"RCX program with bss and stacks {whole} B over 16 KB"
     syms = subprocess.run(
         ["h8300-hms-nm", "-u", str(rcx_build / "tonyq.dc1")], capture_output=True, text=True, check=True
     ).stdout
@@ -109,6 +109,31 @@ def test_stack_reader_counts_pushes_frames_and_calls() -> None:
     assert funcs["_f"].frame == 18 and funcs["_g"].frame == 2
     assert funcs["_f"].calls == [(20, "_g"), (20, "<kernel>")]
     assert rcx_stack.worst(funcs, "_f") == (20 + rcx_stack.KERNEL_CALL, ["_f", "<kernel>"])
+
+
+def _sender_stack() -> int:
+    text = (FIRMWARE / "port" / "rcx" / "link_rcx.h").read_text()
+    return int(re.search(r"#define LINK_RCX_SENDER_STACK (\d+)", text).group(1))  # type: ignore[union-attr]
+
+
+def test_rcx_sender_task_stack_fits_with_room(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    """The IR sender (link_rcx.c) runs on a stack of its own, the LNP packet
+    handler on top of it when the interrupt comes while it runs."""
+    import subprocess
+
+    from bench import rcx_stack
+
+    dc1 = rcx_build / "tonyq.dc1"
+    syms = subprocess.run(["h8300-hms-nm", str(dc1)], capture_output=True, text=True, check=True).stdout
+    addr = {p[2]: int(p[0], 16) for p in (ln.split() for ln in syms.splitlines()) if len(p) == 3}
+    dis = subprocess.run(
+        ["h8300-hms-objdump", "-d", str(dc1)], capture_output=True, text=True, check=True
+    ).stdout
+    funcs = rcx_stack.parse(dis, addr["___text"], addr["___text_end"])
+    sender, path = rcx_stack.worst(funcs, "_sender")
+    isr = max(rcx_stack.worst(funcs, h)[0] for h in rcx_stack.HANDLERS)
+    assert path[0] == "_sender" and sender >= rcx_stack.KERNEL_CALL  # it calls lnp_integrity_write
+    assert sender + rcx_stack.ISR_ENTRY + isr <= _sender_stack() * 3 // 4, (sender, isr, path)
 
 
 def test_rcx_stack_fits_with_room(rcx_build) -> None:  # type: ignore[no-untyped-def]

@@ -12,7 +12,6 @@
 #define ST(name) ((int)BRICKRL_MSGS_ACK_STATUS_##name##_CHOICE)
 
 typedef char xfer_head_matches_dbc[(BRICK_XFER_HEAD == LENGTH(TABLE_HEADER)) ? 1 : -1];
-typedef char telemetry_fits_8[(LENGTH(TELEMETRY) <= 8 && LENGTH(SENSORS) <= 8) ? 1 : -1];
 typedef char xfer_fits_isotp[(XFER_SIZE <= ISOTP_MAX) ? 1 : -1];
 /* The DBC's MaxTableCells names the largest table a brick holds: this one's. */
 typedef char largest_table_is_the_dbcs[(TONY_APP_CELLS == PROTO_MAX_TABLE_CELLS) ? 1 : -1];
@@ -55,15 +54,30 @@ static qu16 cells(const brick_link *b)
     return (qu16)((qu16)b->app->core.n_states * b->app->core.n_actions);
 }
 
-/* Keep room for acks and transfers: telemetry may not fill the queue. */
-#define RESERVED 3
+/* Unsolicited frames: one slot per kind, slot k for frame id Telemetry + k. */
+#define UN_TELEMETRY 0
+#define UN_STATUS 1
+#define UN_SENSORS 2
+typedef char unsolicited_ids_follow[(FRAME_ID(STATUS) == FRAME_ID(TELEMETRY) + UN_STATUS &&
+                                     FRAME_ID(SENSORS) == FRAME_ID(TELEMETRY) + UN_SENSORS &&
+                                     LENGTH(TELEMETRY) <= BRICK_UNSOL_MAX && LENGTH(STATUS) <= BRICK_UNSOL_MAX &&
+                                     LENGTH(SENSORS) <= BRICK_UNSOL_MAX) ? 1 : -1];
+static const qu8 unsol_len[BRICK_UNSOL] = {LENGTH(TELEMETRY), LENGTH(STATUS), LENGTH(SENSORS)};
+/* The deadlines live on the 16-bit clock (ISO-TP's, MS16_*): under 32 s. */
+typedef char periods_fit_16_bits[(PROTO_HOST_WINDOW_MS < 32768 && PROTO_STATUS_PERIOD_MS < 32768) ? 1 : -1];
 
+/* A reply into the ring, after the replies already there; reserve: slots
+ * it must leave free. 0 when it does not fit (it is dropped). */
 static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve)
 {
     proto_frame *f;
+    qu8 i;
     if (b->tx_count + reserve >= BRICK_TXQ)
-        return 0; /* dropped: telemetry comes again next step, the host retries commands */
-    f = &b->txq[(qu8)((b->tx_head + b->tx_count) % BRICK_TXQ)];
+        return 0;
+    i = (qu8)(b->tx_head + b->tx_count);
+    if (i >= BRICK_TXQ)
+        i -= BRICK_TXQ; /* no divide on the H8/300 */
+    f = &b->txq[i];
     f->id = id;
     f->len = len;
     memcpy(f->data, data, len);
@@ -71,18 +85,65 @@ static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve
     return 1;
 }
 
+/* A transfer's data frames (single, first, consecutive) leave room for
+ * acks and flow control; ISO-TP sends a refused one again on its next
+ * poll. Flow control frames take any slot. */
 static int isotp_out(void *ctx, const proto_frame *f)
 {
-    return enqueue((brick_link *)ctx, f->id, f->data, f->len, 0);
+    return enqueue((brick_link *)ctx, f->id, f->data, f->len,
+                   (qu8)((f->data[0] & 0xF0) == 0x30 ? 0 : BRICK_TX_SPARE));
+}
+
+/* An unsolicited frame of kind k: replaces the one of its kind not yet sent. */
+static void hold(brick_link *b, qu8 k, const qu8 *data)
+{
+    memcpy(b->unsol_data[k], data, unsol_len[k]);
+    b->unsol |= (qu8)(1 << k);
+}
+
+/* Within HostWindowMs of the host's last frame; the flag, cleared once the
+ * window is seen over, keeps the 16-bit deadline from wrapping round. */
+static qu8 hushed(brick_link *b)
+{
+    if (b->hush && MS16_REACHED(hal_now_ms(), b->hush_end))
+        b->hush = 0;
+    return b->hush;
+}
+
+/* The host's turn: for HostWindowMs the brick sends only replies. */
+static void host_turn(brick_link *b)
+{
+    b->hush = 1;
+    b->hush_end = (qu16)(hal_now_ms() + PROTO_HOST_WINDOW_MS);
 }
 
 int brick_tx(brick_link *b, proto_frame *out)
 {
-    if (!b->tx_count)
+    qu8 k = 0;
+    if (b->tx_count) {
+        *out = b->txq[b->tx_head];
+        if (++b->tx_head == BRICK_TXQ)
+            b->tx_head = 0;
+        b->tx_count--;
+        if (out->id != FRAME_ID(ERROR))
+            b->replied = 1; /* an answer the host waits for (an Error is not) */
+        return 1;
+    }
+    /* Asked again after a reply: the port's transmitter is free, so the
+     * reply is out and the host, who was waiting for it, may speak next. */
+    if (b->replied) {
+        b->replied = 0;
+        host_turn(b);
+    }
+    /* a transfer going out is owed to the host whole: its frames first */
+    if (!b->unsol || hushed(b) || isotp_tx_busy(&b->tp))
         return 0;
-    *out = b->txq[b->tx_head];
-    b->tx_head = (qu8)((b->tx_head + 1) % BRICK_TXQ);
-    b->tx_count--;
+    while (!(b->unsol & (1 << k)))
+        k++;
+    b->unsol &= (qu8)~(1 << k);
+    out->id = (qu16)(FRAME_ID(TELEMETRY) + k);
+    out->len = unsol_len[k];
+    memcpy(out->data, b->unsol_data[k], out->len);
     return 1;
 }
 
@@ -124,7 +185,12 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
     b->tx_head = 0;
     b->tx_count = 0;
     b->next_status = (qu16)hal_now_ms();
+    b->tele_every = PROTO_TELEMETRY_EVERY_STEPS;
+    b->tele_in = 1; /* Telemetry and Sensors from the first step */
     b->sensors_in = 1;
+    b->unsol = 0;
+    b->hush = 0;
+    b->replied = 0;
     st = store_restore(app, &b->node);
     b->store_ok = (qu8)(st == QC_OK);
     if (b->node > PROTO_MAX_NODE)
@@ -294,7 +360,9 @@ static void command(brick_link *b, const proto_frame *f)
 void brick_rx(brick_link *b, const proto_frame *f)
 {
     if (f->id == b->tp.rx_id) {
-        int ev = isotp_on_frame(&b->tp, f, (qu16)hal_now_ms());
+        int ev;
+        host_turn(b); /* the host spoke to this brick */
+        ev = isotp_on_frame(&b->tp, f, (qu16)hal_now_ms());
         if (ev == ISOTP_RX_DONE)
             finish_upload(b);
         else if (ev == ISOTP_RX_ERROR)
@@ -305,24 +373,30 @@ void brick_rx(brick_link *b, const proto_frame *f)
      * and other hosts' traffic are not ours to answer. */
     if (f->id >= FRAME_ID(ACK) || f->id < FRAME_ID(PING) || !for_me(b, f))
         return;
+    host_turn(b); /* the host spoke to this brick */
     command(b, f);
 }
 
+/* After a step: Telemetry every tele_every steps, Sensors every
+ * SensorsEverySteps, each from the first step; counted down, as the H8/300
+ * has no 32-bit divide of its own. */
 static void telemetry(brick_link *b)
 {
     const tony_app *a = b->app;
-    qu8 buf[8]; /* Telemetry, then Sensors */
-    buf[AT(TELEMETRY, NODE)] = b->node;
-    PUT(buf, TELEMETRY, STEP, a->steps - 1);
-    buf[AT(TELEMETRY, STATE)] = a->last_state;
-    buf[AT(TELEMETRY, ACTION)] = a->last_action;
-    buf[AT(TELEMETRY, REWARD)] = (qu8)a->last_reward;
-    buf[AT(TELEMETRY, EXPLORED)] = (qu8)(a->last_explored & BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK);
-    enqueue(b, FRAME_ID(TELEMETRY), buf, LENGTH(TELEMETRY), RESERVED);
-    /* every tenth step from the first; counted down, as the H8/300 has no
-     * 32-bit divide of its own */
+    qu8 buf[BRICK_UNSOL_MAX];
+    if (b->tele_every && --b->tele_in == 0) {
+        b->tele_in = b->tele_every;
+        buf[AT(TELEMETRY, NODE)] = b->node;
+        PUT(buf, TELEMETRY, STEP, a->steps - 1);
+        buf[AT(TELEMETRY, STATE)] = a->last_state;
+        buf[AT(TELEMETRY, ACTION)] = a->last_action;
+        buf[AT(TELEMETRY, REWARD)] = (qu8)a->last_reward;
+        buf[AT(TELEMETRY, EXPLORED)] = (qu8)(a->last_explored & BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK);
+        hold(b, UN_TELEMETRY, buf);
+    }
+#if PROTO_SENSORS_EVERY_STEPS
     if (--b->sensors_in == 0) {
-        b->sensors_in = 10;
+        b->sensors_in = PROTO_SENSORS_EVERY_STEPS;
         buf[AT(SENSORS, NODE)] = b->node;
         buf[AT(SENSORS, LIGHT_LEFT)] = a->last_sense.light_left;
         buf[AT(SENSORS, LIGHT_RIGHT)] = a->last_sense.light_right;
@@ -330,8 +404,9 @@ static void telemetry(brick_link *b)
         buf[AT(SENSORS, REAR)] = a->last_sense.rear;
         buf[AT(SENSORS, MOTOR_A)] = a->motor_a;
         buf[AT(SENSORS, MOTOR_C)] = a->motor_c;
-        enqueue(b, FRAME_ID(SENSORS), buf, LENGTH(SENSORS), RESERVED);
+        hold(b, UN_SENSORS, buf);
     }
+#endif
 }
 
 void brick_poll(brick_link *b)
@@ -340,6 +415,7 @@ void brick_poll(brick_link *b)
     int ev = isotp_poll(&b->tp, (qu16)now);
     if (ev == ISOTP_RX_ERROR || ev == ISOTP_TX_ERROR)
         error(b, ST(BAD_LENGTH), (qu8)ev);
+    hushed(b); /* seen every pass: the window's 16-bit deadline never wraps */
     if (MS16_REACHED(now, b->next_status)) {
         qu8 buf[LENGTH(STATUS)];
         buf[AT(STATUS, NODE)] = b->node;
@@ -347,7 +423,7 @@ void brick_poll(brick_link *b)
         PUT(buf, STATUS, STEPS, b->app->steps);
         buf[AT(STATUS, ERRORS)] = b->errors;
         buf[AT(STATUS, TABLE_CRC_OK)] = b->store_ok;
-        enqueue(b, FRAME_ID(STATUS), buf, sizeof buf, RESERVED);
+        hold(b, UN_STATUS, buf);
         b->next_status = (qu16)(now + PROTO_STATUS_PERIOD_MS);
     }
     if (b->running && (qs32)(now - b->app->next_ms) >= 0) {

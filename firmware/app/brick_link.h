@@ -7,7 +7,25 @@
 #include "isotp.h"
 #include "tony_app.h"
 
-#define BRICK_TXQ 8
+/* The transmit side has two parts (brick_tx takes from them in this order):
+ * - replies (Ack, Pong, Error and every ISO-TP frame, flow control
+ *   included): a ring of BRICK_TXQ frames, sent first, never held, never
+ *   pushed out by telemetry. A reply that finds the ring full is lost (the
+ *   host retries its command; a lost flow control times the upload out and
+ *   the host sends it again); a dump's own data frames keep BRICK_TX_SPARE
+ *   slots free for those and wait in ISO-TP until there is room.
+ * - unsolicited frames (Telemetry, Status, Sensors): one slot of each kind,
+ *   the newest replacing the one not yet sent, so a slow or busy link drops
+ *   the oldest telemetry and never a reply. They go only when no reply is
+ *   waiting, no table transfer is going out, and HostWindowMs (DBC) have
+ *   passed since the last frame from the host and since the brick's last
+ *   reply went out (brick_tx asked again after a reply: the port's
+ *   transmitter is free), which leaves the host the line for the next
+ *   frame of its exchange. */
+#define BRICK_TXQ 6
+#define BRICK_TX_SPARE 2
+#define BRICK_UNSOL 3 /* Telemetry, Status, Sensors: consecutive ids in the DBC */
+#define BRICK_UNSOL_MAX 8
 #define BRICK_XFER_HEAD 10 /* TableHeader's length in the DBC (checked at build) */
 
 typedef struct {
@@ -16,8 +34,18 @@ typedef struct {
     qu8 running;
     qu8 errors;
     qu8 store_ok;
-    qu8 sensors_in; /* steps to the next Sensors message */
+    /* Telemetry every tele_every steps (0: none); brick_init sets the DBC's
+     * TelemetryEverySteps, a port may change it after (the emulator's
+     * --telemetry-every). Counted down, as the H8/300 has no cheap divide. */
+    qu8 tele_every;
+    qu8 tele_in;    /* steps to the next Telemetry */
+    qu8 sensors_in; /* steps to the next Sensors */
+    qu8 unsol;      /* bit k: unsol_data[k] holds a frame to send */
+    qu8 hush;       /* 1 while within HostWindowMs of the host's last frame (or our reply) */
+    qu8 replied;    /* the last frame brick_tx gave was a reply */
+    qu16 hush_end;  /* 16-bit ms, as the ISO-TP deadlines; hush clears it in time */
     qu16 next_status; /* 16-bit ms: the period is far below the 32 s wrap */
+    qu8 unsol_data[BRICK_UNSOL][BRICK_UNSOL_MAX];
     isotp_link tp;
     proto_frame txq[BRICK_TXQ];
     qu8 tx_head, tx_count;
@@ -32,7 +60,9 @@ void brick_poll(brick_link *b);
 /* A Control op (BRICKRL_MSGS_CONTROL_OP_*) from the brick itself, its
  * buttons say; returns the status the host would have been sent. */
 int brick_control(brick_link *b, qu8 op, qu8 seq);
-/* The next frame to send; 0 when there is none. */
+/* The next frame to send, replies first; 0 when there is none (or only
+ * unsolicited frames, held while the host may still be speaking). A port
+ * calls it when its transmitter is free: what it takes is sent now. */
 int brick_tx(brick_link *b, proto_frame *out);
 
 #endif

@@ -30,10 +30,30 @@ def start_learning(brick: BrickClient, params: fp.Params, task: int = 0) -> None
     brick.control("start")
 
 
+def parse_stats(out: str) -> dict[str, int]:
+    """brick_emu's last line: `stats NAME VALUE NAME VALUE ...`."""
+    for line in reversed(out.splitlines()):
+        words = line.split()
+        if words[:1] == ["stats"] and len(words) % 2 == 1:
+            return {k: int(v) for k, v in zip(words[1::2], words[2::2], strict=True)}
+    return {}
+
+
 class Emulator:
     """Start with `with Emulator(room, steps, seed) as emu:` and connect to
     `emu.link` (a pty path or socket:// URL). The simulator ends the run
-    after `steps` control steps by answering "stop"."""
+    after `steps` control steps by answering "stop".
+
+    realtime: the brick's clock is the wall clock (a step every control
+    period, as a real brick) instead of simulated time. air_baud, air_bits:
+    the brick's transmitter as a UART of that rate (0: no limit), so a frame
+    of n bytes keeps it busy n * air_bits / air_baud seconds; quiet_ms: no
+    frame starts within this long of a byte heard (default 12 byte times
+    with air_baud). telemetry_every: Telemetry every this many steps instead
+    of the DBC's TelemetryEverySteps. lnp: LNP framing on the link (as the
+    RCX over IR; the host uses brickrl-lnp) instead of the stream framing.
+    After close(), stats() gives what the brick counted
+    (firmware/port/host/emu_main.c)."""
 
     def __init__(
         self,
@@ -43,6 +63,12 @@ class Emulator:
         node: int = 1,
         tcp: bool = False,
         store: str | None = None,
+        realtime: bool = False,
+        air_baud: int = 0,
+        air_bits: int = 11,
+        quiet_ms: float | None = None,
+        telemetry_every: int | None = None,
+        lnp: bool = False,
     ) -> None:
         self.room, self.target = room, steps
         self.world = OneRobotWorld(room, seed)
@@ -66,6 +92,17 @@ class Emulator:
             cmd += ["--tcp", "0"]
         if store:
             cmd += ["--store", store]
+        if realtime:
+            cmd += ["--realtime"]
+        if air_baud:
+            cmd += ["--air-baud", str(air_baud), "--air-bits", str(air_bits)]
+        if quiet_ms is not None:
+            cmd += ["--quiet-ms", str(quiet_ms)]
+        if telemetry_every is not None:
+            cmd += ["--telemetry-every", str(telemetry_every)]
+        if lnp:
+            cmd += ["--lnp"]
+        self._stats: dict[str, int] | None = None
         self.proc = subprocess.Popen(
             cmd, pass_fds=(req_w, resp_r), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )
@@ -114,14 +151,30 @@ class Emulator:
             return
 
     def close(self) -> None:
-        for f in (self._resp, self._req):
-            with contextlib.suppress(OSError):
-                f.close()
-        self.proc.terminate()
+        if self.proc.poll() is None:
+            self.proc.terminate()  # brick_emu prints its stats line and exits
         try:
             self.proc.wait(2)
         except subprocess.TimeoutExpired:
             self.proc.kill()
+            self.proc.wait()
+        for f in (self._resp, self._req):
+            with contextlib.suppress(OSError):
+                f.close()
+        if self._stats is None and self.proc.stdout is not None:
+            with contextlib.suppress(OSError, ValueError):
+                self._stats = parse_stats(self.proc.stdout.read())
+                self.proc.stdout.close()
+
+    def stats(self) -> dict[str, int]:
+        """After close(): steps (control steps run), first_ms and last_ms
+        (the brick's clock at the first and the last), clock_ms (at the
+        end), ms (the brick's clock while it was running), frames and bytes
+        sent, air_us and air_ms (the transmitter's busy time, 0 without
+        air_baud), late_max_ms (the latest a step ran after it was due)."""
+        if self._stats is None:
+            raise RuntimeError("the emulator's stats come after close()")
+        return self._stats
 
     def __enter__(self) -> Emulator:
         return self

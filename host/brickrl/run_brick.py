@@ -25,81 +25,83 @@ SILENCE = 10.0
 
 
 def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> int:
-    out = Path(args.out) / time.strftime("brick-%Y%m%d-%H%M%S")
-    out.mkdir(parents=True, exist_ok=True)
-    log_path = out / "tables.qlog"
     params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
     pdict = params.as_dict()
     source = f"brick:node{args.node}@{args.channel}"
-    with (
-        BrickClient(bus, node=args.node, fd=args.fd, timeout=args.timeout) as brick,
-        TableLog(log_path) as log,
-    ):
-        pong = brick.ping()
-        # the brick keeps the task it has (SetParams with another would empty its table)
-        task = task_for_shape(pong["n_states"], pong["n_actions"], f"node {args.node}")
-        console.print(
-            f"node {args.node}: protocol {pong['protocol_version']}, firmware {pong['firmware_version']}, "
-            f"table {pong['n_states']}x{pong['n_actions']} (task {task.name}"
-            f"{', greedy mode' if pong['mode'] else ''})"
-        )
-        brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon, task.id)
-        brick.set_seed(params.seed)
-        if args.reset:
-            brick.control("reset_table")
-        brick.control("start")
-        step, rewards = 0, []
-        next_dump = time.monotonic() + args.dump_every
-
-        def dump_to_log() -> int:
-            d = brick.dump_table()
-            log.append_dump(
-                d, source, pdict, {"reward": sum(rewards) / max(1, len(rewards)), "success": None}
-            )
-            return d.steps
-
-        with Progress(
-            TextColumn("running"),
-            BarColumn(),
-            TextColumn("{task.completed}/{task.total} steps"),
-            TextColumn("{task.fields[info]}"),
-            TimeElapsedColumn(),
-            console=console,
-            disable=args.quiet,
-        ) as bar:
-            job = bar.add_task("run", total=args.steps, info="")
-            heard = time.monotonic()
-            try:
-                while step < args.steps:
-                    try:
-                        m = brick.telemetry.get(timeout=0.2)
-                    except queue.Empty:
-                        m = None
-                    if m:
-                        heard = time.monotonic()
-                    elif time.monotonic() - heard > SILENCE:
-                        raise ProtocolError(
-                            f"node {args.node} sent nothing for {SILENCE:.0f} s (no telemetry, no status) "
-                            f"after step {step}: out of range of the tower, switched off or stopped?"
-                        )
-                    if m and m["kind"] == "Status":
-                        step = max(step, int(m["steps"]))
-                        bar.update(job, completed=min(step, args.steps))
-                    if m and m["kind"] == "Telemetry":
-                        step = int(m["step"]) + 1
-                        rewards = [*rewards, int(m["reward"])][-100:]
-                        bar.update(
-                            job,
-                            completed=min(step, args.steps),
-                            info=f"reward (last 100) {sum(rewards) / len(rewards):+.2f}",
-                        )
-                    if time.monotonic() >= next_dump:
-                        dump_to_log()
-                        next_dump = time.monotonic() + args.dump_every
-            except KeyboardInterrupt:
-                console.print("stopped by the user")
-        brick.control("stop")
-        last = dump_to_log()
-    console.print(f"brick stopped at step {last}; table log: {log_path}")
+    with BrickClient(bus, node=args.node, fd=args.fd, timeout=args.timeout) as brick:
+        pong = brick.ping()  # before anything is created: a silent brick leaves no empty run behind
+        out = Path(args.out) / time.strftime("brick-%Y%m%d-%H%M%S")
+        out.mkdir(parents=True, exist_ok=True)
+        log_path = out / "tables.qlog"
+        with TableLog(log_path) as log:
+            _run(args, console, brick, log, pong, params, pdict, source)
     console.print(f"look at the table: brickrl inspect {log_path}")
     return 0
+
+
+def _run(args, console, brick, log, pong, params, pdict, source) -> None:  # type: ignore[no-untyped-def]
+    # the brick keeps the task it has (SetParams with another would empty its table)
+    task = task_for_shape(pong["n_states"], pong["n_actions"], f"node {args.node}")
+    console.print(
+        f"node {args.node}: protocol {pong['protocol_version']}, firmware {pong['firmware_version']}, "
+        f"table {pong['n_states']}x{pong['n_actions']} (task {task.name}"
+        f"{', greedy mode' if pong['mode'] else ''})"
+    )
+    brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon, task.id)
+    brick.set_seed(params.seed)
+    if args.reset:
+        brick.control("reset_table")
+    brick.control("start")
+    step, rewards = 0, []
+    next_dump = time.monotonic() + args.dump_every
+
+    def dump_to_log() -> int:
+        d = brick.dump_table()
+        log.append_dump(
+            d, source, pdict, {"reward": sum(rewards) / max(1, len(rewards)), "success": None}
+        )
+        return d.steps
+
+    with Progress(
+        TextColumn("running"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} steps"),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=args.quiet,
+    ) as bar:
+        job = bar.add_task("run", total=args.steps, info="")
+        heard = time.monotonic()
+        try:
+            while step < args.steps:
+                try:
+                    m = brick.telemetry.get(timeout=0.2)
+                except queue.Empty:
+                    m = None
+                if m:
+                    heard = time.monotonic()
+                elif time.monotonic() - heard > SILENCE:
+                    raise ProtocolError(
+                        f"node {args.node} sent nothing for {SILENCE:.0f} s (no telemetry, no status) "
+                        f"after step {step}: out of range of the tower, switched off or stopped?"
+                    )
+                if m and m["kind"] == "Status":
+                    step = max(step, int(m["steps"]))
+                    bar.update(job, completed=min(step, args.steps))
+                if m and m["kind"] == "Telemetry":
+                    step = int(m["step"]) + 1
+                    rewards = [*rewards, int(m["reward"])][-100:]
+                    bar.update(
+                        job,
+                        completed=min(step, args.steps),
+                        info=f"reward (last 100) {sum(rewards) / len(rewards):+.2f}",
+                    )
+                if time.monotonic() >= next_dump:
+                    dump_to_log()
+                    next_dump = time.monotonic() + args.dump_every
+        except KeyboardInterrupt:
+            console.print("stopped by the user")
+    brick.control("stop")
+    last = dump_to_log()
+    console.print(f"brick stopped at step {last}; table log: {log.path}")

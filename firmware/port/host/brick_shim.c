@@ -44,6 +44,12 @@ void bs_set_sense(unsigned l, unsigned r, unsigned f, unsigned b)
 
 void bs_poll(void) { brick_poll(&link); }
 
+/* Telemetry every n control steps (0: none); the DBC's rate until set. */
+void bs_set_telemetry_every(unsigned n) { link.tele_every = (qu8)n; }
+/* The reply ring's size, and the slots a transfer's data frames leave free. */
+unsigned bs_txq_size(void) { return BRICK_TXQ; }
+unsigned bs_tx_spare(void) { return BRICK_TX_SPARE; }
+
 void bs_rx_frame(unsigned id, const unsigned char *data, unsigned len)
 {
     proto_frame f;

@@ -1,15 +1,37 @@
 /* brick_emu: the firmware as a process, a brick the host cannot tell from
  * a real one. Host link: a pty (its path printed as "link PATH") or a TCP
  * port ("link socket://127.0.0.1:PORT"), speaking the protocol with the
- * stream framing. Simulator link: two pipes; each control step asks
+ * stream framing, or with --lnp in LNP integrity packets as the RCX does
+ * over IR (the host's brickrl-lnp; the brick skips the tower's keepalive
+ * bytes and ignores the echo of its own frames). Simulator link: two pipes; each control step asks
  * "S" and gets "LEFT RIGHT FRONT REAR NEW_EPISODE" (or "stop"), then
- * reports "D MODE_A MODE_C". Time is simulated: a step moves the clock a
- * whole control period at once; only while a table transfer is under way
- * (or the brick is stopped) does it follow the wall clock, so that the
- * protocol's timeouts mean what they say.
+ * reports "D MODE_A MODE_C".
+ * Time, by default simulated: a step moves the clock a whole control period
+ * at once; while the link is busy (a table transfer under way, replies
+ * backed up, unsolicited frames waiting for the line) or the brick is
+ * stopped it follows the wall clock, so that the protocol's timeouts and
+ * the host's window (HostWindowMs) mean what they say, and the simulation
+ * waits: a control step never runs on readings the simulator did not give.
+ * --realtime: the brick's clock is the wall clock and a step is due every
+ * control period, as on a real brick, whatever the link does; the
+ * simulator still answers each step's readings.
+ * --air-baud B [--air-bits N] (default 11, 8O1): the transmitter is a UART:
+ * after a frame of n bytes it starts no other for n*N/B s. --quiet-ms Q
+ * (default 12 byte times with --air-baud, else 0): listen before talk, no
+ * frame starts within Q ms of a byte heard on the link. Writes never block
+ * and never hold up a control step.
+ * --telemetry-every N: Telemetry every N steps (the DBC's
+ * TelemetryEverySteps unless given; 0: none).
  * --store FILE keeps the brick's persistent memory in a file, as the RCX
  * keeps it across being switched off.
- * Usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S] [--store FILE] */
+ * On SIGTERM, or when the simulator goes away, it prints one line and exits:
+ *   stats steps N first_ms F last_ms L clock_ms C ms R frames K bytes B air_us A air_ms A' late_max_ms M
+ * steps run, the brick clock at the first and the last of them and at the
+ * end, the brick-clock time it was running, frames and bytes sent, the
+ * transmitter's busy time in us and ms (0 without --air-baud), and the
+ * latest a step ran after it was due.
+ * Usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S] [--store FILE]
+ *        [--lnp] [--realtime] [--air-baud B] [--air-bits N] [--quiet-ms Q] [--telemetry-every N] */
 #define _XOPEN_SOURCE 600
 #define _DEFAULT_SOURCE
 #include <arpa/inet.h>
@@ -18,6 +40,7 @@
 #include <netinet/in.h>
 #include <netinet/tcp.h>
 #include <poll.h>
+#include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -29,11 +52,14 @@
 #include "brick_link.h"
 #include "hal.h"
 #include "hal_mem.h"
+#include "lnp_frame.h"
 #include "stream.h"
 
 static tony_app app;
 static brick_link blink;
 static stream_rx srx;
+static lnp_rx lrx;
+static int lnp; /* 1: LNP framing on the host link */
 static int link_fd = -1, listen_fd = -1, sim_in = -1, sim_out = -1;
 static const char *store_path;
 static char pending[32]; /* the last step's motors, sent with the next request */
@@ -41,11 +67,42 @@ static int pending_len;
 static unsigned char outbuf[8192];
 static size_t out_len;
 
-static qu32 wall_ms(void)
+static int realtime;
+static long air_baud, air_bits = 11;
+static long long quiet_us = -1; /* -1: the default */
+static long long t0_us, tx_free_us, last_rx_us;
+static volatile sig_atomic_t stopping;
+static struct {
+    unsigned long steps, first_ms, last_ms, frames, bytes, late_max_ms, run_ms;
+    unsigned long long air_us;
+} stats;
+
+static long long now_us(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (qu32)(ts.tv_sec * 1000 + ts.tv_nsec / 1000000);
+    return (long long)ts.tv_sec * 1000000 + ts.tv_nsec / 1000;
+}
+
+static qu32 wall_ms(void)
+{
+    return (qu32)(now_us() / 1000);
+}
+
+static void on_term(int sig)
+{
+    (void)sig;
+    stopping = 1;
+}
+
+static void finish(int code)
+{
+    printf("stats steps %lu first_ms %lu last_ms %lu clock_ms %lu ms %lu frames %lu bytes %lu air_us %llu air_ms %llu "
+           "late_max_ms %lu\n",
+           stats.steps, stats.first_ms, stats.last_ms, (unsigned long)hal_now_ms(), stats.run_ms, stats.frames,
+           stats.bytes, stats.air_us, stats.air_us / 1000, stats.late_max_ms);
+    fflush(stdout);
+    exit(code);
 }
 
 static void to_brick(void *ctx, const proto_frame *f)
@@ -65,12 +122,62 @@ static void flush_out(void)
     }
 }
 
-static void drain_tx(void)
+/* Realtime: the brick's clock is the wall clock since the start. */
+static void sync_clock(void)
+{
+    if (realtime)
+        hal_mem_set_time((qu32)((now_us() - t0_us) / 1000));
+}
+
+#define ENCODED_MAX (LNP_MAX > STREAM_MAX ? LNP_MAX : STREAM_MAX)
+
+static size_t encode(const proto_frame *f, unsigned char *out)
+{
+    return lnp ? lnp_encode(f, out) : stream_encode(f, out);
+}
+
+static void count_frame(size_t n)
+{
+    stats.frames++;
+    stats.bytes += (unsigned long)n;
+}
+
+/* Without a transmitter model: every frame the brick has, at once. With
+ * one: a frame when the last one's air time is over and the line has been
+ * quiet; brick_tx is asked only then, so it picks what goes first. */
+static void transmit(void)
 {
     proto_frame f;
-    while (out_len + STREAM_MAX <= sizeof outbuf && brick_tx(&blink, &f))
-        out_len += stream_encode(&f, outbuf + out_len);
+    long long now;
+    size_t n;
     flush_out();
+    if (!air_baud && !quiet_us) {
+        while (out_len + ENCODED_MAX <= sizeof outbuf && brick_tx(&blink, &f)) {
+            n = encode(&f, outbuf + out_len);
+            out_len += n;
+            count_frame(n);
+        }
+        flush_out();
+        return;
+    }
+    now = now_us();
+    if (out_len || now < tx_free_us || now - last_rx_us < quiet_us || !brick_tx(&blink, &f))
+        return;
+    n = encode(&f, outbuf);
+    out_len = n;
+    count_frame(n);
+    if (air_baud) {
+        long long air = (long long)n * air_bits * 1000000 / air_baud;
+        tx_free_us = now + air;
+        stats.air_us += (unsigned long long)air;
+    }
+    flush_out();
+}
+
+/* Frames the brick would send (replies, or unsolicited ones it holds). */
+static int tx_pending(void)
+{
+    return blink.tx_count || blink.unsol;
 }
 
 static int read_line(int fd, char *buf, size_t cap)
@@ -79,6 +186,8 @@ static int read_line(int fd, char *buf, size_t cap)
     while (n + 1 < cap) {
         char c;
         ssize_t r = read(fd, &c, 1);
+        if (r < 0 && errno == EINTR && !stopping)
+            continue;
         if (r <= 0)
             return -1;
         if (c == '\n')
@@ -99,8 +208,9 @@ static int sim_step(void)
     memcpy(pending + pending_len, "S\n", 2);
     pending_len += 2;
     if (write(sim_out, pending, (size_t)pending_len) != pending_len || read_line(sim_in, line, sizeof line) < 0) {
-        fprintf(stderr, "brick_emu: the simulator went away\n");
-        exit(0);
+        if (!stopping)
+            fprintf(stderr, "brick_emu: the simulator went away\n");
+        finish(0);
     }
     pending_len = 0;
     if (!strcmp(line, "stop")) {
@@ -109,7 +219,7 @@ static int sim_step(void)
     }
     if (sscanf(line, "%u %u %u %u %u", &l, &r, &f, &b, &fresh) != 5) {
         fprintf(stderr, "brick_emu: bad simulator line '%s'\n", line);
-        exit(2);
+        finish(2);
     }
     in.light_left = (qu8)(l > 100 ? 100 : l);
     in.light_right = (qu8)(r > 100 ? 100 : r);
@@ -166,6 +276,8 @@ static void open_tcp(int port)
     printf("link socket://127.0.0.1:%u\n", (unsigned)ntohs(a.sin_port));
 }
 
+/* Reads what the link has, after waiting up to wait_ms for it (or, with
+ * bytes left to write, for room). */
 static void service_link(int wait_ms)
 {
     unsigned char buf[512];
@@ -185,16 +297,71 @@ static void service_link(int wait_ms)
     }
     if (wait_ms) {
         p.fd = link_fd;
-        p.events = POLLIN;
+        p.events = (short)(POLLIN | (out_len ? POLLOUT : 0));
         poll(&p, 1, wait_ms);
+        sync_clock(); /* what arrives is handled at the time it came */
     }
     n = read(link_fd, buf, sizeof buf);
-    if (n > 0)
-        stream_rx_feed(&srx, buf, (qu16)n);
-    else if (n == 0 && listen_fd >= 0) { /* the host hung up: wait for the next */
+    if (n > 0) {
+        last_rx_us = now_us();
+        if (lnp)
+            lnp_rx_feed(&lrx, buf, (qu16)n);
+        else
+            stream_rx_feed(&srx, buf, (qu16)n);
+    } else if (n == 0 && listen_fd >= 0) { /* the host hung up: wait for the next */
         close(link_fd);
         link_fd = -1;
     }
+}
+
+/* A step, when one is due, with the simulator's readings; else the link's
+ * timers only. */
+static void step_or_poll(void)
+{
+    static qu32 last;
+    qu32 now = hal_now_ms();
+    if (blink.running)
+        stats.run_ms += (unsigned long)(now - last); /* the brick's clock while it runs */
+    last = now;
+    if (blink.running && (qs32)(now - app.next_ms) >= 0) {
+        unsigned long late = (unsigned long)(now - app.next_ms);
+        qu32 before = app.steps;
+        if (!sim_step()) {
+            brick_poll(&blink);
+            return;
+        }
+        brick_poll(&blink);
+        if (app.steps != before) {
+            report_motors();
+            if (!stats.steps++)
+                stats.first_ms = now;
+            stats.last_ms = now;
+            if (late > stats.late_max_ms)
+                stats.late_max_ms = late;
+        }
+    } else {
+        brick_poll(&blink);
+    }
+}
+
+/* Realtime: how long the loop may sleep: until the next step is due, the
+ * transmitter may start the next frame, or 10 ms (the host window and the
+ * heartbeat are far coarser). */
+static int realtime_wait_ms(void)
+{
+    long long now = now_us(), wake = now + 10000;
+    if (blink.running && t0_us + (long long)app.next_ms * 1000 < wake)
+        wake = t0_us + (long long)app.next_ms * 1000; /* the brick's clock started at 0 */
+    if (tx_pending() && !out_len) {
+        long long free_at = tx_free_us > last_rx_us + quiet_us ? tx_free_us : last_rx_us + quiet_us;
+        if (free_at > now) {
+            if (free_at < wake)
+                wake = free_at;
+        } else if (!blink.tx_count && wake > now + 2000) {
+            wake = now + 2000; /* unsolicited frames held for the host's window */
+        }
+    }
+    return wake <= now ? 0 : (int)((wake - now + 999) / 1000);
 }
 
 static void load_store(void)
@@ -226,66 +393,106 @@ static void save_store(void)
     rename(tmp, store_path);
 }
 
+static void usage(void)
+{
+    fprintf(stderr, "usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S] [--store FILE]\n"
+                    "       [--lnp] [--realtime] [--air-baud B] [--air-bits N] [--quiet-ms Q] [--telemetry-every N]\n");
+    exit(2);
+}
+
 int main(int argc, char **argv)
 {
     qc_params p;
-    int i, tcp = -1;
+    int i, tcp = -1, tele_every = -1;
     unsigned node = 1;
     unsigned long seed = 1;
     qu32 last_wall;
-    for (i = 1; i + 1 < argc; i += 2) {
-        if (!strcmp(argv[i], "--sim-in"))
-            sim_in = atoi(argv[i + 1]);
-        else if (!strcmp(argv[i], "--sim-out"))
-            sim_out = atoi(argv[i + 1]);
-        else if (!strcmp(argv[i], "--tcp"))
-            tcp = atoi(argv[i + 1]);
-        else if (!strcmp(argv[i], "--node"))
-            node = (unsigned)atoi(argv[i + 1]);
-        else if (!strcmp(argv[i], "--seed"))
-            seed = strtoul(argv[i + 1], 0, 0);
-        else if (!strcmp(argv[i], "--store"))
-            store_path = argv[i + 1];
+    struct sigaction sa;
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : 0;
+        if (!strcmp(a, "--realtime") || !strcmp(a, "--lnp")) {
+            *(a[2] == 'r' ? &realtime : &lnp) = 1;
+            continue;
+        }
+        if (!v)
+            usage();
+        i++;
+        if (!strcmp(a, "--sim-in"))
+            sim_in = atoi(v);
+        else if (!strcmp(a, "--sim-out"))
+            sim_out = atoi(v);
+        else if (!strcmp(a, "--tcp"))
+            tcp = atoi(v);
+        else if (!strcmp(a, "--node"))
+            node = (unsigned)atoi(v);
+        else if (!strcmp(a, "--seed"))
+            seed = strtoul(v, 0, 0);
+        else if (!strcmp(a, "--store"))
+            store_path = v;
+        else if (!strcmp(a, "--air-baud"))
+            air_baud = atol(v);
+        else if (!strcmp(a, "--air-bits"))
+            air_bits = atol(v);
+        else if (!strcmp(a, "--quiet-ms"))
+            quiet_us = (long long)(strtod(v, 0) * 1000);
+        else if (!strcmp(a, "--telemetry-every"))
+            tele_every = atoi(v);
+        else
+            usage();
     }
-    if (sim_in < 0 || sim_out < 0) {
-        fprintf(stderr, "usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S]\n");
-        return 2;
-    }
+    if (sim_in < 0 || sim_out < 0 || air_baud < 0 || air_bits <= 0 || tele_every > 255)
+        usage();
+    if (quiet_us < 0)
+        quiet_us = air_baud ? 12LL * air_bits * 1000000 / air_baud : 0;
+    /* SIGTERM ends the run with its stats; a reader gone is an error, not a signal */
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_term;
+    sigaction(SIGTERM, &sa, 0); /* no SA_RESTART: a blocked read returns */
+    sigaction(SIGINT, &sa, 0);
+    signal(SIGPIPE, SIG_IGN);
     hal_init();
     load_store();
     tony_app_default_params(&p, (qu32)seed);
     tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS);
     brick_init(&blink, &app, (qu8)node, 64, 0);
+    if (tele_every >= 0)
+        blink.tele_every = (qu8)tele_every;
     stream_rx_init(&srx, to_brick, 0);
+    lnp_rx_init(&lrx, to_brick, 0);
     if (tcp >= 0)
         open_tcp(tcp);
     else
         open_pty();
     fflush(stdout);
+    t0_us = now_us();
+    last_rx_us = t0_us - 1000000000LL; /* nothing heard yet */
+    tx_free_us = t0_us;
     last_wall = wall_ms();
     for (;;) {
-        qu32 now = wall_ms();
-        int busy = isotp_tx_busy(&blink.tp) || blink.tp.rx_state || blink.tx_count > 2;
-        int due = blink.running && (qs32)(hal_now_ms() - app.next_ms) >= 0;
+        if (stopping)
+            finish(0);
+        sync_clock();
         service_link(0);
-        if (blink.running && !busy) {
-            /* simulated time: jump to the next step */
-            if (!due)
-                hal_mem_set_time(app.next_ms);
-            if (sim_step()) {
-                qu32 before = app.steps;
-                brick_poll(&blink);
-                if (app.steps != before)
-                    report_motors();
+        if (!realtime) {
+            qu32 now = wall_ms();
+            int busy = isotp_tx_busy(&blink.tp) || blink.tp.rx_state || blink.tx_count > 2 || blink.unsol;
+            if (blink.running && !busy) {
+                /* simulated time: jump to the next step */
+                if ((qs32)(hal_now_ms() - app.next_ms) < 0)
+                    hal_mem_set_time(app.next_ms);
+            } else {
+                hal_mem_set_time(hal_now_ms() + (now - last_wall));
+                if (blink.running) /* the simulation waits for the link */
+                    app.next_ms += now - last_wall;
             }
-        } else {
-            hal_mem_set_time(hal_now_ms() + (now - last_wall));
-            brick_poll(&blink);
+            last_wall = now;
         }
-        last_wall = now;
+        step_or_poll();
         save_store();
-        drain_tx();
-        if (!blink.running && !blink.tx_count)
+        transmit();
+        if (realtime)
+            service_link(realtime_wait_ms());
+        else if (!blink.running || tx_pending() || out_len)
             service_link(1);
     }
 }

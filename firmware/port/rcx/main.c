@@ -71,18 +71,22 @@ int main(int argc, char **argv)
         return 1;
     /* 64-byte frames: fewer LNP packets, so fewer echo turnarounds on IR. */
     brick_init(&link, &app, 1, 64, 0);
-    link_rcx_init();
+    if (link_rcx_init())
+        return 1;
     rcx_buttons_init(&buttons, (qu8)dkey);
     control(OP(START));
     while (!shutdown_requested()) {
         on_buttons();
         while (link_rcx_recv(&f))
             brick_rx(&link, &f);
-        brick_poll(&link);
-        while (brick_tx(&link, &f))
+        brick_poll(&link); /* the step, when due: never waits for the link */
+        /* One frame to the sender task when it is idle: it writes it while
+         * this loop goes on (link_rcx.c). */
+        if (link_rcx_ready() && brick_tx(&link, &f))
             link_rcx_send(&f);
         msleep(2);
     }
+    link_rcx_close();
     control(OP(STOP));
     control(OP(SAVE));
     return 0;

@@ -37,6 +37,9 @@ def lib() -> ctypes.CDLL:
     so.bs_store.argtypes = [ctypes.POINTER(c_uint)]
     so.bs_store.restype = ctypes.POINTER(ctypes.c_ubyte)
     so.bs_store_load.argtypes = [c_buf, c_uint]
+    so.bs_set_telemetry_every.argtypes = [c_uint]
+    so.bs_txq_size.restype = c_uint
+    so.bs_tx_spare.restype = c_uint
     return so
 
 
@@ -55,6 +58,11 @@ class CBrick:
 
     def now(self) -> None:
         self.so.bs_set_time(int((time.monotonic() - self.t0) * 1000))
+
+    def telemetry_every(self, steps: int) -> None:
+        """Telemetry every `steps` control steps (0: none) instead of the
+        DBC's TelemetryEverySteps, as the emulator's --telemetry-every."""
+        self.so.bs_set_telemetry_every(steps)
 
     def rx_frame(self, can_id: int, data: bytes) -> None:
         self.so.bs_rx_frame(can_id, data, len(data))

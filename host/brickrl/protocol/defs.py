@@ -46,6 +46,11 @@ UPLOAD_CMD = attr("UploadCmd")
 TO_BRICK_BASE = attr("IsoTpToBrickBase")
 TO_HOST_BASE = attr("IsoTpToHostBase")
 MAX_TABLE_CELLS = attr("MaxTableCells")  # the largest table a brick holds (the seeker's 72 x 9)
+# The brick's unsolicited traffic (protocol/README.md, "Link discipline"):
+TELEMETRY_EVERY_STEPS = attr("TelemetryEverySteps")  # a Telemetry every this many control steps
+SENSORS_EVERY_STEPS = attr("SensorsEverySteps")
+STATUS_PERIOD_MS = attr("StatusPeriodMs")
+HOST_WINDOW_MS = attr("HostWindowMs")  # after a host frame the brick sends only replies this long
 HEADER_LEN = db().get_message_by_name("TableHeader").length
 OPS = choices("Control", "op")
 TASKS = choices("SetParams", "task")  # task name -> the id SetParams carries
