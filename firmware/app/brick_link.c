@@ -253,8 +253,9 @@ int brick_control(brick_link *b, qu8 op, qu8 seq)
 {
     switch (op) {
     case BRICKRL_MSGS_CONTROL_OP_START_CHOICE:
+        if (!b->running) /* a repeated start keeps the loop's period */
+            b->app->next_ms = hal_now_ms();
         b->running = 1;
-        b->app->next_ms = hal_now_ms();
         return QC_OK;
     case BRICKRL_MSGS_CONTROL_OP_STOP_CHOICE:
         b->running = 0;
