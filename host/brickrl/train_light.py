@@ -144,7 +144,7 @@ def _train_emulator(args, room: Room, task: TaskSpec, params: fp.Params, keep, b
                 source = f"emulator:{emu.link}"
                 last_steps, last_light = 0, 0.0
                 while True:
-                    done = emu.finished.wait(0.2)
+                    done = emu.finished.wait(0.01)  # the brick runs ~7,000 steps a second
                     tr = emu.tracker
                     n = tr.steps - last_steps
                     light = (emu.light_sum - last_light) / n if n else 0.0
