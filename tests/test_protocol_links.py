@@ -66,8 +66,11 @@ def test_bad_uploads_are_refused_and_the_live_table_is_kept(kind: str) -> None:
         cases["bad_crc"] = bytes(crc_broken)
         for status, payload in cases.items():
             seq = payload[1]
-            c.stack.send(payload, send_timeout=3)
-            ack = c._wait("Ack", seq, defs.UPLOAD_CMD, 2.0)
+            for _ in range(2):  # as the client does: a transfer lost on the way is sent again
+                c.stack.send(payload, send_timeout=3)
+                ack = c._wait("Ack", seq, defs.UPLOAD_CMD, 2.0)
+                if ack is not None:
+                    break
             assert ack is not None, status
             assert defs.status_name(ack["status"]) == status
             assert b.table() == TABLE, f"{status} changed the live table"
