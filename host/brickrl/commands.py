@@ -64,8 +64,26 @@ def cmd_plot(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
-def cmd_upload(args: argparse.Namespace, console: Console) -> int:
+def table_params(snap):  # type: ignore[no-untyped-def]
+    """The core's bytes a table was trained with (its record's params), the
+    light room's defaults for any it does not name; ValueError if bad."""
     from . import fixedpoint as fp
+    from .tasks import LIGHT_DEFAULTS
+
+    p = snap.meta.get("params") if isinstance(snap.meta.get("params"), dict) else {}
+    d = LIGHT_DEFAULTS
+    try:
+        params = fp.Params(
+            *(int(p.get(k, getattr(d, k))) for k in ("algo", "rounding", "alpha", "gamma", "epsilon", "seed"))
+        )
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{snap.label}: parameters {p} are not the core's bytes") from e
+    if params.check():
+        raise ValueError(f"{snap.label}: parameters out of range: {params.describe()}")
+    return params
+
+
+def cmd_upload(args: argparse.Namespace, console: Console) -> int:
     from .protocol.client import BrickClient
     from .snapshot import load
     from .tasks import task_for_shape
@@ -83,16 +101,8 @@ def cmd_upload(args: argparse.Namespace, console: Console) -> int:
                         f"{snap.label} is {snap.n_states}x{snap.n_actions}: --set-task switches the brick "
                         "to the table's task (with the table's parameters) first"
                     )
-                p = snap.meta.get("params") if isinstance(snap.meta.get("params"), dict) else {}
-                d = fp.Params()
-                brick.set_params(
-                    int(p.get("algo", d.algo)),
-                    int(p.get("rounding", d.rounding)),
-                    int(p.get("alpha", d.alpha)),
-                    int(p.get("gamma", 115)),
-                    int(p.get("epsilon", d.epsilon)),
-                    task.id,
-                )
+                p = table_params(snap)
+                brick.set_params(p.algo, p.rounding, p.alpha, p.gamma, p.epsilon, task.id)
                 console.print(f"node {args.node} switched to the {task.name} task")
             brick.upload_table(snap.table, snap.n_states, snap.n_actions)
             if args.greedy:
@@ -142,7 +152,6 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
     from lightroom import load_room
 
     from . import evaluation as ev
-    from . import fixedpoint as fp
     from .snapshot import load
     from .tasks import task_for_shape
 
@@ -155,20 +164,7 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
         console.print(
             f"[yellow]note:[/] start seed {args.seed} holds the validation starts that chose kept tables"
         )
-    p = snap.meta.get("params") if isinstance(snap.meta.get("params"), dict) else {}
-    try:
-        params = fp.Params(
-            int(p.get("algo", fp.QLEARN)),
-            int(p.get("rounding", fp.ROUND_STOCHASTIC)),
-            int(p.get("alpha", 115)),
-            int(p.get("gamma", 115)),
-            int(p.get("epsilon", 38)),
-            int(p.get("seed", 1)),
-        )
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"{snap.label}: parameters {p} are not the core's bytes") from e
-    if params.check():
-        raise ValueError(f"{snap.label}: parameters out of range: {params.describe()}")
+    params = table_params(snap)
     rows = [
         (
             f"{snap.label}, frozen (greedy)",

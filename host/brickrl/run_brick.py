@@ -15,13 +15,14 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from . import fixedpoint as fp
+from .protocol import defs
 from .protocol.client import BrickClient, ProtocolError
 from .tablelog import TableLog
 from .tasks import task_for_shape
 
-# Status comes every 2 s and telemetry every second: this long without
-# either, the brick is gone.
-SILENCE = 10.0
+# Five Status periods (the DBC's StatusPeriodMs) without a Status or any
+# telemetry: the brick is gone.
+SILENCE = 5 * defs.STATUS_PERIOD_MS / 1000
 
 
 def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> int:
@@ -57,9 +58,7 @@ def _run(args, console, brick, log, pong, params, pdict, source) -> None:  # typ
 
     def dump_to_log() -> int:
         d = brick.dump_table()
-        log.append_dump(
-            d, source, pdict, {"reward": sum(rewards) / max(1, len(rewards)), "success": None}
-        )
+        log.append_dump(d, source, pdict, {"reward": sum(rewards) / max(1, len(rewards)), "success": None})
         return d.steps
 
     with Progress(

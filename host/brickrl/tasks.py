@@ -8,8 +8,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from . import fixedpoint as fp
 from . import seek, tony
 from .tony_vec import VecTonyTask
+
+# `brickrl train`'s light-room rates (cli.py): alpha 0.45, gamma 0.9, epsilon 0.15.
+LIGHT_DEFAULTS = fp.Params.from_rates("qlearn", "stochastic", 0.45, 0.9, 0.15, 1)
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,11 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass
 
-LNP_OVERHEAD = 7  # F0, len, id_hi, id_lo, ..., crc_hi, crc_lo, chk
-STREAM_OVERHEAD = 6  # A5, len, id_hi, id_lo, ..., crc_hi, crc_lo
+from .framing import lnp_encode, stream_encode
+
+# framing bytes around a frame's data, as the encoders write them
+LNP_OVERHEAD = len(lnp_encode(0, b""))  # F0, len, id_hi, id_lo, crc_hi, crc_lo, chk
+STREAM_OVERHEAD = len(stream_encode(0, b""))  # A5, len, id_hi, id_lo, crc_hi, crc_lo
 
 
 @dataclass(frozen=True)
