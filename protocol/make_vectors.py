@@ -12,7 +12,15 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
 from brickrl.protocol import defs
-from brickrl.protocol.framing import crc16, lnp_checksum, lnp_encode, lnp_payload, stream_encode
+from brickrl.protocol.framing import (
+    LNP_INTEGRITY,
+    cobs_encode,
+    crc16,
+    lnp_checksum,
+    lnp_encode,
+    lnp_payload,
+    stream_encode,
+)
 
 
 def samples(msg):  # type: ignore[no-untyped-def]
@@ -25,6 +33,11 @@ def samples(msg):  # type: ignore[no-untyped-def]
         if s.name == "node":
             mid[s.name] = 5
     return [lo, hi, mid]
+
+
+def _enc(plain: bytes) -> bytes:
+    """A payload's encoding, whatever it holds (LNP's start byte kept out)."""
+    return cobs_encode(plain, LNP_INTEGRITY)
 
 
 def _wrap(payload: bytes) -> bytes:
@@ -40,9 +53,10 @@ def lnp_cases() -> dict:
     pong_data = bytes([1, 7, 1, 1, 24, 9, 0, 1])
     pong, ack = lnp_encode(0x181, pong_data), lnp_encode(0x180, bytes([1, 7, 1, 0, 0]))
     bad_sum = pong[:-1] + bytes([pong[-1] ^ 0x01])
-    p = bytearray(lnp_payload(0x181, pong_data))
-    p[-1] ^= 0x01
-    bad_crc = _wrap(bytes(p))
+    plain = bytearray(b"\x01\x81" + pong_data + crc16(b"\x01\x81" + pong_data).to_bytes(2, "big"))
+    plain[-1] ^= 0x01
+    p = _enc(bytes(plain))
+    bad_crc = _wrap(p)
     garbled_echo = ping[:1] + bytes([ping[1] ^ 0x40]) + ping[2:]
     good = [[0x180, "0107010000"]]
     streams = [
@@ -68,14 +82,21 @@ def lnp_cases() -> dict:
     payloads = [
         ("a Pong", lnp_payload(0x181, pong_data), [0x181, pong_data.hex()]),
         ("64 data bytes, the most", long_ok, [0x6FF, bytes(range(64)).hex()]),
-        ("a CRC-16 off by one bit", bytes(p), None),
-        ("an id over 11 bits", body + crc16(body).to_bytes(2, "big"), None),
-        ("three bytes, under id and CRC", lnp_payload(0x181, b"")[:3], None),
+        ("a CRC-16 off by one bit", p, None),
+        ("an id over 11 bits", _enc(body + crc16(body).to_bytes(2, "big")), None),
+        ("four bytes, under code, id and CRC", lnp_payload(0x181, b"")[:4], None),
         (
             "65 data bytes, one too many",
-            b"\x01\x81" + bytes(65) + crc16(b"\x01\x81" + bytes(65)).to_bytes(2, "big"),
+            _enc(b"\x01\x81" + bytes(65) + crc16(b"\x01\x81" + bytes(65)).to_bytes(2, "big")),
             None,
         ),
+        (
+            "the plain payload, not encoded",
+            b"\x01\x81" + pong_data + crc16(b"\x01\x81" + pong_data).to_bytes(2, "big"),
+            None,
+        ),
+        ("an F0 inside the encoding", bytes([long_ok[0]]) + b"\xf0" + long_ok[2:], None),
+        ("a code that runs past the end", bytes([0x30 ^ 0xF0]) + long_ok[1:20], None),
     ]
     return {
         "streams": [

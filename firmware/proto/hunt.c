@@ -24,9 +24,16 @@ int hunt_push(hunt_buf *h, qu8 b)
     return 1;
 }
 
+/* What follows a frame or a failed candidate up to the next start byte is
+ * junk, never a candidate: a frame whose start byte was damaged is lost,
+ * not read from wherever it happens to begin. */
 void hunt_drop(hunt_buf *h, qu8 count)
 {
     qu8 i;
+    while (count < h->n && h->buf[count] != h->sof) {
+        count++;
+        h->junk++;
+    }
     for (i = count; i < h->n; i++)
         h->buf[i - count] = h->buf[i];
     h->n = (qu8)(h->n - count);
@@ -34,9 +41,6 @@ void hunt_drop(hunt_buf *h, qu8 count)
 
 void hunt_resync(hunt_buf *h)
 {
-    qu8 i = 1;
-    while (i < h->n && h->buf[i] != h->sof)
-        i++;
     h->bad++;
-    hunt_drop(h, i);
+    hunt_drop(h, 1);
 }

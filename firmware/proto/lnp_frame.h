@@ -1,15 +1,18 @@
 /* Frames inside LNP integrity packets, the only packets brickOS delivers
  * to a program over IR:  F0 | len | payload | chk,
  * chk = (0xFF + sum of all preceding bytes) & 0xFF, payload =
- * id_hi id_lo data crc_hi crc_lo (CRC-16/CCITT-FALSE over id and data:
- * the LNP sum alone misses many double errors). */
+ * COBS(id_hi id_lo data crc_hi crc_lo) with 0xF0 kept out (cobs.h), so a
+ * receiver hunting for LNP's start byte after a bad packet, brickOS's
+ * included, never finds one inside a payload. CRC-16/CCITT-FALSE over id
+ * and data: the LNP sum alone misses many double errors. */
 #ifndef LNP_FRAME_H
 #define LNP_FRAME_H
 
 #include "hunt.h"
 
 #define LNP_INTEGRITY 0xF0
-#define LNP_OVERHEAD 7 /* F0, len, 2 id, 2 crc, chk */
+#define LNP_OVERHEAD 8 /* F0, len, COBS code, 2 id, 2 crc, chk */
+#define LNP_PAYLOAD_MAX (5 + FRAME_MAX_DATA)
 #define LNP_MAX (LNP_OVERHEAD + FRAME_MAX_DATA)
 
 typedef struct {
@@ -18,7 +21,8 @@ typedef struct {
 } lnp_rx;
 
 qu8 lnp_checksum(const qu8 *data, qu8 len);
-/* The LNP payload of a frame (what lnp_integrity_write takes on the RCX). */
+/* The LNP payload of a frame (what lnp_integrity_write takes on the RCX),
+ * into LNP_PAYLOAD_MAX bytes. */
 qu8 lnp_payload(const proto_frame *f, qu8 *out);
 /* Payload back to a frame; 0 if its length, id or CRC is wrong. */
 int lnp_payload_decode(const qu8 *p, qu8 len, proto_frame *f);

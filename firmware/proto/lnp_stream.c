@@ -31,7 +31,7 @@ static void parse(hunt_buf *h)
     while (h->n >= 2) {
         qu8 len = h->buf[1], total;
         proto_frame f;
-        if (len < 4 || len > 4 + FRAME_MAX_DATA) {
+        if (len < 5 || len > LNP_PAYLOAD_MAX) {
             hunt_resync(h);
             continue;
         }

@@ -1,21 +1,29 @@
 /* Byte-stream framing for serial links, ptys and TCP:
- *   A5 | len | id_hi id_lo | data[len] | crc_hi crc_lo
- * CRC-16/CCITT-FALSE over len, id and data. len <= 64 and id <= 0x7FF are
- * checked before the CRC; any failure drops the start byte and hunts for
- * the next A5 among the bytes already read, so one lost or corrupted byte
- * costs at most the frames it touched. */
+ *   COBS(len | id_hi id_lo | data[len] | crc_hi crc_lo) 00
+ * CRC-16/CCITT-FALSE over len, id and data. COBS keeps 0x00 out of the
+ * encoded frame, so 0x00 only ever ends a frame: the receiver cuts the
+ * stream at each 0x00 and decodes what lies between, and no data inside a
+ * frame, damaged or not, can be read as the start of another. A piece
+ * that does not decode, whose length byte disagrees with its size, whose
+ * id is over 0x7FF or whose CRC fails is dropped whole. */
 #ifndef STREAM_H
 #define STREAM_H
 
-#include "hunt.h"
+#include "frame.h"
 
-#define STREAM_SOF 0xA5
-#define STREAM_OVERHEAD 6
+#define STREAM_END 0x00
+#define STREAM_BODY (5 + FRAME_MAX_DATA) /* decoded: len, id, data, crc */
+#define STREAM_OVERHEAD 7                /* len, 2 id, 2 crc, COBS code, 00 */
 #define STREAM_MAX (STREAM_OVERHEAD + FRAME_MAX_DATA)
 
 typedef struct {
-    qu8 mem[STREAM_MAX];
-    hunt_buf h; /* h.bad: frames dropped, h.junk: bytes skipped */
+    qu8 mem[STREAM_MAX - 1]; /* the encoded frame, without its 00 */
+    qu8 n;
+    qu8 overlong; /* more bytes than any frame: skip to the next 00 */
+    qu16 bad;     /* pieces dropped */
+    qu16 junk;    /* bytes in the pieces dropped */
+    frame_sink sink;
+    void *ctx;
 } stream_rx;
 
 /* Encodes f into out (STREAM_MAX bytes); returns the length, 0 if f is invalid. */

@@ -3,6 +3,9 @@
  * them with protocol/vectors.json.
  *   frame ID HEX        -> stream HEX / lnp HEX / parsed-stream ID HEX / parsed-lnp ID HEX
  *   feed HEX            -> raw bytes into both framings' parsers: parsed-* lines
+ *   sfeed HEX / lfeed HEX -> the same, into the stream or the LNP parser only
+ *   counts              -> counts STREAM_BAD STREAM_JUNK LNP_BAD LNP_JUNK
+ *   reset               -> both parsers as new
  *   payload HEX         -> the RCX's LNP payload decoder: payload ID HEX, or payload rejected
  *   tp ID HEX           -> one frame into node 1's ISO-TP receiver (64-byte frames): tp EVENT LEN
  *   brick ID HEX        -> one frame into the whole brick: out ID HEX lines
@@ -93,13 +96,16 @@ static int tp_out(void *ctx, const proto_frame *f)
     return 1;
 }
 
-static void feed(char *hex)
+/* which: 1 stream, 2 LNP, 3 both */
+static void feed(char *hex, int which)
 {
     int n = hex_in(hex, buf, sizeof buf);
     tag = "parsed-stream";
-    stream_rx_feed(&fs, buf, (qu16)n);
+    if (which & 1)
+        stream_rx_feed(&fs, buf, (qu16)n);
     tag = "parsed-lnp";
-    lnp_rx_feed(&fl, buf, (qu16)n);
+    if (which & 2)
+        lnp_rx_feed(&fl, buf, (qu16)n);
 }
 
 static void one_frame(char *args, int to_brick)
@@ -149,7 +155,18 @@ int main(void)
                 printf("payload rejected\n");
             }
         } else if (!strcmp(cmd, "feed"))
-            feed(line + 5);
+            feed(line + 5, 3);
+        else if (!strcmp(cmd, "sfeed"))
+            feed(line + 6, 1);
+        else if (!strcmp(cmd, "lfeed"))
+            feed(line + 6, 2);
+        else if (!strcmp(cmd, "counts"))
+            printf("counts %u %u %u %u\n", (unsigned)fs.bad, (unsigned)fs.junk, (unsigned)fl.h.bad,
+                   (unsigned)fl.h.junk);
+        else if (!strcmp(cmd, "reset")) {
+            stream_rx_init(&fs, parsed, 0);
+            lnp_rx_init(&fl, parsed, 0);
+        }
         else if (!strcmp(cmd, "tp"))
             one_frame(line + 3, 0);
         else if (!strcmp(cmd, "brick"))

@@ -29,7 +29,7 @@
 
 static proto_frame rxq[RXQ];
 static volatile qu8 rx_in, rx_out;
-static qu8 tx_buf[4 + FRAME_MAX_DATA];
+static qu8 tx_buf[LNP_PAYLOAD_MAX];
 static volatile qu8 tx_len, closing;
 
 static qu8 after(qu8 i)

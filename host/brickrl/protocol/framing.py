@@ -1,16 +1,26 @@
 """Byte framings for links without CAN: the stream framing (serial, pty,
 TCP) and frames inside LNP integrity packets (the RCX's IR). Both mirror
-firmware/proto (stream.c, lnp_frame.c) and agree on tests/data vectors."""
+firmware/proto (stream.c, lnp_frame.c, cobs.c) and agree on the shared
+vectors and on every byte stream (tests/test_framing_agree.py).
+
+Both keep a start or end byte out of every frame's data with COBS (the
+`cobs` package): the stream framing keeps 0x00 out and ends each frame
+with it; an LNP payload keeps 0xF0, LNP's start byte, out. So nothing a
+frame carries can be read as another frame, however a link damages it."""
 
 from __future__ import annotations
 
 import binascii
 from dataclasses import dataclass, field
 
+from cobs import cobs
+
 MAX_DATA = 64
 MAX_ID = 0x7FF
-SOF = 0xA5
+END = 0x00
 LNP_INTEGRITY = 0xF0
+STREAM_PIECE_MAX = 5 + MAX_DATA + 1  # encoded len, id, data, crc
+LNP_PAYLOAD_MAX = 4 + MAX_DATA + 1
 
 
 def crc16(data: bytes) -> int:
@@ -24,16 +34,51 @@ def _check(can_id: int, data: bytes) -> None:
         raise ValueError(f"frame of {len(data)} data bytes, at most {MAX_DATA}")
 
 
+def _xor(data: bytes, key: int) -> bytes:
+    return bytes(b ^ key for b in data) if key else data
+
+
+def cobs_encode(data: bytes, avoid: int) -> bytes:
+    """COBS with `avoid` kept out of the output (firmware/proto/cobs.h)."""
+    return _xor(cobs.encode(data), avoid)
+
+
+def cobs_decode(data: bytes, avoid: int) -> bytes | None:
+    try:
+        return cobs.decode(_xor(data, avoid))
+    except cobs.DecodeError:
+        return None
+
+
 def stream_encode(can_id: int, data: bytes) -> bytes:
     _check(can_id, data)
     body = bytes([len(data), can_id >> 8, can_id & 0xFF]) + data
-    return bytes([SOF]) + body + crc16(body).to_bytes(2, "big")
+    return cobs_encode(body + crc16(body).to_bytes(2, "big"), END) + bytes([END])
+
+
+def stream_piece(piece: bytes) -> tuple[int, bytes] | None:
+    """The bytes between two 00s: (id, data) if they are a whole frame."""
+    body = cobs_decode(piece, END)
+    if body is None or len(body) < 5 or body[0] > MAX_DATA or len(body) != 5 + body[0]:
+        return None
+    if body[1] > MAX_ID >> 8 or crc16(body[:-2]) != int.from_bytes(body[-2:], "big"):
+        return None
+    return (body[1] << 8) | body[2], body[3:-2]
 
 
 def lnp_payload(can_id: int, data: bytes) -> bytes:
     _check(can_id, data)
     body = bytes([can_id >> 8, can_id & 0xFF]) + data
-    return body + crc16(body).to_bytes(2, "big")
+    return cobs_encode(body + crc16(body).to_bytes(2, "big"), LNP_INTEGRITY)
+
+
+def lnp_payload_decode(payload: bytes) -> tuple[int, bytes] | None:
+    if not 5 <= len(payload) <= LNP_PAYLOAD_MAX:
+        return None
+    p = cobs_decode(payload, LNP_INTEGRITY)
+    if p is None or len(p) < 4 or p[0] > MAX_ID >> 8 or crc16(p[:-2]) != int.from_bytes(p[-2:], "big"):
+        return None
+    return (p[0] << 8) | p[1], p[2:-2]
 
 
 def lnp_checksum(data: bytes) -> int:
@@ -48,63 +93,80 @@ def lnp_encode(can_id: int, data: bytes) -> bytes:
 
 @dataclass
 class Deframer:
-    """Incremental parser with resynchronisation, for either framing.
-
-    feed() returns the whole, valid frames found; a frame that fails a
-    check loses only its start byte and the hunt goes on among the bytes
-    already read (the C parser does the same)."""
+    """Incremental parser for either framing; `bad` counts the pieces or
+    candidate packets dropped, `junk` the bytes skipped (as the C parsers
+    count them: stream.c, hunt.c)."""
 
     lnp: bool = False
     buf: bytearray = field(default_factory=bytearray)
     bad: int = 0
     junk: int = 0
+    _overlong: bool = False
 
     def feed(self, data: bytes) -> list[tuple[int, bytes]]:
+        return self._feed_lnp(data) if self.lnp else self._feed_stream(data)
+
+    def _feed_stream(self, data: bytes) -> list[tuple[int, bytes]]:
+        out: list[tuple[int, bytes]] = []
+        *pieces, rest = bytes(data).split(bytes([END]))
+        for chunk in pieces:
+            self._collect(chunk)
+            if self._overlong:
+                self._overlong = False
+            elif self.buf:
+                frame = stream_piece(bytes(self.buf))
+                if frame is None:
+                    self.bad += 1
+                    self.junk += len(self.buf)
+                else:
+                    out.append(frame)
+            self.buf.clear()
+        self._collect(rest)
+        return out
+
+    def _collect(self, chunk: bytes) -> None:
+        """Bytes of a piece not yet ended: a piece longer than any frame is
+        dropped at once and skipped to its 00."""
+        if self._overlong:
+            self.junk += len(chunk)
+            return
+        self.buf += chunk
+        if len(self.buf) > STREAM_PIECE_MAX:
+            self.bad += 1
+            self.junk += len(self.buf)
+            self.buf.clear()
+            self._overlong = True
+
+    def _feed_lnp(self, data: bytes) -> list[tuple[int, bytes]]:
+        """LNP packets: a packet that fails a check loses only its start
+        byte, and the hunt for the next F0 goes on among the bytes already
+        read (brickOS's receiver resynchronises the same way)."""
         out: list[tuple[int, bytes]] = []
         self.buf += data
         b, pos, n = self.buf, 0, len(self.buf)
-        sof = LNP_INTEGRITY if self.lnp else SOF
-        head = 3 if self.lnp else 6  # bytes around the data
         while True:
-            if pos < n and b[pos] != sof:  # hunt for the next start byte
-                nxt = b.find(sof, pos)
+            if pos < n and b[pos] != LNP_INTEGRITY:
+                nxt = b.find(LNP_INTEGRITY, pos)
                 nxt = n if nxt < 0 else nxt
                 self.junk += nxt - pos
                 pos = nxt
             if n - pos < 2:
                 break
             length = b[pos + 1]
-            if self.lnp:
-                bad_len = not 4 <= length <= 4 + MAX_DATA
-                total = head + length
-            else:
-                bad_len = length > MAX_DATA or (n - pos >= 3 and b[pos + 2] > MAX_ID >> 8)
-                total = head + length
-            if bad_len:
+            if not 5 <= length <= LNP_PAYLOAD_MAX:
                 self.bad += 1
                 pos += 1
                 continue
+            total = 3 + length
             if n - pos < total:
                 break
-            frame = self._check(bytes(b[pos : pos + total]))
+            f = bytes(b[pos : pos + total])
+            frame = lnp_payload_decode(f[2:-1]) if lnp_checksum(f[:-1]) == f[-1] else None
             if frame is None:
                 self.bad += 1
-                pos += 1  # only the start byte is lost: hunt among what follows
+                pos += 1
                 continue
             out.append(frame)
             pos += total
         del b[:pos]
         return out
-
-    def _check(self, f: bytes) -> tuple[int, bytes] | None:
-        """A whole candidate frame: (id, data) if it passes its checks."""
-        if self.lnp:
-            p = f[2:-1]
-            if lnp_checksum(f[:-1]) != f[-1] or p[0] > MAX_ID >> 8:
-                return None
-            if crc16(p[:-2]) != int.from_bytes(p[-2:], "big"):
-                return None
-            return (p[0] << 8) | p[1], p[2:-2]
-        if crc16(f[1:-2]) != int.from_bytes(f[-2:], "big"):
-            return None
-        return (f[2] << 8) | f[3], f[4:-2]
