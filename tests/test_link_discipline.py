@@ -18,7 +18,7 @@ from brickrl.emulator import Emulator
 from brickrl.protocol import defs
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.client import BrickClient
-from brickrl.protocol.framing import Deframer, crc16, stream_encode
+from brickrl.protocol.framing import Deframer, crc16, lnp_encode, stream_encode
 from lightroom import load_room
 
 TELEMETRY, STATUS, SENSORS = (defs.frame_id(n) for n in ("Telemetry", "Status", "Sensors"))
@@ -233,20 +233,21 @@ def test_telemetry_sensors_and_status_come_at_the_dbcs_rates() -> None:
 
 
 def test_the_unsolicited_air_budget_at_2400_baud() -> None:
-    """protocol/README.md's numbers: LNP frames (data bytes + 7), 11 bits
-    a byte, 10 control steps a second."""
+    """protocol/README.md's numbers: LNP frames (data bytes + 8, from the
+    encoder), 11 bits a byte, 10 control steps a second."""
     byte_ms = 11 / 2400 * 1000
-    length = {n: defs.db().get_message_by_name(n).length + 7 for n in ("Telemetry", "Status", "Sensors")}
+    names = ("Telemetry", "Status", "Sensors")
+    length = {n: len(lnp_encode(0, bytes(defs.db().get_message_by_name(n).length))) for n in names}
     per_s = {
         "Telemetry": length["Telemetry"] * 10 / defs.TELEMETRY_EVERY_STEPS,
         "Status": length["Status"] * 1000 / defs.STATUS_PERIOD_MS,
         "Sensors": length["Sensors"] * 10 / defs.SENSORS_EVERY_STEPS,
     }
     share = sum(per_s.values()) * byte_ms / 1000
-    assert length == {"Telemetry": 15, "Status": 15, "Sensors": 14}
-    assert round(share * 100, 1) == 13.5
+    assert length == {"Telemetry": 16, "Status": 16, "Sensors": 15}
+    assert round(share * 100, 1) == 14.4
     readme = (defs.DBC_PATH.parent / "README.md").read_text()
-    assert "13.5%" in readme and "29.5 B" in readme
+    assert "14.4%" in readme and "31.5 B" in readme
 
 
 # ---- the emulator (build/host/brick_emu) on the wall clock ----
