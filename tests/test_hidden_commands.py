@@ -26,7 +26,8 @@ def _hidden() -> Iterator[tuple[str, int, bytes]]:
     """Every command of the DBC the brick obeys, for node 1, with values
     that would change something if run."""
     db = defs.db()
-    yield "Ping", defs.frame_id("Ping"), db.encode_message("Ping", {"node": NODE, "seq": 9, "host_version": 1})
+    ping = {"node": NODE, "seq": 9, "host_version": 1}
+    yield "Ping", defs.frame_id("Ping"), db.encode_message("Ping", ping)
     for op, code in defs.OPS.items():
         data = db.encode_message("Control", {"node": NODE, "seq": 9, "op": code})
         yield f"Control {op}", defs.frame_id("Control"), data

@@ -9,11 +9,11 @@ import os
 import re
 import shutil
 import subprocess
-import termios
 import threading
-import tty
 from collections.abc import Callable
 from pathlib import Path
+
+from .protocol.lines import reset_line
 
 KERNEL = Path("/usr/lib/brickos/brickOS.srec")
 DLL_TIMEOUT = 120  # s; a 10 KB program takes about a minute at 2400 baud
@@ -41,25 +41,6 @@ def tower_port(tty: str | None) -> str:
     if "usb" not in port.lower() and not Path(port).exists():
         raise FlashError(f"no IR tower at {port} (no such device)")
     return port
-
-
-def _reset_line(port: str) -> None:
-    """Raw line settings before each tool: one tool can leave a line its
-    successor's tcsetattr refuses (seen on ptys). Not a tty (USB): nothing to do."""
-    try:
-        fd = os.open(port, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
-    except OSError:
-        return
-    try:
-        tty.setraw(fd)
-        attrs = termios.tcgetattr(fd)
-        attrs[2] &= ~(termios.PARENB | termios.PARODD)
-        attrs[4] = attrs[5] = termios.B9600
-        termios.tcsetattr(fd, termios.TCSANOW, attrs)
-    except (termios.error, OSError):
-        pass
-    finally:
-        os.close(fd)
 
 
 def _run(cmd: list[str], timeout: float, progress: Callable[[int], None] | None = None) -> tuple[int, str]:
@@ -106,7 +87,7 @@ def _tenths(say: Callable[[str], None]) -> Callable[[int], None]:
 def download_firmware(
     port: str, kernel: Path = KERNEL, slow: bool = False, say: Callable[[str], None] = print
 ) -> None:
-    _reset_line(port)
+    reset_line(port)
     cmd = [_tool("firmdl3"), f"--tty={port}", *(["--slow"] if slow else []), str(kernel)]
     rc, last = _run(cmd, FIRMDL_TIMEOUT, _tenths(say))
     if rc == 0:
@@ -147,7 +128,7 @@ def flash(
     while True:
         for attempt in range(1, retries + 1):
             say(f"downloading {lx.name} to program {program} on {port} (try {attempt} of {retries})...")
-            _reset_line(port)
+            reset_line(port)
             cmd = [dll, f"--tty={port}", f"--program={program}", *(["--execute"] if run else []), str(lx)]
             rc, last = _run(cmd, DLL_TIMEOUT, _tenths(say))
             if rc == 0 and run:

@@ -19,6 +19,7 @@ import serial
 
 from .airtime import LinkTiming
 from .framing import Deframer, lnp_encode, stream_encode
+from .lines import available_ports, open_port
 
 TOWER_KEEPALIVE = b"\xff"
 
@@ -40,9 +41,14 @@ class ByteStreamBus(can.BusABC):
         **kwargs: Any,
     ) -> None:
         try:
-            self._port = serial.serial_for_url(channel, baudrate=baudrate, parity=parity, timeout=0)
+            self._port = open_port(channel, baudrate, parity)
         except (serial.SerialException, ValueError, OSError) as e:
             raise can.CanInitializationError(f"cannot open {channel}: {e}") from e
+        # Every frame may be 64 bytes long: python-can's name for that is CAN FD.
+        self._can_protocol = can.CanProtocol.CAN_FD
+        # Message.channel goes into log files whose fields are split on
+        # spaces (candump .log): the device or URL itself, never a sentence.
+        self.channel = channel.replace(" ", "_")
         sock = getattr(self._port, "_socket", None)
         if isinstance(sock, socket.socket):
             # small frames, many round trips: Nagle would stall each of them
@@ -94,8 +100,16 @@ class ByteStreamBus(can.BusABC):
         self.waited += time.monotonic() - start
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if msg.is_remote_frame or msg.is_error_frame or msg.is_extended_id:
+            kind = "remote" if msg.is_remote_frame else "error" if msg.is_error_frame else "extended-id"
+            raise can.CanOperationError(
+                f"{self.channel_info} carries 11-bit data frames only, not {kind} frames"
+            )
         data = bytes(msg.data)
-        frame = lnp_encode(msg.arbitration_id, data) if self._lnp else stream_encode(msg.arbitration_id, data)
+        try:
+            frame = (lnp_encode if self._lnp else stream_encode)(msg.arbitration_id, data)
+        except ValueError as e:
+            raise can.CanOperationError(f"{self.channel_info}: {e}") from e
         with self._tx_lock:
             if self._lbt:
                 self._wait_quiet()
@@ -144,7 +158,7 @@ class ByteStreamBus(can.BusABC):
                         is_extended_id=False,
                         is_fd=len(payload) > 8,
                         timestamp=time.time(),
-                        channel=self.channel_info,
+                        channel=self.channel,
                     )
                 )
             if self._pending:
@@ -169,6 +183,10 @@ class StreamBus(ByteStreamBus):
     def __init__(self, channel: str, **kwargs: Any) -> None:
         super().__init__(channel, lnp=False, **kwargs)
 
+    @staticmethod
+    def _detect_available_configs() -> list[can.typechecking.AutoDetectedConfig]:
+        return [{"interface": "brickrl-stream", "channel": port} for port in available_ports()]
+
 
 class LnpBus(ByteStreamBus):
     """The RCX IR tower: 2400 baud 8O1, echo filtered, kept awake."""
@@ -190,3 +208,9 @@ class LnpBus(ByteStreamBus):
             parity=serial.PARITY_ODD,
             **kwargs,
         )
+
+    @staticmethod
+    def _detect_available_configs() -> list[can.typechecking.AutoDetectedConfig]:
+        """Every serial port may have a tower on it; a USB tower
+        (/dev/usb/legousbtower*) certainly is one."""
+        return [{"interface": "brickrl-lnp", "channel": port} for port in available_ports()]

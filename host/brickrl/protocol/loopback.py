@@ -37,7 +37,10 @@ class _CountingBus(can.BusABC):
 
     def __init__(self, inner: can.BusABC, counters: dict[str, int]) -> None:
         self.inner, self.counters = inner, counters
-        super().__init__(channel=inner.channel_info)
+        self.channel = getattr(inner, "channel", None) or inner.channel_info
+        super().__init__(channel=self.channel)
+        self.channel_info = inner.channel_info
+        self._can_protocol = inner.protocol
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self.counters["host_frames"] += 1

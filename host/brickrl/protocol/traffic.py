@@ -3,6 +3,8 @@ chosen by the file's suffix), and their decoding with the protocol's DBC."""
 
 from __future__ import annotations
 
+import copy
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,21 +16,32 @@ from . import defs
 
 
 class TeeBus(can.BusABC):
-    """A bus that writes every frame it sends or receives to a log."""
+    """A bus that writes every frame it sends or receives to a log: each
+    with its direction, the time it went or came, and the inner bus's
+    channel."""
 
     def __init__(self, inner: can.BusABC, path: Path | str | can.Listener) -> None:
         self.inner = inner
         self.logger = path if isinstance(path, can.Listener) else can.Logger(str(path))
-        super().__init__(channel=getattr(inner, "channel_info", "bus"))
+        self.channel = str(getattr(inner, "channel", None) or "bus").replace(" ", "_")
+        super().__init__(channel=self.channel)
+        self.channel_info = getattr(inner, "channel_info", self.channel)
+        self._can_protocol = getattr(inner, "_can_protocol", self._can_protocol)
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self.inner.send(msg, timeout)
-        self.logger.on_message_received(msg)
+        sent = copy.copy(msg)
+        sent.is_rx = False
+        sent.timestamp = time.time()
+        sent.channel = self.channel
+        self.logger.on_message_received(sent)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         msg = self.inner.recv(timeout)
         if msg is not None:
             msg.is_rx = True
+            if msg.channel is None:
+                msg.channel = self.channel
             self.logger.on_message_received(msg)
         return msg, False
 
