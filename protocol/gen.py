@@ -63,6 +63,11 @@ def header(db: cantools.database.can.Database) -> str:
                 label = re.sub(r"\W", "_", str(choice)).upper()
                 out.append(f"#define {s}_{label}_CHOICE ({value}u)")
         out.append("")
+    host = sorted(m.frame_id for m in db.messages if m.senders == ["HOST"])
+    out.append("/* The ids the host sends commands on: the brick's receive filter. */")
+    test = " || ".join(f"(id) == 0x{i:x}u" for i in host)
+    out.append(f"#define {PREFIX.upper()}_FROM_HOST(id) ({test or '0'})")
+    out.append("")
     return "\n".join([*out, "#endif", ""])
 
 

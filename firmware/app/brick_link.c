@@ -35,6 +35,10 @@ MESSAGE_HAS(TABLE_HEADER, 7);
 typedef char commands_start_with_node_and_seq[(NODE_SEQ_FIRST(PING) && NODE_SEQ_FIRST(CONTROL) &&
                                                NODE_SEQ_FIRST(SET_PARAMS) && NODE_SEQ_FIRST(SET_SEED) &&
                                                NODE_SEQ_FIRST(SET_NODE)) ? 1 : -1];
+#define NODE_SEQ_BYTES(M) (BYTE_WIDE(M, NODE) + BYTE_WIDE(M, SEQ))
+typedef char commands_node_and_seq_are_bytes[1 + NODE_SEQ_BYTES(PING) + NODE_SEQ_BYTES(CONTROL) +
+                                             NODE_SEQ_BYTES(SET_PARAMS) + NODE_SEQ_BYTES(SET_SEED) +
+                                             NODE_SEQ_BYTES(SET_NODE)];
 
 /* running and mode share a byte in Pong and Status, in the same places;
  * a dump's header flags carry them alike (bit 0 running, bit 1 greedy). */
@@ -150,11 +154,11 @@ int brick_tx(brick_link *b, proto_frame *out)
 static void ack(brick_link *b, qu8 seq, qu8 cmd, int status, qu8 detail)
 {
     qu8 buf[LENGTH(ACK)];
-    buf[AT(ACK, NODE)] = b->node;
-    buf[AT(ACK, SEQ)] = seq;
-    buf[AT(ACK, CMD)] = cmd;
-    buf[AT(ACK, STATUS)] = (qu8)status;
-    buf[AT(ACK, DETAIL)] = detail;
+    PUT(buf, ACK, NODE, b->node);
+    PUT(buf, ACK, SEQ, seq);
+    PUT(buf, ACK, CMD, cmd);
+    PUT(buf, ACK, STATUS, (qu8)status);
+    PUT(buf, ACK, DETAIL, detail);
     enqueue(b, FRAME_ID(ACK), buf, sizeof buf, 0);
     if (status)
         b->errors++;
@@ -163,9 +167,9 @@ static void ack(brick_link *b, qu8 seq, qu8 cmd, int status, qu8 detail)
 static void error(brick_link *b, qu8 code, qu8 detail)
 {
     qu8 buf[LENGTH(ERROR)];
-    buf[AT(ERROR, NODE)] = b->node;
-    buf[AT(ERROR, CODE)] = code;
-    buf[AT(ERROR, DETAIL)] = detail;
+    PUT(buf, ERROR, NODE, b->node);
+    PUT(buf, ERROR, CODE, code);
+    PUT(buf, ERROR, DETAIL, detail);
     enqueue(b, FRAME_ID(ERROR), buf, sizeof buf, 0);
 }
 
@@ -209,13 +213,13 @@ static int start_dump(brick_link *b, qu8 seq)
     qu16 n = cells(b);
     if (isotp_tx_busy(&b->tp))
         return ST(BUSY);
-    p[AT(TABLE_HEADER, VERSION)] = PROTO_PROTOCOL_VERSION;
-    p[AT(TABLE_HEADER, SEQ)] = seq;
-    p[AT(TABLE_HEADER, FORMAT)] = PROTO_TABLE_FORMAT_INT8;
-    p[AT(TABLE_HEADER, N_STATES)] = b->app->core.n_states;
-    p[AT(TABLE_HEADER, N_ACTIONS)] = b->app->core.n_actions;
+    PUT(p, TABLE_HEADER, VERSION, PROTO_PROTOCOL_VERSION);
+    PUT(p, TABLE_HEADER, SEQ, seq);
+    PUT(p, TABLE_HEADER, FORMAT, PROTO_TABLE_FORMAT_INT8);
+    PUT(p, TABLE_HEADER, N_STATES, b->app->core.n_states);
+    PUT(p, TABLE_HEADER, N_ACTIONS, b->app->core.n_actions);
     PUT(p, TABLE_HEADER, STEPS, b->app->steps);
-    p[AT(TABLE_HEADER, FLAGS)] = mode_byte(b);
+    PUT(p, TABLE_HEADER, FLAGS, mode_byte(b));
     memcpy(p + BRICK_XFER_HEAD, b->app->table, n);
     crc16_append(p, (qu16)(BRICK_XFER_HEAD + n));
     return isotp_start(&b->tp, (qu16)(BRICK_XFER_HEAD + n + 2), (qu16)hal_now_ms()) ? QC_OK : ST(BUSY);
@@ -228,15 +232,15 @@ static void finish_upload(brick_link *b)
     const qu8 *p = b->tp.rx_buf;
     qu16 n = b->tp.rx_len, cn = cells(b);
     int status = QC_OK;
-    qu8 seq = n >= BRICK_XFER_HEAD + 2 ? p[AT(TABLE_HEADER, SEQ)] : 0;
+    qu8 seq = n >= BRICK_XFER_HEAD + 2 ? GET8(p, TABLE_HEADER, SEQ) : 0;
     if (n < BRICK_XFER_HEAD + 2)
         status = ST(BAD_LENGTH);
-    else if (p[AT(TABLE_HEADER, VERSION)] != PROTO_PROTOCOL_VERSION)
+    else if (GET(p, TABLE_HEADER, VERSION) != PROTO_PROTOCOL_VERSION)
         status = ST(BAD_VERSION);
-    else if (p[AT(TABLE_HEADER, FORMAT)] != PROTO_TABLE_FORMAT_INT8)
+    else if (GET(p, TABLE_HEADER, FORMAT) != PROTO_TABLE_FORMAT_INT8)
         status = ST(BAD_FORMAT);
-    else if (p[AT(TABLE_HEADER, N_STATES)] != b->app->core.n_states ||
-             p[AT(TABLE_HEADER, N_ACTIONS)] != b->app->core.n_actions)
+    else if (GET(p, TABLE_HEADER, N_STATES) != b->app->core.n_states ||
+             GET(p, TABLE_HEADER, N_ACTIONS) != b->app->core.n_actions)
         status = ST(BAD_SHAPE); /* the current task's shape, no other */
     else if (n != BRICK_XFER_HEAD + cn + 2)
         status = ST(BAD_LENGTH);
@@ -298,14 +302,14 @@ static void command(brick_link *b, const proto_frame *f)
             st = ST(BAD_LENGTH);
             break;
         }
-        buf[AT(PONG, NODE)] = b->node;
-        buf[AT(PONG, SEQ)] = d[AT(PING, SEQ)];
-        buf[AT(PONG, PROTOCOL_VERSION)] = PROTO_PROTOCOL_VERSION;
-        buf[AT(PONG, FIRMWARE_VERSION)] = PROTO_FIRMWARE_VERSION;
-        buf[AT(PONG, N_STATES)] = b->app->core.n_states;
-        buf[AT(PONG, N_ACTIONS)] = b->app->core.n_actions;
-        buf[AT(PONG, RUNNING)] = mode_byte(b); /* and MODE */
-        buf[AT(PONG, HOST_VERSION_SEEN)] = d[AT(PING, HOST_VERSION)];
+        PUT(buf, PONG, NODE, b->node);
+        PUT(buf, PONG, SEQ, GET8(d, PING, SEQ));
+        PUT(buf, PONG, PROTOCOL_VERSION, PROTO_PROTOCOL_VERSION);
+        PUT(buf, PONG, FIRMWARE_VERSION, PROTO_FIRMWARE_VERSION);
+        PUT(buf, PONG, N_STATES, b->app->core.n_states);
+        PUT(buf, PONG, N_ACTIONS, b->app->core.n_actions);
+        PUT(buf, PONG, RUNNING, mode_byte(b)); /* and MODE */
+        PUT(buf, PONG, HOST_VERSION_SEEN, GET8(d, PING, HOST_VERSION));
         enqueue(b, FRAME_ID(PONG), buf, sizeof buf, 0);
         return;
     }
@@ -314,9 +318,9 @@ static void command(brick_link *b, const proto_frame *f)
             st = ST(BAD_LENGTH);
             break;
         }
-        st = brick_control(b, d[AT(CONTROL, OP)], seq);
+        st = brick_control(b, GET8(d, CONTROL, OP), seq);
         /* a dump under way is its own answer: no ack spends the link's time */
-        if (st == QC_OK && d[AT(CONTROL, OP)] == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
+        if (st == QC_OK && GET8(d, CONTROL, OP) == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
             return;
         break;
     case FRAME_ID(SET_PARAMS):
@@ -324,12 +328,12 @@ static void command(brick_link *b, const proto_frame *f)
             st = ST(BAD_LENGTH);
             break;
         }
-        p.algo = d[AT(SET_PARAMS, ALGO)];
-        p.rounding = d[AT(SET_PARAMS, ROUNDING)];
-        p.alpha = d[AT(SET_PARAMS, ALPHA)];
-        p.gamma = d[AT(SET_PARAMS, GAMMA)];
-        p.epsilon = d[AT(SET_PARAMS, EPSILON)];
-        st = tony_app_set(b->app, &p, d[AT(SET_PARAMS, TASK)]);
+        p.algo = GET8(d, SET_PARAMS, ALGO);
+        p.rounding = GET8(d, SET_PARAMS, ROUNDING);
+        p.alpha = GET8(d, SET_PARAMS, ALPHA);
+        p.gamma = GET8(d, SET_PARAMS, GAMMA);
+        p.epsilon = GET8(d, SET_PARAMS, EPSILON);
+        st = tony_app_set(b->app, &p, GET8(d, SET_PARAMS, TASK));
         break;
     case FRAME_ID(SET_SEED):
         if (f->len < LENGTH(SET_SEED)) {
@@ -342,12 +346,12 @@ static void command(brick_link *b, const proto_frame *f)
     case FRAME_ID(SET_NODE):
         if (f->len < LENGTH(SET_NODE)) {
             st = ST(BAD_LENGTH);
-        } else if (d[AT(SET_NODE, NEW_NODE)] > PROTO_MAX_NODE) {
+        } else if (GET(d, SET_NODE, NEW_NODE) > PROTO_MAX_NODE) {
             st = ST(BAD_NODE);
         } else {
             /* answered from the id the host addressed, then renamed */
-            ack(b, seq, cmd, store_save(b->app, d[AT(SET_NODE, NEW_NODE)]), 0);
-            b->node = d[AT(SET_NODE, NEW_NODE)];
+            ack(b, seq, cmd, store_save(b->app, (qu8)GET(d, SET_NODE, NEW_NODE)), 0);
+            b->node = (qu8)GET(d, SET_NODE, NEW_NODE);
             set_isotp(b, b->tp.frame_len, b->tp.pad);
             return;
         }
@@ -370,9 +374,9 @@ void brick_rx(brick_link *b, const proto_frame *f)
             ack(b, 0, PROTO_UPLOAD_CMD, ST(BAD_LENGTH), 1);
         return;
     }
-    /* Commands live below the brick's own ids; replies of other bricks
-     * and other hosts' traffic are not ours to answer. */
-    if (f->id >= FRAME_ID(ACK) || f->id < FRAME_ID(PING) || !for_me(b, f))
+    /* Only the ids the DBC has the host send (gen.py writes the list):
+     * replies of other bricks and other hosts' traffic are not ours. */
+    if (!BRICKRL_MSGS_FROM_HOST(f->id) || !for_me(b, f))
         return;
     host_turn(b); /* the host spoke to this brick */
     command(b, f);
@@ -387,24 +391,24 @@ static void telemetry(brick_link *b)
     qu8 buf[BRICK_UNSOL_MAX];
     if (b->tele_every && --b->tele_in == 0) {
         b->tele_in = b->tele_every;
-        buf[AT(TELEMETRY, NODE)] = b->node;
+        PUT(buf, TELEMETRY, NODE, b->node);
         PUT(buf, TELEMETRY, STEP, a->steps - 1);
-        buf[AT(TELEMETRY, STATE)] = a->last_state;
-        buf[AT(TELEMETRY, ACTION)] = a->last_action;
-        buf[AT(TELEMETRY, REWARD)] = (qu8)a->last_reward;
-        buf[AT(TELEMETRY, EXPLORED)] = (qu8)(a->last_explored & BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK);
+        PUT(buf, TELEMETRY, STATE, a->last_state);
+        PUT(buf, TELEMETRY, ACTION, a->last_action);
+        PUT(buf, TELEMETRY, REWARD, (qu8)a->last_reward);
+        PUT(buf, TELEMETRY, EXPLORED, (qu8)(a->last_explored & BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK));
         hold(b, UN_TELEMETRY, buf);
     }
 #if PROTO_SENSORS_EVERY_STEPS
     if (--b->sensors_in == 0) {
         b->sensors_in = PROTO_SENSORS_EVERY_STEPS;
-        buf[AT(SENSORS, NODE)] = b->node;
-        buf[AT(SENSORS, LIGHT_LEFT)] = a->last_sense.light_left;
-        buf[AT(SENSORS, LIGHT_RIGHT)] = a->last_sense.light_right;
-        buf[AT(SENSORS, FRONT)] = a->last_sense.front;
-        buf[AT(SENSORS, REAR)] = a->last_sense.rear;
-        buf[AT(SENSORS, MOTOR_A)] = a->motor_a;
-        buf[AT(SENSORS, MOTOR_C)] = a->motor_c;
+        PUT(buf, SENSORS, NODE, b->node);
+        PUT(buf, SENSORS, LIGHT_LEFT, a->last_sense.light_left);
+        PUT(buf, SENSORS, LIGHT_RIGHT, a->last_sense.light_right);
+        PUT(buf, SENSORS, FRONT, a->last_sense.front);
+        PUT(buf, SENSORS, REAR, a->last_sense.rear);
+        PUT(buf, SENSORS, MOTOR_A, a->motor_a);
+        PUT(buf, SENSORS, MOTOR_C, a->motor_c);
         hold(b, UN_SENSORS, buf);
     }
 #endif
@@ -419,11 +423,11 @@ void brick_poll(brick_link *b)
     hushed(b); /* seen every pass: the window's 16-bit deadline never wraps */
     if (MS16_REACHED(now, b->next_status)) {
         qu8 buf[LENGTH(STATUS)];
-        buf[AT(STATUS, NODE)] = b->node;
-        buf[AT(STATUS, RUNNING)] = mode_byte(b); /* and MODE */
+        PUT(buf, STATUS, NODE, b->node);
+        PUT(buf, STATUS, RUNNING, mode_byte(b)); /* and MODE */
         PUT(buf, STATUS, STEPS, b->app->steps);
-        buf[AT(STATUS, ERRORS)] = b->errors;
-        buf[AT(STATUS, TABLE_CRC_OK)] = b->store_ok;
+        PUT(buf, STATUS, ERRORS, b->errors);
+        PUT(buf, STATUS, TABLE_CRC_OK, b->store_ok);
         hold(b, UN_STATUS, buf);
         b->next_status = (qu16)(now + PROTO_STATUS_PERIOD_MS);
     }

@@ -11,9 +11,19 @@
 
 /* The byte where signal S of message M starts: AT(PONG, SEQ). */
 #define AT(M, S) BRICKRL_MSGS_##M##_##S##_BYTE
-/* Multi-byte signals, by their width from the DBC. */
-#define PUT(buf, M, S, v) msg_put((buf) + AT(M, S), (qu32)(v), BRICKRL_MSGS_##M##_##S##_SIZE)
-#define GET(buf, M, S) msg_get((buf) + AT(M, S), BRICKRL_MSGS_##M##_##S##_SIZE)
+#define SIZE(M, S) BRICKRL_MSGS_##M##_##S##_SIZE
+/* Every signal is read and written at its width from the DBC, so a width
+ * change follows: a one-byte signal is one store or load (the condition
+ * is a constant), a wider one goes through msg_put / msg_get. */
+#define PUT(buf, M, S, v)                                                                                  \
+    (SIZE(M, S) == 1 ? (void)((buf)[AT(M, S)] = (qu8)(v))                                                  \
+                     : msg_put((buf) + AT(M, S), (qu32)(v), SIZE(M, S)))
+#define GET(d, M, S) (SIZE(M, S) == 1 ? (qu32)(d)[AT(M, S)] : msg_get((d) + AT(M, S), SIZE(M, S)))
+/* A signal the code keeps in a byte (a core parameter, a sequence number):
+ * if the DBC makes it wider the build fails, and gcc's message names the
+ * signal ("M_S_is_wider_than_the_byte_the_code_keeps") and the line. */
+#define BYTE_WIDE(M, S) (0 * sizeof(struct { int M##_##S##_is_wider_than_the_byte_the_code_keeps : (SIZE(M, S) == 1) ? 1 : -1; }))
+#define GET8(d, M, S) ((qu8)((d)[AT(M, S)] + BYTE_WIDE(M, S)))
 #define LENGTH(M) BRICKRL_MSGS_##M##_LENGTH
 /* A field under a byte, in its place in the byte AT(M, S): OR the fields
  * that share a byte together. */
