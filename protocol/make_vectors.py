@@ -49,23 +49,41 @@ def _wrap(payload: bytes) -> bytes:
 def lnp_cases() -> dict:
     """What the host hears through the IR tower (its own echo first), what
     the brick's side hears, and which frames each must take from it."""
-    ping = lnp_encode(0x100, bytes([1, 7, 1]))
-    pong_data = bytes([1, 7, 1, 1, 24, 9, 0, 1])
-    pong, ack = lnp_encode(0x181, pong_data), lnp_encode(0x180, bytes([1, 7, 1, 0, 0]))
+    db, fid = defs.db(), defs.frame_id
+    ping = lnp_encode(fid("Ping"), db.encode_message("Ping", {"node": 1, "seq": 7, "host_version": 1}))
+    pong_data = db.encode_message(
+        "Pong",
+        {
+            "node": 1,
+            "seq": 7,
+            "protocol_version": defs.PROTOCOL_VERSION,
+            "firmware_version": 1,
+            "n_states": 24,
+            "n_actions": 9,
+            "running": 0,
+            "mode": 0,
+            "host_version_seen": 1,
+        },
+    )
+    ack_data = db.encode_message(
+        "Ack", {"node": 1, "seq": 7, "cmd": fid("Control") & 0xFF, "status": 0, "detail": 0}
+    )
+    pong, ack = lnp_encode(fid("Pong"), pong_data), lnp_encode(fid("Ack"), ack_data)
     bad_sum = pong[:-1] + bytes([pong[-1] ^ 0x01])
-    plain = bytearray(b"\x01\x81" + pong_data + crc16(b"\x01\x81" + pong_data).to_bytes(2, "big"))
+    pong_id = fid("Pong").to_bytes(2, "big")
+    plain = bytearray(pong_id + pong_data + crc16(pong_id + pong_data).to_bytes(2, "big"))
     plain[-1] ^= 0x01
     p = _enc(bytes(plain))
     bad_crc = _wrap(p)
     garbled_echo = ping[:1] + bytes([ping[1] ^ 0x40]) + ping[2:]
-    good = [[0x180, "0107010000"]]
+    good = [[fid("Ack"), ack_data.hex()]]
     streams = [
-        ("a clean echo, then the reply", ping, pong, [[0x181, pong_data.hex()]]),
+        ("a clean echo, then the reply", ping, pong, [[fid("Pong"), pong_data.hex()]]),
         (
             "an echo garbled in its second byte, then the reply",
             garbled_echo,
             pong,
-            [[0x181, pong_data.hex()]],
+            [[fid("Pong"), pong_data.hex()]],
         ),
         ("a reply with a bad LNP checksum, then a good one", ping, bad_sum + ack, good),
         (
@@ -77,22 +95,22 @@ def lnp_cases() -> dict:
         ("a reply cut short, then a whole one", ping, pong[:-3] + ack, good),
         ("noise, then a reply", ping, b"\x55\xaa\xf0" + ack, good),
     ]
-    long_ok = lnp_payload(0x6FF, bytes(range(64)))
+    long_ok = lnp_payload(0x6FF, bytes(range(64)))  # any 11-bit id: the codec knows no messages
     body = bytes([0x08, 0x00, 1, 2])
     payloads = [
-        ("a Pong", lnp_payload(0x181, pong_data), [0x181, pong_data.hex()]),
+        ("a Pong", lnp_payload(fid("Pong"), pong_data), [fid("Pong"), pong_data.hex()]),
         ("64 data bytes, the most", long_ok, [0x6FF, bytes(range(64)).hex()]),
         ("a CRC-16 off by one bit", p, None),
         ("an id over 11 bits", _enc(body + crc16(body).to_bytes(2, "big")), None),
-        ("four bytes, under code, id and CRC", lnp_payload(0x181, b"")[:4], None),
+        ("four bytes, under code, id and CRC", lnp_payload(fid("Pong"), b"")[:4], None),
         (
             "65 data bytes, one too many",
-            _enc(b"\x01\x81" + bytes(65) + crc16(b"\x01\x81" + bytes(65)).to_bytes(2, "big")),
+            _enc(pong_id + bytes(65) + crc16(pong_id + bytes(65)).to_bytes(2, "big")),
             None,
         ),
         (
             "the plain payload, not encoded",
-            b"\x01\x81" + pong_data + crc16(b"\x01\x81" + pong_data).to_bytes(2, "big"),
+            pong_id + pong_data + crc16(pong_id + pong_data).to_bytes(2, "big"),
             None,
         ),
         ("an F0 inside the encoding", bytes([long_ok[0]]) + b"\xf0" + long_ok[2:], None),

@@ -106,7 +106,17 @@ def test_brick_is_unmoved_by_malformed_commands(cmds: list[tuple[int, bytes]]) -
     out = run_binary([PROTOVEC], "\n".join(lines) + "\n").splitlines()
     states = [line for line in out if line.startswith("state")]
     assert states[0] == states[-1]
-    for line in out:
-        if line.startswith("out 384 "):  # acks to such input are refusals
-            ack = bytes.fromhex(line.split()[2])
-            assert ack[3] != defs.STATUS["ok"]
+    acks = [line for line in out if line.startswith(f"out {defs.frame_id('Ack')} ")]
+    for line in acks:  # acks to such input are refusals
+        ack = defs.db().decode_message("Ack", bytes.fromhex(line.split()[2]), decode_choices=False)
+        assert ack["status"] != defs.STATUS["ok"]
+
+
+def test_the_fuzz_check_sees_the_bricks_acks() -> None:
+    """The Ack id and layout above come from the DBC: a command cut short
+    is answered by an Ack that says so."""
+    cut = defs.db().encode_message("Control", {"node": 1, "seq": 4, "op": 0})[:-1]
+    out = run_binary([PROTOVEC], f"brick {defs.frame_id('Control')} {cut.hex()}\n").splitlines()
+    acks = [line for line in out if line.startswith(f"out {defs.frame_id('Ack')} ")]
+    ack = defs.db().decode_message("Ack", bytes.fromhex(acks[0].split()[2]), decode_choices=False)
+    assert ack["status"] == defs.STATUS["bad_length"] and ack["seq"] == 4

@@ -153,3 +153,17 @@ def test_core_error_codes_are_the_protocol_status_codes() -> None:
         fp.E_PARAM,
     )
     assert set(defs.STATUS_TEXT) <= set(s)
+
+
+def test_the_specs_id_table_is_the_dbcs() -> None:
+    from protocol import gen
+
+    readme = (ROOT / "protocol" / "README.md").read_text()
+    assert gen.id_table(defs.db()) in readme, "protocol/README.md is stale: run `protocol/gen.py --readme`"
+
+
+def test_shared_choice_tables_are_written_once() -> None:
+    text = (ROOT / "protocol" / "brickrl.dbc").read_text()
+    assert defs.choices("Error", "code") == defs.choices("Ack", "status")
+    assert defs.choices("Status", "mode") == defs.choices("Pong", "mode")
+    assert text.count('"bad_crc"') == 1 and text.count('"greedy"') == 2  # Control.op's and Pong.mode's

@@ -4,18 +4,35 @@ layouts, ids, status names and the global attributes. Nothing is copied."""
 from __future__ import annotations
 
 from functools import lru_cache
+from importlib.resources import files
+from pathlib import Path
 
-import cantools
+import os
+
 from cantools.database.can import Database
 
 from ..paths import ROOT
+from .dbcload import load_text
 
-DBC_PATH = ROOT / "protocol" / "brickrl.dbc"
+# A checkout reads the repository's one DBC (protocol/brickrl.dbc); an
+# installed package the copy its build step put beside this module.
+# BRICKRL_DBC points both at another definition (the tests that change the
+# DBC and check that host and brick follow).
+_CHECKOUT_DBC = ROOT / "protocol" / "brickrl.dbc"
+_OVERRIDE = os.environ.get("BRICKRL_DBC")
+if _OVERRIDE:
+    DBC_PATH = Path(_OVERRIDE)
+elif _CHECKOUT_DBC.is_file():
+    DBC_PATH = _CHECKOUT_DBC
+else:
+    DBC_PATH = Path(str(files(__package__) / "brickrl.dbc"))
 
 
 @lru_cache(maxsize=1)
 def db() -> Database:
-    return cantools.database.load_file(str(DBC_PATH), strict=True)
+    if _OVERRIDE or DBC_PATH is _CHECKOUT_DBC:
+        return load_text(DBC_PATH.read_text())
+    return load_text((files(__package__) / "brickrl.dbc").read_text())
 
 
 def attr(name: str) -> int:
