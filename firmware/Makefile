@@ -5,27 +5,33 @@ PYTHON ?= ../.venv/bin/python
 GEN := $(BUILD)/gen
 CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/seek.c core/crc16.c
 APP_SRC := app/tony_app.c
-PROTO_SRC := proto/msg_bytes.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_stream.c proto/isotp.c
+# The trace learners (SARSA(lambda), Q(lambda), TD, Monte Carlo): their own
+# units, which the Tony Tank program does not link.
+TRACE_SRC := core/qtrace.c core/qvalue.c
+PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_stream.c proto/isotp.c
 # brickOS parses LNP itself: the RCX needs only the payload codec
-RCX_PROTO_SRC := proto/msg_bytes.c proto/lnp_frame.c proto/isotp.c
+RCX_PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/lnp_frame.c proto/isotp.c
 LINK_SRC := app/store.c app/brick_link.c
 INC := -Icore -Ihal -Iapp -Iproto -I$(GEN)
 
 # The brick's codecs come from the protocol definition, never by hand.
 GEN_OUT := $(GEN)/brickrl_msgs.h $(GEN)/proto_consts.h
-$(GEN_OUT) &: ../protocol/brickrl.dbc ../protocol/gen.py
-	$(PYTHON) ../protocol/gen.py $(GEN)
+# DBC: another definition (tests/test_dbc_changes.py builds against copies).
+DBC ?= ../protocol/brickrl.dbc
+$(GEN_OUT) &: $(DBC) ../protocol/gen.py
+	$(PYTHON) ../protocol/gen.py $(GEN) $(DBC)
 
 # ---- host: emulator-side tools and the shared library for the tests ----
 HOST_CC ?= gcc
 HOST_CFLAGS := -std=c99 -Wall -Wextra -Werror -O2 -g $(INC) -Iport/host -Iport/rcx
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
-HOST_LIB_SRC := $(CORE_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c
+HOST_LIB_SRC := $(CORE_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c \
+  $(TRACE_SRC) port/host/trace_shim.c
 HDRS := $(wildcard core/*.h hal/*.h app/*.h proto/*.h port/*/*.h) Makefile $(GEN_OUT)
 
 H := $(BUILD)/host
 host: $(H)/libqcore.so $(H)/libbrick.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core $(H)/protovec \
-  $(H)/brick_emu
+  $(H)/brick_emu $(H)/tracerun
 
 EMU_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c port/host/emu_main.c
 $(H)/brick_emu: $(EMU_SRC) $(HDRS) | $(H)
@@ -49,6 +55,10 @@ $(H)/libqcore.so: $(HOST_LIB_SRC) $(HDRS) | $(H)
 $(H)/vecrun: $(CORE_SRC) tools/vecrun.c $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(CORE_SRC) tools/vecrun.c -o $@
 
+TRACERUN_SRC := core/qrng.c core/crc16.c $(TRACE_SRC) tools/tracerun.c
+$(H)/tracerun: $(TRACERUN_SRC) $(HDRS) | $(H)
+	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(TRACERUN_SRC) -o $@
+
 $(H)/tony_trace: $(CORE_SRC) $(APP_SRC) port/host/hal_stdio.c port/host/trace_main.c $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(CORE_SRC) $(APP_SRC) \
 	  port/host/hal_stdio.c port/host/trace_main.c -o $@
@@ -61,7 +71,14 @@ $(H)/bench_core: $(CORE_SRC) tools/bench_core.c $(HDRS) | $(H)
 ARM_CC ?= arm-none-eabi-gcc
 ARM_CFLAGS := -std=c99 -Wall -Wextra -Werror -Os -mcpu=arm7tdmi $(INC) -Iport/host
 A := $(BUILD)/arm
-arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/learner.o $(A)/core.o $(A)/tasks.o $(A)/proto.o
+arm: $(A)/vecrun.elf $(A)/tony_trace.elf $(A)/learner.o $(A)/core.o $(A)/tasks.o $(A)/proto.o \
+  $(A)/tracerun.elf $(A)/traces.o
+
+$(A)/tracerun.elf: $(TRACERUN_SRC) $(HDRS) | $(A)
+	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(TRACERUN_SRC) -o $@
+
+$(A)/traces.o: $(patsubst %.c,$(A)/%.o,$(TRACE_SRC))
+	arm-none-eabi-ld -r $^ -o $@
 
 $(A)/vecrun.elf: $(CORE_SRC) tools/vecrun.c $(HDRS) | $(A)
 	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(CORE_SRC) tools/vecrun.c -o $@
@@ -99,7 +116,8 @@ RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c p
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
 RCX_OBJ := $(patsubst %.c,$(R)/%.o,$(RCX_SRC))
-rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/tasks.o $(R)/proto.o $(R)/tools/ram_probe.o
+rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/tasks.o $(R)/proto.o $(R)/tools/ram_probe.o \
+  $(R)/tonyql.lx $(R)/traces.o $(R)/core/qtrace.o $(R)/app/tony_trace_app.o
 
 $(R)/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
@@ -137,6 +155,24 @@ $(R)/tonyq.lx: $(RCX_OBJ) $(R)/lib/.stamp
 	cd $(R) && h8300-hms-objcopy -I coff-h8300 -O symbolsrec tonyq.dc2 tonyq.ds2
 	cd $(R) && $(BRICKOS)/makelx tonyq.ds1 tonyq.ds2 tonyq.lx >/dev/null
 
+# The Tony Tank with Watkins's Q(lambda): a second program beside tonyq,
+# without the IR link (port/rcx/main_qlambda.c).
+RCXQL_SRC := core/qrng.c core/qtrace.c core/tony.c app/tony_trace_app.c port/rcx/rcx_sense.c \
+  port/rcx/rcx_buttons.c port/rcx/hal_rcx.c hal/ram_store.c port/rcx/main_qlambda.c
+RCXQL_OBJ := $(patsubst %.c,$(R)/%.o,$(RCXQL_SRC))
+RCXQL_LD = h8300-hms-ld -T $(BRICKOS)/brickOS.lds -relax -L$(R)/lib $(RCXQL_OBJ) \
+  -lc -lmint -lfloat -lc++ --oformat coff-h8300
+$(R)/tonyql.lx: $(RCXQL_OBJ) $(R)/lib/.stamp
+	$(RCXQL_LD) -Ttext 0xb000 -o $(R)/tonyql.dc1
+	$(RCXQL_LD) -Ttext 0xb210 -o $(R)/tonyql.dc2
+	cd $(R) && h8300-hms-objcopy -I coff-h8300 -O symbolsrec tonyql.dc1 tonyql.ds1
+	cd $(R) && h8300-hms-objcopy -I coff-h8300 -O symbolsrec tonyql.dc2 tonyql.ds2
+	cd $(R) && $(BRICKOS)/makelx tonyql.ds1 tonyql.ds2 tonyql.lx >/dev/null
+
+# traces.o: both trace units (qtrace + qvalue), for their size.
+$(R)/traces.o: $(patsubst %.c,$(R)/%.o,$(TRACE_SRC))
+	h8300-hms-ld -r $^ -o $@
+
 $(H) $(A) $(R):
 	mkdir -p $@
 
@@ -162,6 +198,12 @@ sizes: arm rcx
 	@arm-none-eabi-size $(A)/core.o | $(call SIZE_ROW,arm firmware/core)
 	@arm-none-eabi-size $(A)/proto.o | $(call SIZE_ROW,arm protocol (codecs+link))
 	@h8300-hms-size $(R)/tonyq.dc1 | $(BUDGET_ROW)
+	@h8300-hms-size $(R)/traces.o | $(call SIZE_ROW,rcx traces (qtrace+qvalue))
+	@h8300-hms-size $(R)/core/qtrace.o | $(call SIZE_ROW,rcx qtrace (Q/SARSA(lambda)))
+	@h8300-hms-size $(R)/app/tony_trace_app.o | $(call SIZE_ROW,rcx Q(lambda) app)
+	@h8300-hms-size $(R)/tonyql.dc1 | $(call SIZE_ROW,rcx Q(lambda) Tony program)
+	@arm-none-eabi-size $(A)/traces.o | $(call SIZE_ROW,arm traces (qtrace+qvalue))
+	@h8300-hms-size $(R)/tonyql.dc1 | awk -v stack=$(RCX_STACK) 'NR==2{printf "rcx Q(lambda) program: text+data %d of 12288 B, with bss and stack %d of 16384 B\n",$$1+$$2,$$1+$$2+$$3+stack}'
 
 all: host arm rcx sizes
 
