@@ -8,6 +8,7 @@ import time
 import can
 
 from brickrl.protocol import defs
+from brickrl.protocol.framing import lnp_encode, stream_encode
 from brickrl.protocol.loopback import open_link
 
 IR_BYTES_PER_S = 2400 / 11  # 8 data bits, odd parity, start and stop: 218 B/s
@@ -67,9 +68,9 @@ def rows() -> list[list[str]]:
         transfer = [f for f in frames if f[0] != defs.frame_id("Control")]
         data = sum(n for _, n in frames)
         if kind.startswith(("lnp", "pty")):
-            per = 7 if kind.startswith("lnp") else 6
-            wire = sum(per + n for _, n in frames)
-            wire_t = sum(per + n for _, n in transfer)
+            enc = lnp_encode if kind.startswith("lnp") else stream_encode
+            wire = sum(len(enc(i, bytes(n))) for i, n in frames)  # each frame as the link's encoder sends it
+            wire_t = sum(len(enc(i, bytes(n))) for i, n in transfer)
             secs, secs_t = wire / IR_BYTES_PER_S, wire_t / IR_BYTES_PER_S
             out.append(
                 [
