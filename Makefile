@@ -35,6 +35,8 @@ test: firmware lint
 bench: firmware
 	$(VENV)/python -m bench.core_bench core protocol lightroom link
 	$(VENV)/python -m bench.cliff_gym
+	$(VENV)/python -m bench.traces_bench
+	$(VENV)/python -m bench.pour_bench
 
 # brickOS (when missing) and the learner onto the RCX through the tower in
 # $$RCXTTY (or: make flash RCXTTY=/dev/ttyUSB0)

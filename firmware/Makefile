@@ -9,9 +9,10 @@ APP_SRC := app/tony_app.c
 # units, which the Tony Tank program does not link.
 TRACE_SRC := core/qtrace.c core/qvalue.c
 PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/hunt.c proto/stream.c proto/lnp_frame.c proto/lnp_stream.c proto/isotp.c
-# brickOS parses LNP itself: the RCX needs only the payload codec
-RCX_PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/lnp_frame.c proto/isotp.c
-LINK_SRC := app/store.c app/brick_link.c
+# brickOS parses LNP itself: the RCX needs only the payload codec; it has no
+# CAN, so no ISO-TP either (BRICK_NO_ISOTP: chunked transfers only)
+RCX_PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/lnp_frame.c
+LINK_SRC := app/store.c app/chunks.c app/brick_link.c
 INC := -Icore -Ihal -Iapp -Iproto -I$(GEN)
 
 # The brick's codecs come from the protocol definition, never by hand.
@@ -67,6 +68,13 @@ $(H)/tony_trace: $(CORE_SRC) $(APP_SRC) port/host/hal_stdio.c port/host/trace_ma
 $(H)/bench_core: $(CORE_SRC) tools/bench_core.c $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(CORE_SRC) tools/bench_core.c -o $@
 
+# The Chaskey-12 MAC (core/mac.c, core/MAC.md): its own unit, which no
+# program links yet; macvec runs it on the tests' lines.
+MAC_SRC := core/mac.c
+host: $(H)/macvec
+$(H)/macvec: $(MAC_SRC) tools/macvec.c $(HDRS) | $(H)
+	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(MAC_SRC) tools/macvec.c -o $@
+
 # ---- ARM7TDMI: newlib + semihosting (rdimon), run under qemu-arm ----
 ARM_CC ?= arm-none-eabi-gcc
 ARM_CFLAGS := -std=c99 -Wall -Wextra -Werror -Os -mcpu=arm7tdmi $(INC) -Iport/host
@@ -105,13 +113,17 @@ $(A)/tasks.o: $(A)/core/tony.o $(A)/core/seek.o
 $(A)/proto.o: $(patsubst %.c,$(A)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC))
 	arm-none-eabi-ld -r $^ -o $@
 
+arm: $(A)/macvec.elf $(A)/core/mac.o
+$(A)/macvec.elf: $(MAC_SRC) tools/macvec.c $(HDRS) | $(A)
+	$(ARM_CC) $(ARM_CFLAGS) --specs=rdimon.specs $(MAC_SRC) tools/macvec.c -o $@
+
 # ---- RCX: brickOS with h8300-hms-gcc 3.4.6 (gnu89, 16-bit int) ----
 BRICKOS ?= /usr/lib/brickos
 RCX_CC := h8300-hms-gcc
 # -fno-loop-optimize: measured 100 B smaller on this compiler. The IR link
-# is a byte link: no CAN FD padding (ISOTP_NO_PAD).
+# is a byte link: no CAN FD padding (ISOTP_NO_PAD), and no CAN: no ISO-TP (BRICK_NO_ISOTP).
 RCX_CFLAGS := -Os -fno-loop-optimize -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
-  -DISOTP_NO_PAD -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
+  -DISOTP_NO_PAD -DBRICK_NO_ISOTP -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
@@ -173,6 +185,8 @@ $(R)/tonyql.lx: $(RCXQL_OBJ) $(R)/lib/.stamp
 $(R)/traces.o: $(patsubst %.c,$(R)/%.o,$(TRACE_SRC))
 	h8300-hms-ld -r $^ -o $@
 
+rcx: $(R)/core/mac.o
+
 $(H) $(A) $(R):
 	mkdir -p $@
 
@@ -203,6 +217,8 @@ sizes: arm rcx
 	@h8300-hms-size $(R)/app/tony_trace_app.o | $(call SIZE_ROW,rcx Q(lambda) app)
 	@h8300-hms-size $(R)/tonyql.dc1 | $(call SIZE_ROW,rcx Q(lambda) Tony program)
 	@arm-none-eabi-size $(A)/traces.o | $(call SIZE_ROW,arm traces (qtrace+qvalue))
+	@h8300-hms-size $(R)/core/mac.o | $(call SIZE_ROW,rcx mac (Chaskey-12))
+	@arm-none-eabi-size $(A)/core/mac.o | $(call SIZE_ROW,arm mac (Chaskey-12))
 	@h8300-hms-size $(R)/tonyql.dc1 | awk -v stack=$(RCX_STACK) 'NR==2{printf "rcx Q(lambda) program: text+data %d of 12288 B, with bss and stack %d of 16384 B\n",$$1+$$2,$$1+$$2+$$3+stack}'
 
 all: host arm rcx sizes

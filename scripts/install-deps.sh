@@ -23,8 +23,13 @@ if [ ! -x .venv/bin/python ]; then
   "$PY" -m venv .venv
 fi
 stamp=.venv/.installed
-if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ pyproject.toml -nt "$stamp" ]; then
+if [ ! -f "$stamp" ] || [ requirements.txt -nt "$stamp" ] || [ pyproject.toml -nt "$stamp" ] \
+   || [ setup.py -nt "$stamp" ]; then
+  # The pins first (reproducible runs), then brickrl itself with its [dev]
+  # extra (pytest, hypothesis, ruff, build): pip keeps the pinned versions
+  # and adds only what pyproject.toml declares beyond them. Editable: a
+  # checkout uses make's build/host and the repository's DBC.
   .venv/bin/pip install -q --disable-pip-version-check -r requirements.txt
-  .venv/bin/pip install -q --disable-pip-version-check --no-deps -e .
+  .venv/bin/pip install -q --disable-pip-version-check -e ".[dev]"
   touch "$stamp"
 fi

@@ -54,5 +54,9 @@ def test_corrupt_table_files_are_named_and_refused(tmp_path: Path) -> None:
 
 
 def test_out_of_range_parameters_are_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["train", "--task", "cliff", "--alpha", "1.5", "--out", str(tmp_path)]) == 2
-    assert "alpha 1.5 outside [0, 1)" in capsys.readouterr().out
+    assert main(["train", "--task", "cliff", "--alpha", "1.0", "--out", str(tmp_path / "x")]) == 2
+    captured = capsys.readouterr()
+    assert "alpha 1.0 outside [0, 1)" in captured.err and captured.out == ""
+    assert not (tmp_path / "x").exists()
+    assert main(["train", "--alpha", "1.5", "--out", str(tmp_path / "x")]) == 2
+    assert "argument --alpha: 1.5 is outside [0, 1]" in capsys.readouterr().err

@@ -1,7 +1,8 @@
 """The C and Python deframers agree byte for byte: on random and mutated
-streams of both framings, fed in random chunk sizes, the same frames come
-out in the same order and the same bad pieces and junk bytes are counted
-(firmware/proto/stream.c and lnp_stream.c against brickrl.protocol.framing)."""
+streams of both framings, fed in random chunk sizes with the line going
+quiet now and then (idle), the same frames come out in the same order and
+the same bad pieces and junk bytes are counted (firmware/proto/stream.c
+and lnp_stream.c against brickrl.protocol.framing)."""
 
 from __future__ import annotations
 
@@ -89,6 +90,9 @@ def test_c_and_python_deframers_agree_on_every_stream(lnp: bool) -> None:
         for chunk in _chunks(rng, _stream(rng, lnp)):
             lines.append(f"{verb} {chunk.hex()}")
             want += [f"{tag} {i} {data.hex()}".rstrip() for i, data in d.feed(chunk)]
+            if rng.random() < 0.15:  # the line goes quiet here
+                lines.append("idle")
+                want += [f"{tag} {i} {data.hex()}".rstrip() for i, data in d.idle()]
         lines.append("counts")
         if lnp:
             want.append(f"counts 0 0 {d.bad} {d.junk}")

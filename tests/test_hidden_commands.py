@@ -23,8 +23,8 @@ TABLE = 24 * 9
 
 
 def _hidden() -> Iterator[tuple[str, int, bytes]]:
-    """Every command of the DBC the brick obeys, for node 1, with values
-    that would change something if run."""
+    """Every command of the DBC the brick answers, for node 1, with values
+    that would change something or be answered if run."""
     db = defs.db()
     ping = {"node": NODE, "seq": 9, "host_version": 1}
     yield "Ping", defs.frame_id("Ping"), db.encode_message("Ping", ping)
@@ -37,6 +37,11 @@ def _hidden() -> Iterator[tuple[str, int, bytes]]:
     yield "SetSeed", defs.frame_id("SetSeed"), db.encode_message("SetSeed", seed)
     new_node = {"node": NODE, "seq": 9, "new_node": 2}
     yield "SetNode", defs.frame_id("SetNode"), db.encode_message("SetNode", new_node)
+    begin = {"node": NODE, "seq": 9, "dir": defs.choices("XferBegin", "dir")["dump"], "chunk": 8, "size": 0}
+    yield "XferBegin", defs.frame_id("XferBegin"), db.encode_message("XferBegin", begin)
+    yield "XferCheck", defs.frame_id("XferCheck"), db.encode_message("XferCheck", {"node": NODE, "seq": 9})
+    # UpChunk and XferResend act only inside a transfer the host began with
+    # XferBegin, which the brick answers: hidden alone they change nothing.
 
 
 HIDDEN = list(_hidden())

@@ -19,7 +19,9 @@ from brickrl.vectors import run_binary
 ALL = json.loads((ROOT / "protocol" / "vectors.json").read_text())
 VECTORS, LNP = ALL["messages"], ALL["lnp"]
 BRICK_RECEIVES = {"Ping", "Control", "SetParams", "SetSeed", "SetNode", "TableHeader"}
+BRICK_RECEIVES |= {"XferBegin", "UpChunk", "XferCheck", "XferResend"}
 BRICK_SENDS = {"Ack", "Pong", "Telemetry", "Status", "Sensors", "Error", "TableHeader"}
+BRICK_SENDS |= {"XferState", "DownChunk"}
 
 
 def test_every_message_has_vectors() -> None:

@@ -63,7 +63,7 @@ def test_imports_refuse_tables_that_do_not_fit(tmp_path: Path, capsys: pytest.Ca
     for name, msg in [
         ("big.npy", "whole numbers in -128..127"),
         ("bad.csv", "whole numbers"),
-        ("flat.npy", "must be 2-D"),
+        ("flat.npy", "shape: (216,), allowed a 2-D table"),
     ]:
         assert main(["inspect", str(tmp_path / name)]) == 1
         assert msg in capsys.readouterr().err
@@ -78,9 +78,9 @@ def _not_blank(path: Path, min_w: int, min_h: int) -> None:
 
 def test_pictures(tmp_path: Path) -> None:
     assert main(["plot", "tests/data/tony.qlog", "--out", str(tmp_path)]) == 0
-    _not_blank(tmp_path / "heatmap.png", 500, 500)
-    _not_blank(tmp_path / "policy.png", 500, 500)
-    _not_blank(tmp_path / "curve.png", 600, 300)
+    _not_blank(tmp_path / "tony-heatmap.png", 500, 500)
+    _not_blank(tmp_path / "tony-policy.png", 500, 500)
+    _not_blank(tmp_path / "tony-curve.png", 600, 300)
 
 
 def test_training_run_leaves_a_log_a_table_and_a_curve(tmp_path: Path) -> None:

@@ -29,6 +29,16 @@ MESSAGE_HAS(TELEMETRY, 6);
 MESSAGE_HAS(SENSORS, 7);
 MESSAGE_HAS(STATUS, 6);
 MESSAGE_HAS(TABLE_HEADER, 7);
+MESSAGE_HAS(XFER_BEGIN, 6);
+MESSAGE_HAS(UP_CHUNK, 3);
+MESSAGE_HAS(XFER_CHECK, 2);
+MESSAGE_HAS(XFER_RESEND, 5);
+MESSAGE_HAS(XFER_STATE, 4);
+MESSAGE_HAS(DOWN_CHUNK, 3);
+/* A chunk frame is its header, then the chunk's bytes. */
+typedef char chunk_heads_match[(LENGTH(UP_CHUNK) == LENGTH(DOWN_CHUNK) && AT(UP_CHUNK, INDEX) == AT(DOWN_CHUNK, INDEX)) ? 1 : -1];
+#define CHUNK_HEAD LENGTH(UP_CHUNK)
+#define UP_DONE_NOT 0xFF
 /* Commands carry node and seq in bytes 0 and 1, which for_me and command
  * read before they know which command it is. */
 #define NODE_SEQ_FIRST(M) (AT(M, NODE) == 0 && AT(M, SEQ) == 1)
@@ -89,6 +99,10 @@ static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve
     return 1;
 }
 
+#ifdef BRICK_NO_ISOTP
+#define TX_BUSY(b) 0
+#else
+#define TX_BUSY(b) isotp_tx_busy(&(b)->tp)
 /* A transfer's data frames (single, first, consecutive) leave room for
  * acks and flow control; ISO-TP sends a refused one again on its next
  * poll. Flow control frames take any slot. */
@@ -97,6 +111,9 @@ static int isotp_out(void *ctx, const proto_frame *f)
     return enqueue((brick_link *)ctx, f->id, f->data, f->len,
                    (qu8)((f->data[0] & 0xF0) == 0x30 ? 0 : BRICK_TX_SPARE));
 }
+#endif
+
+static void pump_chunks(brick_link *b);
 
 /* An unsolicited frame of kind k: replaces the one of its kind not yet sent. */
 static void hold(brick_link *b, qu8 k, const qu8 *data)
@@ -124,6 +141,7 @@ static void host_turn(brick_link *b)
 int brick_tx(brick_link *b, proto_frame *out)
 {
     qu8 k = 0;
+    pump_chunks(b);
     if (b->tx_count) {
         *out = b->txq[b->tx_head];
         if (++b->tx_head == BRICK_TXQ)
@@ -140,7 +158,7 @@ int brick_tx(brick_link *b, proto_frame *out)
         host_turn(b);
     }
     /* a transfer going out is owed to the host whole: its frames first */
-    if (!b->unsol || hushed(b) || isotp_tx_busy(&b->tp))
+    if (!b->unsol || hushed(b) || TX_BUSY(b))
         return 0;
     while (!(b->unsol & (1 << k)))
         k++;
@@ -175,8 +193,13 @@ static void error(brick_link *b, qu8 code, qu8 detail)
 
 static void set_isotp(brick_link *b, qu8 frame_len, qu8 pad)
 {
+#ifdef BRICK_NO_ISOTP
+    b->tp.frame_len = frame_len;
+    b->tp.pad = pad;
+#else
     isotp_init(&b->tp, (qu16)(PROTO_ISO_TP_TO_BRICK_BASE + b->node),
                (qu16)(PROTO_ISO_TP_TO_HOST_BASE + b->node), frame_len, pad, isotp_out, b);
+#endif
 }
 
 void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
@@ -195,6 +218,8 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
     b->unsol = 0;
     b->hush = 0;
     b->replied = 0;
+    b->up.active = b->down.active = 0;
+    b->up_status = UP_DONE_NOT;
     st = store_restore(app, &b->node);
     b->store_ok = (qu8)(st == QC_OK);
     if (b->node > PROTO_MAX_NODE)
@@ -206,13 +231,12 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
         error(b, (qu8)st, 0);
 }
 
-/* A consistent snapshot: the table is copied before the first frame goes. */
-static int start_dump(brick_link *b, qu8 seq)
+/* A consistent snapshot in tx_buf, the table copied before the first frame
+ * goes; returns the transfer's size. */
+static qu16 snapshot(brick_link *b, qu8 seq)
 {
     qu8 *p = b->tp.tx_buf;
     qu16 n = cells(b);
-    if (isotp_tx_busy(&b->tp))
-        return ST(BUSY);
     PUT(p, TABLE_HEADER, VERSION, PROTO_PROTOCOL_VERSION);
     PUT(p, TABLE_HEADER, SEQ, seq);
     PUT(p, TABLE_HEADER, FORMAT, PROTO_TABLE_FORMAT_INT8);
@@ -222,15 +246,32 @@ static int start_dump(brick_link *b, qu8 seq)
     PUT(p, TABLE_HEADER, FLAGS, mode_byte(b));
     memcpy(p + BRICK_XFER_HEAD, b->app->table, n);
     crc16_append(p, (qu16)(BRICK_XFER_HEAD + n));
-    return isotp_start(&b->tp, (qu16)(BRICK_XFER_HEAD + n + 2), (qu16)hal_now_ms()) ? QC_OK : ST(BUSY);
+    return (qu16)(BRICK_XFER_HEAD + n + 2);
 }
 
-/* An upload lands in the ISO-TP buffer; the live table changes only after
- * every check has passed, in one copy between two control steps. */
-static void finish_upload(brick_link *b)
+/* Control dump: by ISO-TP; a brick without it sends chunks as full as its
+ * frames allow (what XferBegin asks for, with the host's chunk size). */
+static int start_dump(brick_link *b, qu8 seq)
+{
+#ifdef BRICK_NO_ISOTP
+    b->down_again = 0;
+    return chunks_begin(&b->down, seq, snapshot(b, seq), (qu8)(b->tp.frame_len - CHUNK_HEAD), 1) ? QC_OK
+                                                                                                : ST(BUSY);
+#else
+    if (isotp_tx_busy(&b->tp))
+        return ST(BUSY);
+    b->down.active = 0; /* its buffer is about to change */
+    return isotp_start(&b->tp, snapshot(b, seq), (qu16)hal_now_ms()) ? QC_OK : ST(BUSY);
+#endif
+}
+
+/* An upload lands in the ISO-TP buffer (by ISO-TP or in chunks); the live
+ * table changes only after every check has passed, in one copy between
+ * two control steps. Returns the status it acknowledged. */
+static int finish_upload(brick_link *b, qu16 n)
 {
     const qu8 *p = b->tp.rx_buf;
-    qu16 n = b->tp.rx_len, cn = cells(b);
+    qu16 cn = cells(b);
     int status = QC_OK;
     qu8 seq = n >= BRICK_XFER_HEAD + 2 ? GET8(p, TABLE_HEADER, SEQ) : 0;
     if (n < BRICK_XFER_HEAD + 2)
@@ -251,6 +292,104 @@ static void finish_upload(brick_link *b)
         qc_episode_start(&b->app->core); /* the old transition is not in this table */
     }
     ack(b, seq, PROTO_UPLOAD_CMD, status, 0);
+    return status;
+}
+
+/* Dump chunks into the reply ring, leaving room for acks. */
+static void pump_chunks(brick_link *b)
+{
+    qu8 i, buf[CHUNK_HEAD + FRAME_MAX_DATA], len;
+    while (b->down.active && b->tx_count + BRICK_TX_SPARE < BRICK_TXQ) {
+        if (!chunks_take(&b->down, &i)) {
+            if (!b->down_again)
+                break;
+            b->down_again--; /* the same request once more: another copy of each */
+            if (b->down_first == 0xFF)
+                chunks_begin(&b->down, b->down.seq, b->down.size, b->down.chunk, 1);
+            else
+                chunks_resend(&b->down, b->down_first, b->down_bits);
+            continue;
+        }
+        len = chunks_len(&b->down, i);
+        PUT(buf, DOWN_CHUNK, NODE, b->node);
+        PUT(buf, DOWN_CHUNK, SEQ, b->down.seq);
+        PUT(buf, DOWN_CHUNK, INDEX, i);
+        memcpy(buf + CHUNK_HEAD, b->tp.tx_buf + chunks_at(&b->down, i), len);
+        enqueue(b, FRAME_ID(DOWN_CHUNK), buf, (qu8)(CHUNK_HEAD + len), BRICK_TX_SPARE);
+    }
+}
+
+/* How many more times to send a request's chunks (copies 1..4). */
+static qu8 again(qu8 copies)
+{
+    return (qu8)(copies > 4 ? 3 : copies ? copies - 1 : 0);
+}
+
+/* XferBegin: an upload into rx_buf, or a dump from a new snapshot. Chunks
+ * fill frames of the link's length; a padded CAN FD bus keeps ISO-TP. */
+static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq)
+{
+    qu8 chunk = GET8(d, XFER_BEGIN, CHUNK);
+    qu32 size = GET(d, XFER_BEGIN, SIZE);
+    if (b->tp.pad || chunk > b->tp.frame_len - CHUNK_HEAD)
+        return ST(BAD_LENGTH);
+    if (GET8(d, XFER_BEGIN, DIR) == BRICKRL_MSGS_XFER_BEGIN_DIR_DUMP_CHOICE) {
+        if (TX_BUSY(b))
+            return ST(BUSY);
+        b->down_first = 0xFF;
+        b->down_again = again(GET8(d, XFER_BEGIN, COPIES));
+        return chunks_begin(&b->down, seq, snapshot(b, seq), chunk, 1) ? QC_OK : ST(BAD_LENGTH);
+    }
+    if (GET8(d, XFER_BEGIN, DIR) != BRICKRL_MSGS_XFER_BEGIN_DIR_UPLOAD_CHOICE)
+        return ST(BAD_OP);
+    b->up_status = UP_DONE_NOT;
+    if (size > ISOTP_MAX || !chunks_begin(&b->up, seq, (qu16)size, chunk, 0)) {
+        b->up.active = 0;
+        return ST(BAD_LENGTH);
+    }
+    return QC_OK;
+}
+
+static void xfer_state(brick_link *b)
+{
+    qu8 buf[LENGTH(XFER_STATE)];
+    qu32 bits;
+    PUT(buf, XFER_STATE, NODE, b->node);
+    PUT(buf, XFER_STATE, SEQ, b->up.seq);
+    PUT(buf, XFER_STATE, FIRST, chunks_missing(&b->up, &bits));
+    PUT(buf, XFER_STATE, BITS, bits);
+    enqueue(b, FRAME_ID(XFER_STATE), buf, sizeof buf, 0);
+}
+
+/* The chunk frames and the checks on them, which no Ack answers. */
+static void xfer_frame(brick_link *b, const proto_frame *f, qu8 seq)
+{
+    const qu8 *d = f->data;
+    if (f->id == FRAME_ID(UP_CHUNK)) {
+        qu8 i = GET8(d, UP_CHUNK, INDEX), len = (qu8)(f->len - CHUNK_HEAD);
+        qu32 bits;
+        if (f->len < CHUNK_HEAD || seq != b->up.seq || b->up_status != UP_DONE_NOT ||
+            !chunks_got(&b->up, i, len))
+            return;
+        memcpy(b->tp.rx_buf + chunks_at(&b->up, i), d + CHUNK_HEAD, len);
+        if (chunks_missing(&b->up, &bits) == b->up.n) {
+            b->up.active = 0;
+            b->up_status = (qu8)finish_upload(b, b->up.size);
+        }
+    } else if (f->id == FRAME_ID(XFER_CHECK)) {
+        if (seq != b->up.seq || (!b->up.active && b->up_status == UP_DONE_NOT))
+            ack(b, seq, (qu8)f->id, ST(NO_TRANSFER), 0);
+        else if (b->up_status != UP_DONE_NOT)
+            ack(b, seq, PROTO_UPLOAD_CMD, b->up_status, 0); /* the answer, again */
+        else
+            xfer_state(b);
+    } else if (f->len >= LENGTH(XFER_RESEND) && b->down.active && seq == b->down.seq) {
+        b->down_first = GET8(d, XFER_RESEND, FIRST);
+        b->down_bits = GET(d, XFER_RESEND, BITS);
+        b->down_again = again(GET8(d, XFER_RESEND, COPIES));
+        chunks_resend(&b->down, b->down_first, b->down_bits);
+        pump_chunks(b);
+    }
 }
 
 int brick_control(brick_link *b, qu8 op, qu8 seq)
@@ -295,6 +434,11 @@ static void command(brick_link *b, const proto_frame *f)
     qu8 cmd = (qu8)f->id, seq = f->len >= 2 ? d[1] : 0;
     int st = QC_OK;
     qc_params p = b->app->core.p;
+    if (f->id == FRAME_ID(UP_CHUNK) || f->id == FRAME_ID(XFER_CHECK) || f->id == FRAME_ID(XFER_RESEND)) {
+        if (f->len >= 2)
+            xfer_frame(b, f, seq);
+        return;
+    }
     switch (f->id) {
     case FRAME_ID(PING): {
         qu8 buf[LENGTH(PONG)];
@@ -323,6 +467,11 @@ static void command(brick_link *b, const proto_frame *f)
         if (st == QC_OK && GET8(d, CONTROL, OP) == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
             return;
         break;
+    case FRAME_ID(XFER_BEGIN):
+        st = f->len < LENGTH(XFER_BEGIN) ? ST(BAD_LENGTH) : xfer_begin(b, d, seq);
+        ack(b, seq, cmd, st, 0);
+        pump_chunks(b); /* a dump's chunks follow its Ack */
+        return;
     case FRAME_ID(SET_PARAMS):
         if (f->len < LENGTH(SET_PARAMS)) {
             st = ST(BAD_LENGTH);
@@ -364,16 +513,18 @@ static void command(brick_link *b, const proto_frame *f)
 
 void brick_rx(brick_link *b, const proto_frame *f)
 {
+#ifndef BRICK_NO_ISOTP
     if (f->id == b->tp.rx_id) {
         int ev;
         host_turn(b); /* the host spoke to this brick */
         ev = isotp_on_frame(&b->tp, f, (qu16)hal_now_ms());
         if (ev == ISOTP_RX_DONE)
-            finish_upload(b);
+            finish_upload(b, b->tp.rx_len);
         else if (ev == ISOTP_RX_ERROR)
             ack(b, 0, PROTO_UPLOAD_CMD, ST(BAD_LENGTH), 1);
         return;
     }
+#endif
     /* Only the ids the DBC has the host send (gen.py writes the list):
      * replies of other bricks and other hosts' traffic are not ours. */
     if (!BRICKRL_MSGS_FROM_HOST(f->id) || !for_me(b, f))
@@ -417,9 +568,11 @@ static void telemetry(brick_link *b)
 void brick_poll(brick_link *b)
 {
     qu32 now = hal_now_ms();
+#ifndef BRICK_NO_ISOTP
     int ev = isotp_poll(&b->tp, (qu16)now);
     if (ev == ISOTP_RX_ERROR || ev == ISOTP_TX_ERROR)
         error(b, ST(BAD_LENGTH), (qu8)ev);
+#endif
     hushed(b); /* seen every pass: the window's 16-bit deadline never wraps */
     if (MS16_REACHED(now, b->next_status)) {
         qu8 buf[LENGTH(STATUS)];

@@ -4,6 +4,7 @@
 #ifndef BRICK_LINK_H
 #define BRICK_LINK_H
 
+#include "chunks.h"
 #include "isotp.h"
 #include "tony_app.h"
 
@@ -28,6 +29,19 @@
 #define BRICK_UNSOL_MAX 8
 #define BRICK_XFER_HEAD 10 /* TableHeader's length in the DBC (checked at build) */
 
+#ifdef BRICK_NO_ISOTP
+/* A brick without CAN (the RCX, built with BRICK_NO_ISOTP): chunked
+ * transfers only, so no ISO-TP code, just its two buffers (the fields
+ * named as isotp_link's, so one brick_link.c serves both builds). */
+typedef struct {
+    qu8 frame_len, pad;
+    qu8 rx_buf[ISOTP_MAX];
+    qu8 tx_buf[ISOTP_MAX];
+} brick_bufs;
+#else
+typedef isotp_link brick_bufs;
+#endif
+
 typedef struct {
     tony_app *app;
     qu8 node;
@@ -46,7 +60,15 @@ typedef struct {
     qu16 hush_end;  /* 16-bit ms, as the ISO-TP deadlines; hush clears it in time */
     qu16 next_status; /* 16-bit ms: the period is far below the 32 s wrap */
     qu8 unsol_data[BRICK_UNSOL][BRICK_UNSOL_MAX];
-    isotp_link tp;
+    brick_bufs tp;
+    /* Chunked transfers (byte links): the data in tp's buffers, up into
+     * rx_buf, down from tx_buf; up_status is the finished upload's answer,
+     * given again to every XferCheck of its seq (0xFF: not finished). */
+    chunks up, down;
+    qu8 up_status;
+    qu8 down_again;  /* rounds of the dump's last request still to send */
+    qu8 down_first;  /* that request: first, bits (first 0xFF: every chunk) */
+    qu32 down_bits;
     proto_frame txq[BRICK_TXQ];
     qu8 tx_head, tx_count;
 } brick_link;

@@ -23,5 +23,7 @@ int hunt_push(hunt_buf *h, qu8 b);
 /* Drops count bytes and the junk behind them, up to the next start byte. */
 void hunt_drop(hunt_buf *h, qu8 count);
 void hunt_resync(hunt_buf *h);
+/* The line went quiet: a candidate still short of its length never ends. */
+#define hunt_pending(h) ((h)->n != 0)
 
 #endif

@@ -29,5 +29,9 @@ int lnp_payload_decode(const qu8 *p, qu8 len, proto_frame *f);
 qu8 lnp_encode(const proto_frame *f, qu8 *out);
 void lnp_rx_init(lnp_rx *r, frame_sink sink, void *ctx);
 void lnp_rx_feed(lnp_rx *r, const qu8 *data, qu16 len);
+/* The line has been quiet a while (brickOS's receiver has the same
+ * timeout): a candidate still waiting for the bytes its damaged length
+ * promised is dropped, and the frames behind it are taken. */
+void lnp_rx_idle(lnp_rx *r);
 
 #endif

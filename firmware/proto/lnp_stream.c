@@ -55,3 +55,11 @@ void lnp_rx_feed(lnp_rx *r, const qu8 *data, qu16 len)
         if (hunt_push(&r->h, data[k]))
             parse(&r->h);
 }
+
+void lnp_rx_idle(lnp_rx *r)
+{
+    while (hunt_pending(&r->h)) {
+        hunt_resync(&r->h);
+        parse(&r->h);
+    }
+}

@@ -76,3 +76,10 @@ void stream_rx_feed(stream_rx *r, const qu8 *data, qu16 len)
         r->overlong = 0;
     }
 }
+
+void stream_rx_idle(stream_rx *r)
+{
+    static const qu8 end = STREAM_END;
+    if (r->n || r->overlong)
+        stream_rx_feed(r, &end, 1);
+}

@@ -31,5 +31,8 @@ qu8 stream_encode(const proto_frame *f, qu8 *out);
 void stream_rx_init(stream_rx *r, frame_sink sink, void *ctx);
 /* Feeds bytes; every whole, valid frame goes to the sink. */
 void stream_rx_feed(stream_rx *r, const qu8 *data, qu16 len);
+/* The line has been quiet a while: the piece under way ends there, as if
+ * its 00 had come (a lost 00 then costs no more than its own frame). */
+void stream_rx_idle(stream_rx *r);
 
 #endif

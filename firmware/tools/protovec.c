@@ -5,6 +5,7 @@
  *   feed HEX            -> raw bytes into both framings' parsers: parsed-* lines
  *   sfeed HEX / lfeed HEX -> the same, into the stream or the LNP parser only
  *   counts              -> counts STREAM_BAD STREAM_JUNK LNP_BAD LNP_JUNK
+ *   idle                -> the line went quiet: both parsers' idle
  *   reset               -> both parsers as new
  *   payload HEX         -> the RCX's LNP payload decoder: payload ID HEX, or payload rejected
  *   tp ID HEX           -> one frame into node 1's ISO-TP receiver (64-byte frames): tp EVENT LEN
@@ -163,7 +164,12 @@ int main(void)
         else if (!strcmp(cmd, "counts"))
             printf("counts %u %u %u %u\n", (unsigned)fs.bad, (unsigned)fs.junk, (unsigned)fl.h.bad,
                    (unsigned)fl.h.junk);
-        else if (!strcmp(cmd, "reset")) {
+        else if (!strcmp(cmd, "idle")) {
+            tag = "parsed-stream";
+            stream_rx_idle(&fs);
+            tag = "parsed-lnp";
+            lnp_rx_idle(&fl);
+        } else if (!strcmp(cmd, "reset")) {
             stream_rx_init(&fs, parsed, 0);
             lnp_rx_init(&fl, parsed, 0);
         }

@@ -8,9 +8,12 @@ import sys
 
 from rich.console import Console
 
+from . import __version__
+from . import cliargs as ca
 from . import fixedpoint as fp
 from .commands import (
     cmd_diff,
+    cmd_emulate,
     cmd_evaluate,
     cmd_export,
     cmd_flash,
@@ -21,13 +24,28 @@ from .commands import (
     cmd_upload,
 )
 from .paths import RCX_BUILD
+from .pour_cli import add_pour_parser, cmd_pour
 from .tablelog import LogError
 from .tasks import TASKS
 from .train_cliff import train_cliff
 from .train_light import train_light
+from .validate import check_args, one_line
 
 ALGOS = fp.ALGOS_BY_NAME
 ROUNDINGS = fp.ROUNDINGS_BY_NAME
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter):
+    """Every option's default in its help, except where there is none to show."""
+
+    def _get_help_string(self, action: argparse.Action) -> str | None:
+        if action.default in (None, False) or action.default is argparse.SUPPRESS:
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _cmd(sub: argparse._SubParsersAction, name: str, what: str) -> argparse.ArgumentParser:
+    return sub.add_parser(name, help=what, description=what, formatter_class=_Help)
 
 
 def _link_args(p: argparse.ArgumentParser) -> None:
@@ -36,120 +54,194 @@ def _link_args(p: argparse.ArgumentParser) -> None:
         default="brickrl-stream",
         help="python-can interface: brickrl-stream, brickrl-lnp, socketcan, ...",
     )
-    p.add_argument("--channel", required=True, help="device, socket:// URL or CAN channel")
-    p.add_argument("--node", type=int, default=1)
+    p.add_argument(
+        "--channel",
+        required=True,
+        help="device, socket:// URL or CAN channel (`brickrl emulate` prints one for an emulated brick)",
+    )
+    p.add_argument("--node", type=ca.nonneg_int, default=1, help="the brick's node id")
     p.add_argument("--fd", action="store_true", help="64-byte frames (byte links, CAN FD)")
 
 
 def _pick_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--step", type=int, help="the log record at this training step")
+    p.add_argument("--step", type=ca.nonneg_int, help="the log record at this training step")
     p.add_argument("--last", action="store_true", help="the last record (the default)")
     p.add_argument("--salvage", action="store_true", help="use the whole records of a damaged log")
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="brickrl", description=__doc__)
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    t = sub.add_parser("train", help="train the light seeker in the simulator (or --task cliff)")
+def _json_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--json", action="store_true", help="one JSON document on stdout with every figure (for scripts)"
+    )
+
+
+def _rate_args(p: argparse.ArgumentParser, light_only: bool) -> None:
+    p.add_argument("--algo", choices=list(ALGOS), default="qlearn", help="the update rule")
+    p.add_argument(
+        "--rounding", choices=list(ROUNDINGS), default="stochastic", help="rounding of alpha * delta"
+    )
+    if light_only:
+        p.add_argument("--alpha", type=ca.rate, default=0.45, help="learning rate, below 1")
+        p.add_argument("--gamma", type=ca.rate, default=0.9, help="discount, up to 1")
+        p.add_argument("--epsilon", type=ca.rate, default=0.15, help="exploration rate, below 1")
+    else:
+        p.add_argument("--alpha", type=ca.rate, help="learning rate, below 1 (default 0.45; cliff 0.5)")
+        p.add_argument("--gamma", type=ca.rate, help="discount, up to 1 (default 0.9; cliff 1.0)")
+        p.add_argument("--epsilon", type=ca.rate, help="exploration rate, below 1 (default 0.15; cliff 0.1)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="brickrl", description=__doc__, formatter_class=_Help)
+    ap.add_argument("--version", action="version", version=f"brickrl {__version__}")
+    sub = ap.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
+    t = _cmd(sub, "train", "train the light seeker in the simulator (or --task cliff)")
     t.add_argument(
         "--task",
         choices=[*TASKS, "lightroom", "cliff"],
         default="tony",
         help="tony: the seed's task (24 states); seeker: the improved one (72 states); lightroom = tony",
     )
-    t.add_argument("--room", default="default", help="a shipped room's name or a TOML file")
+    t.add_argument(
+        "--room", default="default", help="a shipped room's name (default, small, two_lamps) or a TOML file"
+    )
     t.add_argument(
         "--backend",
         choices=["emulator", "in-process", "mirror"],
         default="emulator",
-        help="the firmware as a process over a pty, the same C in-process, or the Python mirror",
+        help="the firmware as a process over a pty, the same C in-process, or the Python mirror (no C)",
     )
-    t.add_argument("--steps", type=int, default=30000, help="control steps (10 per second of robot time)")
     t.add_argument(
-        "--dump-every", type=int, default=500, help="steps between candidate tables (dumped into the log)"
+        "--steps", type=ca.positive_int, default=30000, help="control steps (10 per second of robot time)"
+    )
+    t.add_argument(
+        "--dump-every",
+        type=ca.positive_int,
+        default=500,
+        help="steps between candidate tables (dumped into the log)",
     )
     t.add_argument(
         "--curve-seeds",
-        type=int,
+        type=ca.nonneg_int,
         default=16,
         help="other seeds trained on the vectorised mirror for the learning curve's spread (0: none)",
     )
-    t.add_argument("--eval-starts", type=int, default=200)
-    t.add_argument("--algo", choices=list(ALGOS), default="qlearn")
-    t.add_argument("--rounding", choices=list(ROUNDINGS), default="stochastic")
-    t.add_argument("--alpha", type=float, help="default 0.45 (lightroom), 0.5 (cliff)")
-    t.add_argument("--gamma", type=float, help="default 0.9 (lightroom), 1.0 (cliff)")
-    t.add_argument("--epsilon", type=float, help="default 0.15 (lightroom), 0.1 (cliff)")
-    t.add_argument("--episodes", type=int, default=500, help="cliff only")
-    t.add_argument("--seed", type=int, default=1)
-    t.add_argument("--mirror", action="store_true", help="use the Python mirror instead of the C core")
-    t.add_argument("--out", default="runs", help="folder for the run's files")
-    t.add_argument("--log-every", type=int, default=25, help="episodes between table snapshots")
-    t.add_argument("--quiet", action="store_true")
-    p = sub.add_parser("inspect", help="a table with state and action names, greedy actions, visits")
+    t.add_argument(
+        "--eval-starts", type=ca.positive_int, default=200, help="test starts every reported figure uses"
+    )
+    _rate_args(t, light_only=False)
+    t.add_argument("--episodes", type=ca.positive_int, default=500, help="episodes (cliff only)")
+    t.add_argument("--seed", type=ca.seed, default=1, help="the learner's PRNG seed (and the room's)")
+    t.add_argument("--mirror", action="store_true", help="cliff: the Python mirror instead of the C core")
+    t.add_argument("--out", default="runs", help="folder in which the run's own folder is made")
+    t.add_argument(
+        "--log-every", type=ca.positive_int, default=25, help="cliff: episodes between table snapshots"
+    )
+    t.add_argument("--quiet", action="store_true", help="no progress bar")
+    _json_arg(t)
+    p = _cmd(sub, "inspect", "a table with state and action names, greedy actions, visits")
     p.add_argument("file", help=".qlog (PATH:STEP for a record), .json, .npy or .csv")
     _pick_args(p)
-    p = sub.add_parser("diff", help="what changed between two tables (FILE or LOG:STEP)")
-    p.add_argument("a")
-    p.add_argument("b")
-    p.add_argument("--salvage", action="store_true")
-    p = sub.add_parser("export", help="a table to .npy, .csv or .json")
-    p.add_argument("file")
-    p.add_argument("out")
+    _json_arg(p)
+    p = _cmd(sub, "diff", "what changed between two tables (FILE or LOG:STEP)")
+    p.add_argument("a", help="the first table: FILE or LOG:STEP")
+    p.add_argument("b", help="the second table: FILE or LOG:STEP")
+    p.add_argument("--salvage", action="store_true", help="use the whole records of a damaged log")
+    _json_arg(p)
+    p = _cmd(sub, "export", "a table to .npy, .csv or .json")
+    p.add_argument("file", help="a table file, or a table log (its last record, or --step)")
+    p.add_argument("out", help="the file to write; its suffix (.npy, .csv, .json) picks the format")
     _pick_args(p)
-    p = sub.add_parser("plot", help="heatmap, policy and learning curve as PNG files")
-    p.add_argument("file")
-    p.add_argument("--out", default="plots")
+    p = _cmd(sub, "plot", "heatmap, policy and learning curve as PNG files, named after the run")
+    p.add_argument("file", help="a table file, or a table log (its last record, or --step)")
+    p.add_argument("--out", default="plots", help="folder for the pictures")
     _pick_args(p)
-    p = sub.add_parser("upload", help="send a table file to a brick (applied only whole and verified)")
+    p = _cmd(sub, "upload", "send a table file to a brick (applied only whole and verified)")
     p.add_argument("file", help="a table file, or a run's table log (its last record: the kept table)")
     p.add_argument("--greedy", action="store_true", help="then act on it: no exploring, no learning")
     p.add_argument("--set-task", action="store_true", help="switch the brick to the table's task first")
     _pick_args(p)
     _link_args(p)
-    p = sub.add_parser("run", help="train on a real brick: start it, log its tables, stop it")
+    p = _cmd(sub, "run", "train on a real brick: start it, log its tables, stop it")
     _link_args(p)
-    p.add_argument("--steps", type=int, default=3000)
-    p.add_argument("--dump-every", type=float, default=30.0, help="seconds between table dumps")
-    p.add_argument("--algo", choices=list(ALGOS), default="qlearn")
-    p.add_argument("--rounding", choices=list(ROUNDINGS), default="stochastic")
-    p.add_argument("--alpha", type=float, default=0.45)
-    p.add_argument("--gamma", type=float, default=0.9)
-    p.add_argument("--epsilon", type=float, default=0.15)
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--steps", type=ca.positive_int, default=3000, help="control steps before the brick stops")
+    p.add_argument("--dump-every", type=ca.positive_float, default=30.0, help="seconds between table dumps")
+    _rate_args(p, light_only=True)
+    p.add_argument("--seed", type=ca.seed, default=1, help="the brick's PRNG seed")
     p.add_argument("--reset", action="store_true", help="start from an empty table")
-    p.add_argument("--timeout", type=float, default=2.0, help="seconds to wait for each answer")
-    p.add_argument("--out", default="runs")
-    p.add_argument("--quiet", action="store_true")
-    p = sub.add_parser("evaluate", help="a table's greedy success rate beside random and Braitenberg")
-    p.add_argument("file")
-    p.add_argument("--room", default="default")
-    p.add_argument("--starts", type=int, default=200)
+    p.add_argument("--timeout", type=ca.positive_float, default=2.0, help="seconds to wait for each answer")
+    p.add_argument("--out", default="runs", help="folder in which the run's own folder is made")
+    p.add_argument("--quiet", action="store_true", help="no live view")
+    p = _cmd(sub, "evaluate", "a table's greedy success rate beside random and Braitenberg")
+    p.add_argument("file", help="a table file, or a run's table log (its last record: the kept table)")
     p.add_argument(
-        "--seed", type=int, default=5000, help="start seed (5000: the test starts training reports on)"
+        "--room", default="default", help="a shipped room's name (default, small, two_lamps) or a TOML file"
     )
-    p.add_argument("--json", action="store_true", help="the scores as JSON")
+    p.add_argument("--starts", type=ca.positive_int, default=200, help="random starts to score on")
+    p.add_argument(
+        "--seed", type=ca.seed, default=5000, help="start seed (5000: the test starts training reports on)"
+    )
+    _json_arg(p)
     _pick_args(p)
-    p = sub.add_parser("flash", help="put brickOS (when missing) and the learner on an RCX")
-    p.add_argument("file", nargs="?", default=str(RCX_BUILD / "tonyq.lx"))
+    p = _cmd(sub, "flash", "put brickOS (when missing) and the learner on an RCX")
+    p.add_argument(
+        "file", nargs="?", default=str(RCX_BUILD / "tonyq.lx"), help="the program (built by `make rcx`)"
+    )
     p.add_argument("--tty", help="the IR tower (default: $RCXTTY)")
-    p.add_argument("--program", type=int, default=1, help="program slot 1..8")
+    p.add_argument("--program", type=int, choices=range(1, 9), default=1, help="program slot 1..8")
     p.add_argument(
         "--firmware",
         choices=["auto", "always", "never"],
         default="auto",
         help="auto: download brickOS only when the brick does not answer its loader",
     )
-    p.add_argument("--retries", type=int, default=3)
+    p.add_argument(
+        "--retries", type=ca.nonneg_int, default=3, help="tries of each IR transfer after the first"
+    )
     p.add_argument("--slow", action="store_true", help="firmdl3's 2400-baud mode, for a weak IR link")
     p.add_argument("--run", action="store_true", help="start the program once it is on the brick")
-    p = sub.add_parser("monitor", help="live view of a running brick or emulator")
+    p = _cmd(sub, "monitor", "live view of a running brick or emulator")
     _link_args(p)
-    p.add_argument("--duration", type=float, help="stop after this many seconds")
-    p.add_argument("--dump-every", type=float, default=2.0, help="seconds between table dumps")
+    p.add_argument("--duration", type=ca.positive_float, help="stop after this many seconds")
+    p.add_argument("--dump-every", type=ca.positive_float, default=2.0, help="seconds between table dumps")
     p.add_argument("--plain", action="store_true", help="lines instead of a live screen")
-    args = ap.parse_args(argv)
-    console = Console()
+    p = _cmd(sub, "emulate", "an emulated brick in the simulated room, on a pty or a TCP port, until Ctrl-C")
+    p.add_argument(
+        "--tcp",
+        type=ca.port,
+        nargs="?",
+        const=7000,
+        metavar="PORT",
+        help="serve on this TCP port of localhost (7000 when PORT is left out; 0: any free one) "
+        "instead of a pty",
+    )
+    p.add_argument(
+        "--room", default="default", help="a shipped room's name (default, small, two_lamps) or a TOML file"
+    )
+    p.add_argument("--seed", type=ca.seed, default=1, help="the brick's and the room's seed")
+    p.add_argument("--node", type=ca.nonneg_int, default=1, help="the brick's node id")
+    p.add_argument("--lnp", action="store_true", help="LNP framing, as the RCX over IR (brickrl-lnp)")
+    p.add_argument("--realtime", action="store_true", help="the brick's clock is the wall clock")
+    p.add_argument("--store", help="keep the brick's persistent memory in this file")
+    p.add_argument("--duration", type=ca.positive_float, help="stop after this many seconds")
+    add_pour_parser(sub)
+    return ap
+
+
+def _console(to_stderr: bool) -> Console:
+    """Output that survives a pipe: a file or pipe gets whole lines (no
+    wrapping at 80 columns, no path cut short in a table); a terminal wraps
+    long lines itself, so rich never breaks them either."""
+    file = sys.stderr if to_stderr else sys.stdout
+    return Console(file=file, width=None if file.isatty() else 100_000, soft_wrap=True)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = _parser()
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as e:  # --help, --version (0) and usage errors (2)
+        return e.code if isinstance(e.code, int) else 2
+    console = _console(to_stderr=getattr(args, "json", False))
     commands = {
         "train": train_cliff,
         "inspect": cmd_inspect,
@@ -161,6 +253,8 @@ def main(argv: list[str] | None = None) -> int:
         "run": cmd_run,
         "evaluate": cmd_evaluate,
         "flash": cmd_flash,
+        "emulate": cmd_emulate,
+        "pour": cmd_pour,
     }
     if args.cmd == "train":
         if args.task == "lightroom":
@@ -171,15 +265,18 @@ def main(argv: list[str] | None = None) -> int:
         args.epsilon = args.epsilon if args.epsilon is not None else (0.15 if light else 0.1)
         if light:
             commands["train"] = train_light
-        try:
+    if args.cmd in ("train", "run"):
+        try:  # the core's own limits on the rates (alpha and epsilon below 1): usage errors
             fp.alpha_byte(args.alpha), fp.epsilon_byte(args.epsilon), fp.gamma_byte(args.gamma)
         except ValueError as e:
-            console.print(f"[red]error:[/] {e}")
+            print(f"brickrl {args.cmd}: error: {e}", file=sys.stderr)
             return 2
     try:
+        check_args(args)  # upper bounds and bounds joining two arguments: exit 1, nothing made yet
         return commands[args.cmd](args, console)
     except (LogError, ValueError, OSError) as e:
-        print(f"brickrl {args.cmd}: {e}", file=sys.stderr)
+        # one line whatever the message holds (a file name with a newline in it)
+        print(f"brickrl {args.cmd}: {one_line(str(e), 2000)}", file=sys.stderr)
         return 1
     except RuntimeError as e:  # ProtocolError and bus failures
         print(f"brickrl {args.cmd}: {e}", file=sys.stderr)

@@ -4,18 +4,33 @@ plot, upload, monitor, run and evaluate (wired up in cli.py)."""
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from rich.console import Console
 
+from .jsonout import emit
 from .tablelog import read_log
+
+BYTE_LINKS = ("brickrl-stream", "brickrl-lnp")
+
+
+def check_channel(interface: str, channel: str) -> None:
+    """A byte link's device must be there before anything is opened,
+    created or printed (a URL such as socket://host:port is tried as it is)."""
+    if interface not in BYTE_LINKS or "://" in channel:
+        return
+    if not Path(channel).exists():
+        raise ValueError(
+            f"cannot open {interface} {channel}: no such device (is the IR tower or serial adapter "
+            "plugged in? `brickrl emulate` serves an emulated brick and prints the channel to pass)"
+        )
 
 
 def _bus(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     import can
 
+    check_channel(args.interface, args.channel)
     try:
         return can.Bus(interface=args.interface, channel=args.channel)
     except (can.CanError, ValueError, ImportError) as e:
@@ -24,17 +39,25 @@ def _bus(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 
 def cmd_inspect(args: argparse.Namespace, console: Console) -> int:
     from .snapshot import load
-    from .tableview import inspect
+    from .tableview import inspect, inspect_doc
 
-    sys.stdout.write(inspect(load(args.file, args.step, args.salvage)))
+    snap = load(args.file, args.step, args.salvage)
+    if getattr(args, "json", False):
+        emit({"file": args.file, **inspect_doc(snap)})
+    else:
+        sys.stdout.write(inspect(snap))
     return 0
 
 
 def cmd_diff(args: argparse.Namespace, console: Console) -> int:
     from .snapshot import load
-    from .tableview import diff
+    from .tableview import diff, diff_doc
 
-    sys.stdout.write(diff(load(args.a, salvage=args.salvage), load(args.b, salvage=args.salvage)))
+    a, b = load(args.a, salvage=args.salvage), load(args.b, salvage=args.salvage)
+    if getattr(args, "json", False):
+        emit(diff_doc(a, b))
+    else:
+        sys.stdout.write(diff(a, b))
     return 0
 
 
@@ -44,23 +67,31 @@ def cmd_export(args: argparse.Namespace, console: Console) -> int:
 
     snap = load(args.file, args.step, args.salvage)
     export(snap, Path(args.out))
-    console.print(f"{snap.label} -> {args.out}")
+    console.print(f"{snap.label} -> {args.out}", markup=False)  # a path with "[/]" is no markup
     return 0
 
 
 def cmd_plot(args: argparse.Namespace, console: Console) -> int:
+    from rich.markup import escape
+
     from .snapshot import load
-    from .tableplots import heatmap, learning_curve, policy
+    from .tableplots import heatmap, learning_curve, plot_name, policy
 
     snap = load(args.file, args.step, args.salvage)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    heatmap(snap, out / "heatmap.png")
-    policy(snap, out / "policy.png")
-    made = ["heatmap.png", "policy.png"]
-    if args.file.endswith(".qlog") and learning_curve(read_log(args.file).records, out / "curve.png"):
-        made.append("curve.png")
-    console.print(f"written to {out}: {', '.join(made)}")
+    # Named after the run (and the record's step): plotting another run
+    # into the same folder never overwrites these.
+    name = plot_name(args.file, args.step)
+    made = [f"{name}-heatmap.png", f"{name}-policy.png"]
+    heatmap(snap, out / made[0])
+    policy(snap, out / made[1])
+    log_file = args.file.rsplit(":", 1)[0] if ":" in args.file else args.file
+    if log_file.endswith(".qlog") and learning_curve(
+        read_log(log_file).records, out / f"{name}-curve.png", title=name
+    ):
+        made.append(f"{name}-curve.png")
+    console.print(f"written to {escape(str(out))}: {escape(', '.join(made))}")
     return 0
 
 
@@ -109,7 +140,8 @@ def cmd_upload(args: argparse.Namespace, console: Console) -> int:
                 brick.control("greedy")
     finally:
         bus.shutdown()
-    console.print(f"{snap.label} uploaded to node {args.node}, verified and applied by the brick")
+    done = f"{snap.label} uploaded to node {args.node}, verified and applied by the brick"
+    console.print(done, markup=False)
     if args.greedy:
         console.print("the brick is in greedy mode: it acts on this table without exploring or learning")
     return 0
@@ -183,17 +215,34 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
     rows += [("Braitenberg (crossed wiring)", base["Braitenberg"]), ("random", base["random"])]
     if args.json:
         keys = ["frozen", "learning", "tabula_rasa", "braitenberg", "random"]
-        print(json.dumps({k: s.as_dict() for k, (_, s) in zip(keys, rows, strict=True)}, indent=1))
+        emit(
+            {
+                **{k: s.as_dict() for k, (_, s) in zip(keys, rows, strict=True)},
+                "policies": {k: name for k, (name, _) in zip(keys, rows, strict=True)},
+                "file": args.file,
+                "table": snap.label,
+                "step": snap.step,
+                "task": task.name,
+                "room": room.name,
+                "starts": args.starts,
+                "seed": args.seed,
+                "time_limit_s": room.time_limit,
+                "params": params.as_dict(),
+                "rule": params.describe(),
+            }
+        )
         return 0
+    from rich.markup import escape
+
     t = Table(
-        title=f"{task.name} task, room '{room.name}': {args.starts} starts (seed {args.seed}), "
+        title=f"{task.name} task, room '{escape(room.name)}': {args.starts} starts (seed {args.seed}), "
         f"{room.time_limit:.0f} s limit"
     )
     for col in ("policy", "success rate", "median time (found)", "median time (all starts)"):
         t.add_column(col)
     for name, s in rows:
         t.add_row(
-            name,
+            escape(name),  # the file's path: "[/]" in it is no markup
             f"{s.success_rate:.0%}",
             "-" if s.median_time is None else f"{s.median_time:.1f} s",
             "-" if s.median_all is None else f"{s.median_all:.1f} s",
@@ -220,4 +269,56 @@ def cmd_flash(args: argparse.Namespace, console: Console) -> int:
         print(f"brickrl flash: {e}", file=sys.stderr)
         return 1
     console.print(done)
+    return 0
+
+
+def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
+    """The emulated brick until Ctrl-C (or --duration): what `run`,
+    `monitor` and `upload` talk to with no brick at hand."""
+    import time
+
+    from rich.markup import escape
+
+    from lightroom import load_room
+
+    from .emulator import Emulator
+    from .paths import host_binary
+
+    room = load_room(args.room)
+    host_binary("brick_emu")  # before anything starts or prints
+    iface = "brickrl-lnp" if args.lnp else "brickrl-stream"
+    forever = 2**62  # control steps: the simulator never ends the run
+    emu = Emulator(
+        room,
+        forever,
+        seed=args.seed,
+        node=args.node,
+        tcp=args.tcp is not None,
+        port=args.tcp or 0,
+        store=args.store,
+        realtime=args.realtime,
+        lnp=args.lnp,
+    )
+    with emu:
+        link = escape(emu.link)
+        # The channel alone on the first line, for scripts: `head -1 | cut -d' ' -f2`.
+        console.print(f"channel {link}")
+        console.print(
+            f"an emulated brick (node {args.node}, seed {args.seed}) in room '{escape(room.name)}', "
+            f"{'LNP' if args.lnp else 'stream'} framing; Ctrl-C stops it. Talk to it with:\n"
+            f"  brickrl monitor --interface {iface} --channel {link} --fd\n"
+            f"  brickrl run --interface {iface} --channel {link} --fd --steps 3000\n"
+            f"  brickrl upload TABLE --interface {iface} --channel {link} --fd"
+        )
+        sys.stdout.flush()
+        end = None if args.duration is None else time.monotonic() + args.duration
+        try:
+            while end is None or time.monotonic() < end:
+                if emu.proc.poll() is not None:
+                    err = emu.proc.stderr.read() if emu.proc.stderr else ""
+                    raise RuntimeError(f"brick_emu exited ({emu.proc.returncode}): {err.strip()}")
+                time.sleep(0.2)
+        except KeyboardInterrupt:
+            pass
+    console.print(f"stopped after {emu.stats().get('steps', 0)} control steps")
     return 0

@@ -50,7 +50,8 @@ class Emulator:
     of n bytes keeps it busy n * air_bits / air_baud seconds; quiet_ms: no
     frame starts within this long of a byte heard (default 12 byte times
     with air_baud). telemetry_every: Telemetry every this many steps instead
-    of the DBC's TelemetryEverySteps. lnp: LNP framing on the link (as the
+    of the DBC's TelemetryEverySteps. tcp: a TCP port of localhost (port;
+    0: any free one) instead of a pty. lnp: LNP framing on the link (as the
     RCX over IR; the host uses brickrl-lnp) instead of the stream framing.
     After close(), stats() gives what the brick counted
     (firmware/port/host/emu_main.c)."""
@@ -62,6 +63,7 @@ class Emulator:
         seed: int = 1,
         node: int = 1,
         tcp: bool = False,
+        port: int = 0,
         store: str | None = None,
         realtime: bool = False,
         air_baud: int = 0,
@@ -89,7 +91,7 @@ class Emulator:
             str(seed),
         ]
         if tcp:
-            cmd += ["--tcp", "0"]
+            cmd += ["--tcp", str(port)]
         if store:
             cmd += ["--store", store]
         if realtime:

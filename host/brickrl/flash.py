@@ -114,6 +114,8 @@ def flash(
     """Returns what was done; FlashError says what did not answer."""
     if not lx.exists():
         raise FlashError(f"{lx}: no program to download (`make rcx` builds it)")
+    if not lx.is_file():  # dll would wait on a FIFO, or read a device for ever
+        raise FlashError(f"{lx}: not a regular file, allowed a program (.lx) file")
     if not 1 <= program <= 8:
         raise FlashError(f"program slot {program} outside 1..8")
     if firmware not in ("auto", "always", "never"):

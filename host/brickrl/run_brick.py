@@ -8,7 +8,6 @@ from __future__ import annotations
 import argparse
 import queue
 import time
-from pathlib import Path
 
 import can
 from rich.console import Console
@@ -17,6 +16,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from . import fixedpoint as fp
 from .protocol import defs
 from .protocol.client import BrickClient, ProtocolError
+from .rundir import new_run_dir
 from .tablelog import TableLog
 from .tasks import task_for_shape
 
@@ -31,12 +31,11 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
     source = f"brick:node{args.node}@{args.channel}"
     with BrickClient(bus, node=args.node, fd=args.fd, timeout=args.timeout) as brick:
         pong = brick.ping()  # before anything is created: a silent brick leaves no empty run behind
-        out = Path(args.out) / time.strftime("brick-%Y%m%d-%H%M%S")
-        out.mkdir(parents=True, exist_ok=True)
+        out = new_run_dir(args.out, "brick")
         log_path = out / "tables.qlog"
-        with TableLog(log_path) as log:
+        with TableLog(log_path, create=True) as log:
             _run(args, console, brick, log, pong, params, pdict, source)
-    console.print(f"look at the table: brickrl inspect {log_path}")
+    console.print(f"look at the table: brickrl inspect {log_path}", markup=False)
     return 0
 
 
@@ -103,4 +102,4 @@ def _run(args, console, brick, log, pong, params, pdict, source) -> None:  # typ
             console.print("stopped by the user")
     brick.control("stop")
     last = dump_to_log()
-    console.print(f"brick stopped at step {last}; table log: {log.path}")
+    console.print(f"brick stopped at step {last}; table log: {log.path}", markup=False)

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import csv
 import io
-import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -14,9 +14,13 @@ from typing import Any
 import numpy as np
 
 from . import cliff, tony
-from .tablefile import read_table
+from .tablefile import read_table_doc
 from .tablelog import LogError, read_log
 from .tasks import TASKS_BY_SHAPE
+from .validate import MAX_SIDE, MAX_TABLE_FILE, InputError, one_line, read_regular
+
+# one cell: ASCII digits only (int() would also take "1_0", " 5 " or "٣")
+_CELL = re.compile(r"[+-]?[0-9]{1,4}", re.ASCII)
 
 
 @dataclass(frozen=True)
@@ -75,12 +79,89 @@ def _select(path: Path, step: int | None, salvage: bool) -> Snapshot:
 
 
 def from_array(arr: np.ndarray, label: str) -> Snapshot:
-    if arr.ndim != 2 or not (1 <= arr.shape[0] <= 255 and 1 <= arr.shape[1] <= 255):
-        raise ValueError(f"{label}: a table must be 2-D, states x actions (got shape {arr.shape})")
-    if arr.size and (arr.min() < -128 or arr.max() > 127 or not np.all(arr == np.round(arr))):
-        raise ValueError(f"{label}: values must be whole numbers in -128..127 (int8)")
+    """An array of whole numbers -128..127, states x actions: InputError
+    naming the first thing that is not (strings, dates, complex numbers and
+    records have no int8 reading at all)."""
+    dtype = getattr(arr, "dtype", None)
+    if dtype is None or dtype.kind not in "iuf" or dtype.fields is not None or dtype.subdtype is not None:
+        raise InputError("dtype", str(dtype or type(arr).__name__), "integer or float arrays", label)
+    if arr.ndim != 2 or not (1 <= arr.shape[0] <= MAX_SIDE and 1 <= arr.shape[1] <= MAX_SIDE):
+        raise InputError(
+            "shape", tuple(arr.shape), f"a 2-D table, states x actions, each 1..{MAX_SIDE}", label
+        )
+    if dtype.kind == "f":
+        bad = ~np.isfinite(arr)
+        bad |= np.where(bad, False, (arr < -128) | (arr > 127) | (arr != np.round(arr)))
+    else:
+        bad = (arr < -128) | (arr > 127)
+    if bad.any():
+        i, j = (int(k) for k in np.argwhere(bad)[0])
+        value = arr[i, j].item()
+        raise InputError(f"value at state {i}, action {j}", value, "whole numbers in -128..127 (int8)", label)
     q = arr.astype(np.int8)
     return Snapshot(q.tobytes(), q.shape[0], q.shape[1], label)
+
+
+def _read_npy(path: Path) -> np.ndarray:
+    """An .npy array whose header is checked before any data is read: a
+    header can claim 99999 x 99999, or a dtype no table has."""
+    from numpy.lib import format as npformat
+
+    raw = read_regular(path, "table file", MAX_TABLE_FILE)
+    f = io.BytesIO(raw)
+    try:
+        version = npformat.read_magic(f)
+        if version == (1, 0):
+            shape, _, dtype = npformat.read_array_header_1_0(f)
+        elif version == (2, 0):
+            shape, _, dtype = npformat.read_array_header_2_0(f)
+        else:
+            raise ValueError(f"format version {version[0]}.{version[1]} (a table is 1.0 or 2.0)")
+    except (ValueError, TypeError, KeyError, SyntaxError, OverflowError, RecursionError, EOFError) as e:
+        raise ValueError(f"{path}: not a readable .npy array ({one_line(str(e))})") from e
+    if dtype.kind not in "iuf" or dtype.fields is not None or dtype.subdtype is not None:
+        raise InputError("dtype", str(dtype), "integer or float arrays", path)
+    if len(shape) != 2 or not all(1 <= n <= MAX_SIDE for n in shape):
+        raise InputError("shape", tuple(shape), f"a 2-D table, states x actions, each 1..{MAX_SIDE}", path)
+    f.seek(0)
+    try:
+        return npformat.read_array(f, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as e:
+        raise ValueError(f"{path}: not a readable .npy array ({one_line(str(e))})") from e
+
+
+def _read_csv(path: Path) -> np.ndarray:
+    raw = read_regular(path, "table file", MAX_TABLE_FILE)
+    try:
+        lines = csv.reader(io.StringIO(raw.decode("utf-8")))
+        rows: list[list[int]] = []
+        for n, row in enumerate(lines, 1):
+            if not row or row[0].lstrip().startswith("#"):
+                continue
+            if len(rows) == MAX_SIDE or len(row) > MAX_SIDE:
+                raise InputError(
+                    "CSV table", f"more than {MAX_SIDE} rows or columns", f"1..{MAX_SIDE} each", path
+                )
+            for col, cell in enumerate(row, 1):
+                if not _CELL.fullmatch(cell) or not -128 <= int(cell) <= 127:
+                    raise InputError(
+                        f"line {n}, column {col}",
+                        cell,
+                        "whole numbers in -128..127 (int8), one state a row",
+                        path,
+                    )
+            if rows and len(row) != len(rows[0]):
+                raise InputError(
+                    f"line {n}", f"{len(row)} values", f"{len(rows[0])}, as in the first row", path
+                )
+            rows.append([int(c) for c in row])
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{path}: not a CSV table (not UTF-8 text at byte {e.start})") from e
+    except csv.Error as e:
+        raise ValueError(f"{path}: not a CSV table ({one_line(str(e))})") from e
+    if not rows:
+        raise InputError("CSV table", "no rows", f"1..{MAX_SIDE} rows of whole numbers", path)
+    return np.array(rows, dtype=np.int64)
 
 
 def load(spec: str, step: int | None = None, salvage: bool = False) -> Snapshot:
@@ -88,7 +169,7 @@ def load(spec: str, step: int | None = None, salvage: bool = False) -> Snapshot:
     path = Path(spec)
     if not path.exists() and ":" in spec:
         head, _, tail = spec.rpartition(":")
-        if tail.isdigit():
+        if tail.isascii() and tail.isdigit():
             path, step = Path(head), int(tail)
     if not path.exists():
         raise ValueError(f"{path}: no such file")
@@ -96,24 +177,10 @@ def load(spec: str, step: int | None = None, salvage: bool = False) -> Snapshot:
     if suffix == ".qlog":
         return _select(path, step, salvage)
     if suffix == ".json":
-        table, ns, na = read_table(path)
-        meta = json.loads(path.read_text())
+        table, ns, na, meta = read_table_doc(path)  # one read: the file cannot change in between
         return Snapshot(table, ns, na, str(path), meta.get("steps"), meta)
     if suffix == ".npy":
-        try:
-            arr = np.load(path, allow_pickle=False)
-        except (ValueError, OSError) as e:
-            raise ValueError(f"{path}: not a readable .npy array ({e})") from e
-        return from_array(arr, str(path))
+        return from_array(_read_npy(path), str(path))
     if suffix == ".csv":
-        try:
-            rows = [
-                [int(x) for x in row]
-                for row in csv.reader(io.StringIO(path.read_text()))
-                if row and not row[0].startswith("#")
-            ]
-            arr = np.array(rows)
-        except ValueError as e:
-            raise ValueError(f"{path}: CSV must hold whole numbers, one state a row ({e})") from e
-        return from_array(arr, str(path))
+        return from_array(_read_csv(path), str(path))
     raise ValueError(f"{path}: unknown table file type {suffix or '(none)'}; use .qlog, .json, .npy or .csv")

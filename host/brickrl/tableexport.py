@@ -9,9 +9,11 @@ import numpy as np
 from . import fixedpoint as fp
 from .snapshot import Snapshot
 from .tablefile import FORMAT, write_table
+from .validate import check_writable_target
 
 
 def export(s: Snapshot, out: Path) -> None:
+    check_writable_target(out, "export target")  # a FIFO would block the writer; a device swallow the table
     suffix = out.suffix.lower()
     if suffix == ".npy":
         np.save(out, s.q, allow_pickle=False)

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
+from . import validate
 from .tablefile import FORMAT, crc16
 
 MAGIC = b"BRQLOG"
@@ -68,15 +69,26 @@ class ReadResult:
 class TableLog:
     """Appends records; each is written by one write() and flushed."""
 
-    def __init__(self, path: Path | str, fsync: bool = False) -> None:
+    def __init__(self, path: Path | str, fsync: bool = False, create: bool = False) -> None:
+        """create: a new log, refused (FileExistsError) if the file exists,
+        so a run never appends into another run's log."""
         self.path = Path(path)
         self.fsync = fsync
+        if create:
+            try:
+                self._f: BinaryIO = self.path.open("xb")
+            except FileExistsError:
+                raise FileExistsError(f"{self.path} exists (another run's log?): not appending") from None
+            self._write(MAGIC + struct.pack(">H", VERSION))
+            return
+        if self.path.exists():
+            validate.check_regular(self.path, "table log")  # appending to a FIFO would block
         new = not self.path.exists() or self.path.stat().st_size == 0
         if not new:
             with self.path.open("rb") as f:
                 head = f.read(FILE_HEAD)
             check_head(self.path, head)
-        self._f: BinaryIO = self.path.open("ab")
+        self._f = self.path.open("ab")
         if new:
             self._write(MAGIC + struct.pack(">H", VERSION))
 
@@ -114,7 +126,8 @@ class TableLog:
             meta["visits"] = list(visits)
         if stats is not None:
             meta["stats"] = stats
-        raw = json.dumps(meta, separators=(",", ":")).encode()
+        validate.table_meta(meta, None, (), "step")  # never write a record the reader would refuse
+        raw = json.dumps(meta, separators=(",", ":"), allow_nan=False).encode()
         body = struct.pack(">H", len(raw)) + raw + table
         self._write(REC_MAGIC + struct.pack(">I", len(body)) + body + struct.pack(">I", zlib.crc32(body)))
 
@@ -149,16 +162,22 @@ def _parse_body(path: Path, offset: int, body: bytes) -> Record:
         raise LogError(path, offset, "record body too short")
     n = struct.unpack(">H", body[:2])[0]
     try:
-        meta = json.loads(body[2 : 2 + n].decode())
-        ns, na = (int(x) for x in meta["shape"])
-        want = int(meta["crc16"], 16)
-    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as e:
+        meta = validate.loads_json(body[2 : 2 + n].decode())
+    except ValueError as e:  # UnicodeDecodeError and JSONDecodeError are ValueErrors
         raise LogError(path, offset, f"record metadata unreadable ({e})") from e
+    if isinstance(meta, dict) and (isinstance(meta.get("version"), bool) or meta.get("version") != VERSION):
+        shown = validate.show(meta.get("version"))
+        raise LogError(path, offset, f"record version {shown}, this tool reads {VERSION}")
+    try:
+        # a record the writer never made (a foreign writer, or damage under a recomputed CRC)
+        # is damage too: every field a tool reads is checked here, once
+        ns, na = validate.table_meta(meta, None, ("version", "shape", "format", "crc16"), "step")
+    except validate.InputError as e:
+        raise LogError(path, offset, f"record metadata {e}") from e
+    want = int(meta["crc16"], 16)
     table = body[2 + n :]
     if len(table) != ns * na:
         raise LogError(path, offset, f"record holds {len(table)} table bytes for shape {ns}x{na}")
-    if meta.get("version") != VERSION:
-        raise LogError(path, offset, f"record version {meta.get('version')}, this tool reads {VERSION}")
     if crc16(table) != want:
         raise LogError(path, offset, "table CRC-16 does not match its bytes")
     return Record(offset, meta, table)
@@ -168,10 +187,7 @@ def read_log(path: Path | str) -> ReadResult:
     """Every whole, valid record; damage is skipped (resynchronising on the
     next record start) and reported with its offset."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise LogError(path, 0, f"cannot read ({e.strerror})") from e
+    data = validate.read_regular(path, "table log", validate.MAX_LOG_FILE)
     check_head(path, data[:FILE_HEAD])
     res = ReadResult()
     pos = FILE_HEAD

@@ -4,6 +4,7 @@ tests can compare it with golden files)."""
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -89,3 +90,82 @@ def diff(a: Snapshot, b: Snapshot) -> str:
                 f"  {a.state_name(int(i))} / {a.action_name(int(j))}: {qa[i, j]} -> {qb[i, j]} ({delta:+d})"
             )
     return "\n".join(lines) + "\n"
+
+
+def _meta_doc(s: Snapshot) -> dict[str, Any]:
+    meta = s.meta
+    return {
+        "label": s.label,
+        "step": s.step,
+        "source": meta.get("source"),
+        "time": meta.get("time"),
+        "time_utc": (
+            time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(float(meta["time"]))) if "time" in meta else None
+        ),
+        "params": meta.get("params") if isinstance(meta.get("params"), dict) else None,
+        "stats": meta.get("stats") if isinstance(meta.get("stats"), dict) else None,
+        "n_states": s.n_states,
+        "n_actions": s.n_actions,
+    }
+
+
+def inspect_doc(s: Snapshot) -> dict[str, Any]:
+    """What `inspect` shows, as data (`inspect --json`)."""
+    q = s.q
+    best, ties = greedy(q)
+    visits = s.visits
+    return {
+        **_meta_doc(s),
+        "value_range": [int(q.min()), int(q.max())],
+        "actions": [s.action_name(a) for a in range(s.n_actions)],
+        "states": [
+            {
+                "index": i,
+                "name": s.state_name(i),
+                "visits": visits[i] if visits else None,
+                "greedy": int(best[i]),
+                "greedy_name": s.action_name(int(best[i])),
+                "tied": bool(ties[i]),
+                "q": [int(x) for x in q[i]],
+            }
+            for i in range(s.n_states)
+        ],
+    }
+
+
+def diff_doc(a: Snapshot, b: Snapshot) -> dict[str, Any]:
+    """What `diff` shows, as data (`diff --json`)."""
+    diff(a, b)  # the same refusal for tables of different shapes
+    qa, qb = a.q.astype(int), b.q.astype(int)
+    ga, ta = greedy(a.q)
+    gb, tb = greedy(b.q)
+    changed = np.argwhere(qa != qb)
+    return {
+        "a": _meta_doc(a),
+        "b": _meta_doc(b),
+        "cells": int(qa.size),
+        "cells_changed": len(changed),
+        "greedy_changed": [
+            {
+                "state": i,
+                "name": a.state_name(i),
+                "from": a.action_name(int(ga[i])),
+                "from_tied": bool(ta[i]),
+                "to": b.action_name(int(gb[i])),
+                "to_tied": bool(tb[i]),
+            }
+            for i in range(a.n_states)
+            if ga[i] != gb[i] or ta[i] != tb[i]
+        ],
+        "changes": [
+            {
+                "state": int(i),
+                "action": int(j),
+                "state_name": a.state_name(int(i)),
+                "action_name": a.action_name(int(j)),
+                "from": int(qa[i, j]),
+                "to": int(qb[i, j]),
+            }
+            for i, j in changed
+        ],
+    }

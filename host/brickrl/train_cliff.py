@@ -4,8 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import time
-from pathlib import Path
 
 import numpy as np
 from rich.console import Console
@@ -15,6 +13,8 @@ from . import cliff
 from . import fixedpoint as fp
 from .corelib import CCore
 from .mirror import QCore
+from .paths import MissingBuild
+from .rundir import new_run_dir
 from .tablefile import write_table
 from .tablelog import TableLog, read_log
 
@@ -23,16 +23,18 @@ def train_cliff(args: argparse.Namespace, console: Console) -> int:
     """Built-in task until the light-room simulator lands: cliff walking,
     learned by the real C core (or the mirror with --mirror)."""
     params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
-    core = (QCore if args.mirror else CCore)(cliff.N_STATES, cliff.N_ACTIONS, params)
+    try:
+        core = (QCore if args.mirror else CCore)(cliff.N_STATES, cliff.N_ACTIONS, params)
+    except MissingBuild as e:
+        raise MissingBuild(f"{e}; or `--mirror` learns with the Python mirror, no C needed") from None
     console.print(
         f"[bold]training[/] on cliff walking (4x12) with the "
         f"{'Python mirror' if args.mirror else 'C core'}: {params.describe()}"
     )
     returns: list[int] = []
     steps = 0
-    out_dir = Path(args.out) / time.strftime("cliff-%Y%m%d-%H%M%S")
-    out_dir.mkdir(parents=True, exist_ok=True)
-    log = TableLog(out_dir / "tables.qlog")
+    out_dir = new_run_dir(args.out, "cliff")
+    log = TableLog(out_dir / "tables.qlog", create=True)
     visits = [0] * cliff.N_STATES
     pdict = params.as_dict()
     source = f"{'mirror' if args.mirror else 'c-core'}:cliff"
@@ -99,7 +101,9 @@ def train_cliff(args: argparse.Namespace, console: Console) -> int:
     from .tableplots import learning_curve
 
     curve = out_dir / "learning-curve.png"
-    learning_curve(read_log(out_dir / "tables.qlog").records, curve)
-    console.print(f"table written to {dump}; snapshots in {out_dir / 'tables.qlog'}; curve in {curve}")
-    console.print(f"look at it: brickrl inspect {out_dir / 'tables.qlog'}")
+    learning_curve(read_log(out_dir / "tables.qlog").records, curve, title=f"{out_dir.name}, cliff walking")
+    # paths are printed as they are: "[/]" in --out is no markup
+    made = f"table written to {dump}; snapshots in {out_dir / 'tables.qlog'}; curve in {curve}"
+    console.print(made, markup=False)
+    console.print(f"look at it: brickrl inspect {out_dir / 'tables.qlog'}", markup=False)
     return 0 if reached else 1

@@ -12,11 +12,11 @@ from __future__ import annotations
 import argparse
 import json
 import time
-from pathlib import Path
 
 import can
 import numpy as np
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
@@ -26,9 +26,11 @@ from . import evaluation as ev
 from . import fixedpoint as fp
 from .emulator import Emulator, start_learning
 from .episodes import Tracker, train
-from .paths import host_binary
+from .jsonout import emit, plain
+from .paths import MissingBuild, host_binary
 from .protocol.cbrick import lib as brick_lib
 from .protocol.client import BrickClient
+from .rundir import new_run_dir
 from .seeker import CBrain, MirrorBrain
 from .selection import choose, kept_so_far
 from .study import SeedRun, study
@@ -56,12 +58,18 @@ def _info(tr: Tracker, light: float) -> str:
     )
 
 
-def _check_backend(backend: str) -> None:
-    """Fail before anything is created when the firmware is not built."""
-    if backend == "emulator":
-        host_binary("brick_emu")
-    elif backend == "in-process":
-        brick_lib()
+def check_backend(backend: str) -> None:
+    """Fail before anything is created or printed when the C pieces the
+    backend needs are not built, naming the fix and the way on without them."""
+    try:
+        if backend == "emulator":
+            host_binary("brick_emu")
+        elif backend == "in-process":
+            brick_lib()
+    except MissingBuild as e:
+        raise MissingBuild(
+            f"{e}; or `--backend mirror` trains the Python mirror of the same core, no C needed"
+        ) from None
 
 
 def train_light(args: argparse.Namespace, console: Console) -> int:
@@ -72,9 +80,8 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
         raise ValueError(
             f"--steps {args.steps} is shorter than --dump-every {args.dump_every}: no candidate table"
         )
-    _check_backend(args.backend)
-    out_dir = Path(args.out) / time.strftime(f"{room.name}-%Y%m%d-%H%M%S")
-    out_dir.mkdir(parents=True, exist_ok=True)
+    check_backend(args.backend)
+    out_dir = new_run_dir(args.out, room.name)
     log_path = out_dir / "tables.qlog"
     pdict = {**params.as_dict(), "task": task.id}
     console.print(
@@ -85,7 +92,7 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
     t0 = time.monotonic()
     steps: list[int] = []
     tables: list[bytes] = []
-    with TableLog(log_path) as log, _progress(console, args.quiet) as bar:
+    with TableLog(log_path, create=True) as log, _progress(console, args.quiet) as bar:
         job = bar.add_task("training", total=args.steps, info="")
 
         def keep(table: bytes, step: int, source: str, stats: dict[str, float | None]) -> None:
@@ -110,14 +117,30 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
             pdict,
             stats={"chosen": chosen, "test": report["test"]},
         )
-    (out_dir / "evaluation.json").write_text(json.dumps(report, indent=1))
+    (out_dir / "evaluation.json").write_text(json.dumps(plain(report), indent=1))
     curve = out_dir / "learning-curve.png"
     selection_curve(report, curve)
-    console.print(f"table log: {log_path} (its last record is the kept table)\nlearning curve: {curve}")
-    console.print(f"look at the table: brickrl inspect {log_path}")
-    console.print(
-        f"put it on a brick, to act on it as chosen: brickrl upload {log_path} --channel ... --greedy"
-    )
+    where = escape(str(log_path))
+    console.print(f"table log: {where} (its last record is the kept table)")
+    console.print(f"learning curve: {escape(str(curve))}")
+    console.print(f"look at the table: brickrl inspect {where}")
+    console.print(f"put it on a brick, to act on it as chosen: brickrl upload {where} --channel ... --greedy")
+    if getattr(args, "json", False):
+        emit(
+            {
+                **plain(report),
+                "run_dir": out_dir,
+                "log": log_path,
+                "learning_curve": curve,
+                "evaluation_file": out_dir / "evaluation.json",
+                "room_size_m": [room.width, room.height],
+                "rule": params.describe(),
+                "steps_total": args.steps,
+                "robot_minutes": args.steps * room.robot.period / 60,
+                "train_seconds": secs,
+                "steps_per_second": args.steps / secs if secs else None,
+            }
+        )
     return 0
 
 
@@ -202,9 +225,22 @@ def _report(args, console: Console, room: Room, task: TaskSpec, params: fp.Param
         "kept_curve": [s.as_dict() for s in kept_so_far(choice.candidates, steps, curve)],
         "chosen": {"index": choice.index, "step": choice.step, "validation": choice.validation.as_dict()},
         "test": {name: s.as_dict() for name, s in rows},
+        # the same rows under names that do not change with the step (for scripts)
+        "scores": {
+            k: s.as_dict()
+            for k, (_, s) in zip(
+                ("kept", "kept_learning", "last", "tabula_rasa", "braitenberg", "random"), rows, strict=True
+            )
+        },
         "baselines": {k: v.as_dict() for k, v in base.items()},
         "tabula_rasa": rasa.as_dict(),
+        "kept_over_braitenberg": kept.success_rate / brait if brait else None,
+        "test_starts": n_test,
+        "test_seed": ev.TEST_SEED,
+        "time_limit_s": room.time_limit,
+        "candidates": len(steps),
         "band": None,
+        "spread": None,
     }
     if args.curve_seeds:
         seeds = list(range(args.seed + 1, args.seed + 1 + args.curve_seeds))
@@ -224,6 +260,12 @@ def _report(args, console: Console, room: Room, task: TaskSpec, params: fp.Param
         kept_all = ev.Spread.of([r.chosen.success_rate for r in runs])
         final_all = ev.Spread.of([r.final.success_rate for r in runs])
         good = sum(r.chosen.success_rate >= 0.9 * brait for r in runs)
+        report["spread"] = {
+            "kept": kept_all,
+            "last": final_all,
+            "at_90pct_of_braitenberg": good,
+            "seeds": len(runs),
+        }
         console.print(
             f"across those seeds: kept table {kept_all.pct()}, {good} of {len(runs)} at 90% of "
             f"Braitenberg or more; last table {final_all.pct()}"

@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass, field, fields, replace
+from importlib.resources import files
 from pathlib import Path
 from typing import Any
 
-ROOMS = Path(__file__).parent / "rooms"
+from .room_check import check_data, check_room, read_room_text
+
+ROOMS = files("lightroom") / "rooms"  # package data: the shipped rooms
 
 
 @dataclass(frozen=True)
@@ -66,6 +69,7 @@ def _build(cls: type, data: dict[str, Any], where: str) -> Any:
 
 
 def parse_room(data: dict[str, Any], where: str) -> Room:
+    check_data(data, where)  # types and bounds first: nothing below may see a string for a width
     data = dict(data)
     robot = _build(Robot, data.pop("robot", {}), f"{where} [robot]")
     lights = tuple(_build(Light, d, f"{where} [[lights]]") for d in data.pop("lights", [])) or Room.lights
@@ -76,34 +80,47 @@ def parse_room(data: dict[str, Any], where: str) -> Room:
 
 
 def check(room: Room, where: str) -> None:
-    if room.width <= 4 * room.robot.radius or room.height <= 4 * room.robot.radius:
-        raise ValueError(f"{where}: room {room.width}x{room.height} m is too small for the robot")
-    for light in room.lights:
-        if not (0 <= light.x <= room.width and 0 <= light.y <= room.height):
-            raise ValueError(f"{where}: light at ({light.x}, {light.y}) is outside the room")
-    for b in room.boxes:
-        if not (b.x0 < b.x1 and b.y0 < b.y1):
-            raise ValueError(f"{where}: box {b} has no area")
-    if room.robot.period <= 0 or room.robot.substeps < 1:
-        raise ValueError(f"{where}: control period and substeps must be positive")
+    """RoomError (a ValueError) naming the first field out of its range."""
+    check_room(room, where)
 
 
 def room_names() -> list[str]:
-    return sorted(p.stem for p in ROOMS.glob("*.toml"))
+    return sorted(p.name.removesuffix(".toml") for p in ROOMS.iterdir() if p.name.endswith(".toml"))
+
+
+def room_source(name_or_path: str):  # type: ignore[no-untyped-def]
+    """The file a room comes from (a shipped room's package resource, or a
+    path), checked to exist: ValueError naming the choices if not."""
+    path = Path(name_or_path)
+    if not path.suffix:
+        res = ROOMS / f"{name_or_path}.toml"
+        # a shipped room's name is a name: "../x" must not reach a file beside the package
+        if name_or_path not in room_names() or not res.is_file():
+            raise ValueError(f"no room named {name_or_path!r}; shipped rooms: {', '.join(room_names())}")
+        return res
+    if not path.exists():  # a FIFO or device exists: read_room_text refuses it by name
+        raise ValueError(
+            f"{path}: no such room file (a TOML file, or a shipped room's name: {', '.join(room_names())})"
+        )
+    return path
 
 
 def load_room(name_or_path: str) -> Room:
     """A shipped room by name, or a TOML file by path."""
-    path = Path(name_or_path)
-    if not path.suffix:
-        path = ROOMS / f"{name_or_path}.toml"
-        if not path.exists():
-            raise ValueError(f"no room named {name_or_path!r}; shipped rooms: {', '.join(room_names())}")
+    src = room_source(name_or_path)
+    where = str(src)
+    text = read_room_text(src, where)
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(text)
+    except RecursionError:  # tomllib recurses into nested arrays and inline tables
+        raise ValueError(f"{where}: not valid TOML (nested too deeply)") from None
     except OSError as e:
-        raise ValueError(f"{path}: cannot read ({e.strerror})") from e
+        raise ValueError(f"{where}: cannot read ({e.strerror})") from e
     except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{path}: not valid TOML ({e})") from e
-    data.setdefault("name", path.stem)
-    return parse_room(data, str(path))
+        raise ValueError(f"{where}: not valid TOML ({e})") from e
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{where}: not a text file ({e.reason} at byte {e.start})") from e
+    except ValueError as e:  # an integer of thousands of digits: int() refuses it inside tomllib
+        raise ValueError(f"{where}: not valid TOML ({e})") from e
+    data.setdefault("name", Path(src.name).stem)
+    return parse_room(data, where)

@@ -78,6 +78,12 @@ int bs_tx_frame(unsigned *id, unsigned char *data)
 
 void bs_stream_feed(const unsigned char *data, unsigned len) { stream_rx_feed(&srx, data, (qu16)len); }
 void bs_lnp_feed(const unsigned char *data, unsigned len) { lnp_rx_feed(&lrx, data, (qu16)len); }
+/* The line went quiet: both parsers end what they hold. */
+void bs_idle(void)
+{
+    stream_rx_idle(&srx);
+    lnp_rx_idle(&lrx);
+}
 
 /* Everything queued, encoded; returns bytes written (whole frames only). */
 unsigned bs_take(unsigned char *out, unsigned cap, int lnp)

@@ -77,6 +77,14 @@ static struct {
     unsigned long long air_us;
 } stats;
 
+static int rx_ended = 1;
+
+/* A quiet line: 12 byte times of the modelled link, 20 ms on a fast one. */
+static long long idle_us(void)
+{
+    return air_baud ? 12LL * air_bits * 1000000 / air_baud : 20000;
+}
+
 static long long now_us(void)
 {
     struct timespec ts;
@@ -111,10 +119,23 @@ static void to_brick(void *ctx, const proto_frame *f)
     brick_rx(&blink, f);
 }
 
+/* A TCP host gone (reset, or hung up): wait for the next, which must not
+ * get the rest of a frame meant for this one. */
+static void drop_host(void)
+{
+    close(link_fd);
+    link_fd = -1;
+    out_len = 0;
+}
+
 static void flush_out(void)
 {
     while (out_len && link_fd >= 0) {
         ssize_t n = write(link_fd, outbuf, out_len);
+        if (n < 0 && listen_fd >= 0 && (errno == EPIPE || errno == ECONNRESET)) {
+            drop_host();
+            return;
+        }
         if (n <= 0)
             return; /* full (or no reader): try on the next turn */
         memmove(outbuf, outbuf + n, out_len - (size_t)n);
@@ -304,13 +325,19 @@ static void service_link(int wait_ms)
     n = read(link_fd, buf, sizeof buf);
     if (n > 0) {
         last_rx_us = now_us();
+        rx_ended = 0;
         if (lnp)
             lnp_rx_feed(&lrx, buf, (qu16)n);
         else
             stream_rx_feed(&srx, buf, (qu16)n);
-    } else if (n == 0 && listen_fd >= 0) { /* the host hung up: wait for the next */
-        close(link_fd);
-        link_fd = -1;
+    } else if (!rx_ended && now_us() - last_rx_us > idle_us()) {
+        rx_ended = 1; /* the host went quiet: what the parser holds ends here */
+        if (lnp)
+            lnp_rx_idle(&lrx);
+        else
+            stream_rx_idle(&srx);
+    } else if (listen_fd >= 0 && (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR))) {
+        drop_host(); /* the host hung up or reset: wait for the next */
     }
 }
 

@@ -115,6 +115,14 @@ class ByteStreamBus(can.BusABC):
                 self._wait_quiet()
             self._write(frame)
 
+    def wait_sent(self, timeout: float) -> None:
+        """On a link that echoes (IR), until the echo of everything sent
+        has come back, so the bytes are out of the air, at most timeout;
+        elsewhere nothing to wait for."""
+        end = time.monotonic() + timeout
+        while self._echo and time.monotonic() < end:
+            time.sleep(self.timing.byte_time)
+
     def _drop_echo(self, data: bytes) -> bytes:
         """The IR tower hears everything the host sends: drop that echo."""
         echo = self._echo
@@ -150,7 +158,10 @@ class ByteStreamBus(can.BusABC):
             if data:
                 self._last_rx = time.monotonic()
             data = self._drop_echo(data)
-            for can_id, payload in self._deframer.feed(data):
+            frames = self._deframer.feed(data)
+            if not data and time.monotonic() - self._last_rx > self.timing.quiet:
+                frames += self._deframer.idle()  # quiet: a frame still "under way" never ends
+            for can_id, payload in frames:
                 self._pending.append(
                     can.Message(
                         arbitration_id=can_id,

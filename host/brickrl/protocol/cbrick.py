@@ -177,13 +177,19 @@ def attach_fd(
     damage = faults or (lambda d: d)
     count = counters if counters is not None else {"host_bytes": 0, "brick_bytes": 0}
 
+    last = [time.monotonic()]
+
     def step() -> bool:
         busy = False
         try:
             data = os.read(fd, 4096)
         except BlockingIOError:
             data = b""
+        if not data and time.monotonic() - last[0] > 0.02:
+            brick.so.bs_idle()  # the host went quiet: the parsers end what they hold
+            last[0] = float("inf")
         if data:
+            last[0] = time.monotonic()
             busy = True
             count["host_bytes"] = count.get("host_bytes", 0) + len(data)
             if echo:  # the IR tower repeats what the host says

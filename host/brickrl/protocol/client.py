@@ -11,8 +11,9 @@ from typing import Any
 
 import can
 import isotp
+from cantools.database.errors import EncodeError
 
-from . import defs
+from . import chunked, defs
 from .airtime import LinkTiming, backoff
 from .framing import crc16
 
@@ -101,7 +102,14 @@ class BrickClient:
         timeout: float = 1.0,
         retries: int = 3,
         seed: int = 0,
+        transfers: str = "auto",
+        transfer_budget: float = 60.0,
     ) -> None:
+        """transfers: "isotp", "chunks" (chunked.py: selective repeat), or
+        "auto": chunks on a byte link (a bus that tells its timing), ISO-TP
+        on CAN. transfer_budget: seconds a table transfer may take in all."""
+        if transfers not in ("auto", "isotp", "chunks"):
+            raise ValueError(f"transfers {transfers!r}: auto, isotp or chunks")
         if not 0 <= node <= defs.MAX_NODE:
             raise ValueError(f"node {node} outside 0..{defs.MAX_NODE}")
         self.bus, self.node, self.fd = bus, node, fd
@@ -110,11 +118,18 @@ class BrickClient:
         # wait below then counts the bytes on the wire; CAN is fast enough
         # that `timeout` alone does.
         self.timing: LinkTiming | None = getattr(bus, "timing", None)
+        self.chunked = transfers == "chunks" or (transfers == "auto" and self.timing is not None)
+        self.transfer_budget = transfer_budget
+        framing = self.timing.frame_bytes(0) if self.timing else 0
+        head = defs.db().get_message_by_name("UpChunk").length
+        self.chunk_sizer = chunked.ChunkSizer((64 if fd else 8) - head, head + framing)
+        self._chunk_frames: queue.Queue[tuple[int, int, bytes]] = queue.Queue()
+        self._down_chunk = defs.frame_id("DownChunk")
         self._rng = random.Random(node * 7919 + seed)
         self.tries: dict[str, list[int]] = {}  # how many sends each answered command took
         self._seq = 0
         self._replies: queue.Queue[can.Message] = queue.Queue()
-        self._ids = {defs.frame_id(n) for n in ("Ack", "Pong")}
+        self._ids = {defs.frame_id(n) for n in ("Ack", "Pong", "XferState")}
         self._tele = {defs.frame_id(n): n for n in ("Telemetry", "Status", "Sensors", "Error")}
         self._tele_len = {i: defs.db().get_message_by_frame_id(i).length for i in self._tele}
         self.telemetry = TelemetryQueue(self._tele, maxsize=100_000)
@@ -155,6 +170,9 @@ class BrickClient:
             return
         if msg.arbitration_id in self._ids:
             self._replies.put(msg)
+        elif msg.arbitration_id == self._down_chunk and len(msg.data) >= 3:
+            head = defs.db().decode_message(self._down_chunk, bytes(msg.data[:3]), decode_choices=False)
+            self._chunk_frames.put((int(head["seq"]), int(head["index"]), bytes(msg.data[3:])))
         elif (
             msg.arbitration_id in self._tele  # a frame too short to decode is a foreign one: skip it
             and len(msg.data) >= self._tele_len[msg.arbitration_id]
@@ -167,8 +185,12 @@ class BrickClient:
         return self._seq
 
     def _send(self, name: str, **signals: int) -> int:
+        head = {"node": self.node, "seq": (self._seq + 1) & 0xFF}
+        try:
+            data = defs.db().encode_message(name, head | signals)
+        except EncodeError as e:  # a value the definition does not allow: nothing is sent
+            raise ValueError(f"{name}: {e}") from None
         seq = self._next_seq()
-        data = defs.db().encode_message(name, {"node": self.node, "seq": seq, **signals})
         self.bus.send(can.Message(arbitration_id=defs.frame_id(name), data=data, is_extended_id=False))
         return seq
 
@@ -186,6 +208,29 @@ class BrickClient:
             if sig["seq"] == seq and (cmd is None or sig["cmd"] == cmd):
                 return {k: int(v) for k, v in sig.items()}
         return None
+
+    def _wait_transfer(self, seq: int, timeout: float) -> dict[str, Any] | None:
+        """A chunked upload's answer to XferCheck: its XferState, or an Ack
+        (the upload's, or the brick's no_transfer)."""
+        deadline = time.monotonic() + timeout
+        check = defs.frame_id("XferCheck") & 0xFF
+        while (left := deadline - time.monotonic()) > 0:
+            try:
+                msg = self._replies.get(timeout=left)
+            except queue.Empty:
+                return None
+            sig = defs.db().decode_message(msg.arbitration_id, msg.data, decode_choices=False)
+            kind = defs.db().get_message_by_frame_id(msg.arbitration_id).name
+            if sig["seq"] != seq or kind == "Pong":
+                continue
+            if kind == "Ack" and sig["cmd"] not in (defs.UPLOAD_CMD, check):
+                continue
+            return {"kind": kind, **{k: int(v) for k, v in sig.items()}}
+        return None
+
+    def _drain_chunks(self) -> None:
+        while not self._chunk_frames.empty():
+            self._chunk_frames.get_nowait()
 
     def _reply_wait(self, request: int, reply: int) -> float:
         """How long an answer may take: on a half-duplex link the other end
@@ -281,6 +326,8 @@ class BrickClient:
     def dump_table(self) -> TableDump:
         """A consistent snapshot; retried when a transfer arrives damaged.
         The transfer itself answers the request; an Ack only refuses it."""
+        if self.chunked:
+            return self._dump_chunked()
         problems = []
         control = defs.frame_id("Control") & 0xFF
         begin = self._reply_wait(defs.db().get_message_by_name("Control").length, 64)
@@ -325,8 +372,40 @@ class BrickClient:
             f"table dump from node {self.node} failed {self.retries + 1} times: " + "; ".join(problems)
         )
 
+    def _dump_chunked(self) -> TableDump:
+        deadline = time.monotonic() + self.transfer_budget
+        problems = []
+        while (left := deadline - time.monotonic()) > 0:
+            data = chunked.dump(self, left)
+            try:
+                head, table = unpack_table(data)
+            except ValueError as e:  # every chunk passed its frame's CRC: the brick's own fault
+                problems.append(str(e))
+                continue
+            self._count("dump", 1 + len(problems))
+            shape, flags = (head["n_states"], head["n_actions"]), head["flags"]
+            return TableDump(table, *shape, head["steps"], bool(flags & 1), bool(flags & 2))
+        raise ProtocolError(f"table dump from node {self.node} failed: " + "; ".join(problems))
+
+    def _upload_chunked(self, table: bytes, n_states: int, n_actions: int) -> None:
+        deadline = time.monotonic() + self.transfer_budget
+        tries = 0
+        while (left := deadline - time.monotonic()) > 0:
+            tries += 1
+            ack = chunked.upload(self, lambda seq: pack_table(table, n_states, n_actions, seq), left)
+            name = defs.status_name(ack["status"])
+            if name == "ok":
+                self._count("upload", tries)
+                return
+            if name not in ("bad_crc", "bad_length", "busy"):
+                raise ProtocolError(self._refusal("the table upload", ack["status"]))
+        budget = self.transfer_budget
+        raise ProtocolError(f"table upload to node {self.node} did not complete in {budget:.0f} s")
+
     def upload_table(self, table: bytes, n_states: int, n_actions: int) -> None:
         """Applied by the brick only when it arrived whole and verified."""
+        if self.chunked:
+            return self._upload_chunked(table, n_states, n_actions)
         problems = []
         for attempt in range(self.retries + 1):
             self._pause(attempt)

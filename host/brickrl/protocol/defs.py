@@ -3,11 +3,10 @@ layouts, ids, status names and the global attributes. Nothing is copied."""
 
 from __future__ import annotations
 
+import os
 from functools import lru_cache
 from importlib.resources import files
 from pathlib import Path
-
-import os
 
 from cantools.database.can import Database
 

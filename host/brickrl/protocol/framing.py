@@ -106,6 +106,24 @@ class Deframer:
     def feed(self, data: bytes) -> list[tuple[int, bytes]]:
         return self._feed_lnp(data) if self.lnp else self._feed_stream(data)
 
+    def idle(self) -> list[tuple[int, bytes]]:
+        """The line has been quiet a while (stream.c / lnp_stream.c *_idle):
+        the stream's piece under way ends as if its 00 had come; an LNP
+        candidate still short of the length it claims is dropped and the
+        bytes behind it parsed."""
+        if not self.lnp:
+            return self._feed_stream(bytes([END])) if self.buf or self._overlong else []
+        out: list[tuple[int, bytes]] = []
+        while self.buf:
+            self.bad += 1
+            del self.buf[:1]
+            nxt = self.buf.find(LNP_INTEGRITY)
+            nxt = len(self.buf) if nxt < 0 else nxt
+            self.junk += nxt
+            del self.buf[:nxt]
+            out += self._feed_lnp(b"")
+        return out
+
     def _feed_stream(self, data: bytes) -> list[tuple[int, bytes]]:
         out: list[tuple[int, bytes]] = []
         *pieces, rest = bytes(data).split(bytes([END]))

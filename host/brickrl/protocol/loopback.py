@@ -41,6 +41,7 @@ class _CountingBus(can.BusABC):
         super().__init__(channel=self.channel)
         self.channel_info = inner.channel_info
         self._can_protocol = inner.protocol
+        self.timing = getattr(inner, "timing", None)
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self.counters["host_frames"] += 1

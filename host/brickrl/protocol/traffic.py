@@ -27,6 +27,7 @@ class TeeBus(can.BusABC):
         super().__init__(channel=self.channel)
         self.channel_info = getattr(inner, "channel_info", self.channel)
         self._can_protocol = getattr(inner, "_can_protocol", self._can_protocol)
+        self.timing = getattr(inner, "timing", None)  # a byte link's, for the client
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self.inner.send(msg, timeout)

@@ -1,0 +1,92 @@
+"""`brickrl emulate`: an emulated brick that `run`, `monitor` and `upload`
+reach on the channel it prints, and that outlives the clients that leave."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import can
+
+from brickrl.cli import main
+from brickrl.emulator import Emulator, start_learning
+from brickrl.fixedpoint import Params
+from brickrl.paths import ROOT
+from brickrl.protocol.client import BrickClient
+from brickrl.tablelog import read_log
+from lightroom import load_room
+
+
+def _reset_close(url: str, hold: float) -> None:
+    """A client that connects, reads nothing while the brick talks, and
+    leaves with a reset (SO_LINGER 0): the harshest way to go."""
+    host, port = url.removeprefix("socket://").split(":")
+    s = socket.create_connection((host, int(port)))
+    time.sleep(hold)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    s.close()
+
+
+def test_the_emulated_brick_keeps_serving_when_tcp_clients_leave() -> None:
+    room = load_room("small")
+    with Emulator(room, 10**9, seed=3, tcp=True) as emu:
+        bus = can.Bus(interface="brickrl-stream", channel=emu.link)
+        try:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+                start_learning(brick, Params(0, 1, 115, 115, 38, 3))
+        finally:
+            bus.shutdown()  # gone while the brick runs and sends telemetry
+        for _ in range(3):
+            _reset_close(emu.link, 0.4)
+        time.sleep(0.3)
+        assert emu.proc.poll() is None, f"brick_emu died: {emu.proc.returncode}"
+        bus = can.Bus(interface="brickrl-stream", channel=emu.link)
+        try:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+                assert brick.ping()["node"] == 1
+                first = brick.dump_table()
+                time.sleep(0.3)
+                assert brick.dump_table().steps > first.steps, "the brick kept learning throughout"
+        finally:
+            bus.shutdown()
+        assert emu.proc.poll() is None
+
+
+def test_brickrl_emulate_prints_the_channel_run_and_monitor_use(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "host"), str(ROOT / "sim")])}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "brickrl.cli", "emulate", "--tcp", "0", "--room", "small", "--duration", "60"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    try:
+        assert proc.stdout is not None
+        first = proc.stdout.readline().split()
+        assert first[0] == "channel" and first[1].startswith("socket://127.0.0.1:"), first
+        channel = first[1]
+        out = tmp_path / "runs"
+        assert (
+            main(
+                ["run", "--channel", channel, "--fd", "--steps", "60", "--dump-every", "1", "--out", str(out)]
+            )
+            == 0
+        )
+        (log,) = out.glob("brick-*/tables.qlog")
+        assert read_log(log).records, "the run logged the emulated brick's tables"
+        capsys.readouterr()
+        assert main(["monitor", "--channel", channel, "--fd", "--duration", "2.5", "--plain"]) == 0
+        assert "status" in capsys.readouterr().out
+        assert proc.poll() is None
+    finally:
+        proc.send_signal(signal.SIGINT)
+        rest, err = proc.communicate(timeout=20)
+    assert proc.returncode == 0, err
+    assert "stopped after" in rest

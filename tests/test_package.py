@@ -1,0 +1,168 @@
+"""brickrl as a package: the sdist, a wheel built from it, and that wheel in
+a fresh venv outside the repository, with nothing of the checkout on its
+paths, training on defaults."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tarfile
+import zipfile
+from pathlib import Path
+
+import pytest
+
+from brickrl.paths import ROOT
+
+# What a checkout has that a package must not need (or that another agent's
+# build may be writing while this runs).
+SKIP = {".venv", "build", "runs", ".git", ".hypothesis", ".pytest_cache", ".ruff_cache", "plots", "dist"}
+
+
+def _run(cmd: list[str], cwd: Path, env: dict[str, str], timeout: float = 300) -> subprocess.CompletedProcess:
+    p = subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=timeout)
+    if p.returncode != 0:
+        pytest.fail(
+            f"{' '.join(cmd)} exited {p.returncode}\nstdout:\n{p.stdout[-3000:]}\nstderr:\n{p.stderr[-3000:]}"
+        )
+    return p
+
+
+def _clean_env(home: Path) -> dict[str, str]:
+    """No BRICKRL_BUILD (the Makefile exports it), no PYTHONPATH, no venv."""
+    env = {k: v for k, v in os.environ.items() if k not in ("BRICKRL_BUILD", "PYTHONPATH", "VIRTUAL_ENV")}
+    env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
+    env["MPLCONFIGDIR"] = str(home / "mpl")
+    return env
+
+
+@pytest.fixture(scope="module")
+def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path, dict[str, str], Path]:
+    tmp = tmp_path_factory.mktemp("package")
+    src = tmp / "src"
+    shutil.copytree(
+        ROOT,
+        src,
+        ignore=lambda d, names: [
+            n for n in names if n in SKIP or n == "__pycache__" or n.endswith((".egg-info", ".pyc"))
+        ],
+    )
+    env = _clean_env(tmp)
+    try:
+        import build  # noqa: F401
+    except ImportError:
+        pytest.fail("the `build` package is missing: pip install -e '.[dev]' (scripts/install-deps.sh does)")
+    # With no --sdist/--wheel, build makes the sdist and then the wheel from it.
+    dist = tmp / "dist"
+    _run([sys.executable, "-m", "build", "--outdir", str(dist), str(src)], tmp, env, timeout=600)
+    (wheel,) = dist.glob("brickrl-*.whl")
+    venv = tmp / "venv"
+    _run([sys.executable, "-m", "venv", str(venv)], tmp, env)
+    _run([str(venv / "bin" / "pip"), "install", "-q", str(wheel)], tmp, env, timeout=600)
+    work = tmp / "work"
+    work.mkdir()
+    return venv / "bin", work, env, dist
+
+
+def test_sdist_carries_the_firmware_and_the_protocol(
+    installed: tuple[Path, Path, dict[str, str], Path],
+) -> None:
+    dist = installed[3]
+    (sdist,) = dist.glob("brickrl-*.tar.gz")
+    with tarfile.open(sdist) as t:
+        names = {n.split("/", 1)[1] for n in t.getnames() if "/" in n}
+    for need in (
+        "protocol/brickrl.dbc",
+        "protocol/gen.py",
+        "firmware/Makefile",
+        "firmware/port/host/emu_main.c",
+        "firmware/core/qcore.c",
+        "setup.py",
+        "sim/lightroom/rooms/default.toml",
+    ):
+        assert need in names, f"the sdist lacks {need}"
+
+
+def test_wheel_carries_the_dbc_rooms_and_c_pieces(installed: tuple[Path, Path, dict[str, str], Path]) -> None:
+    dist = installed[3]
+    (wheel,) = dist.glob("brickrl-*.whl")
+    # compiled programs: platform-specific; loaded by ctypes or run, never imported: any Python 3
+    assert "-py3-none-" in wheel.name and "-py3-none-any" not in wheel.name, wheel.name
+    with zipfile.ZipFile(wheel) as z:
+        info = {i.filename: i for i in z.infolist()}
+    for need in (
+        "brickrl/protocol/brickrl.dbc",
+        "lightroom/rooms/default.toml",
+        "lightroom/rooms/small.toml",
+        "brickrl/_native/libbrick.so",
+        "brickrl/_native/libqcore.so",
+        "lightroom-gym.pth",
+    ):
+        assert need in info, f"the wheel lacks {need}"
+    emu = info["brickrl/_native/brick_emu"]
+    assert (emu.external_attr >> 16) & 0o111, "brick_emu must be executable"
+
+
+def test_installed_brickrl_trains_on_defaults(installed: tuple[Path, Path, dict[str, str], Path]) -> None:
+    bin_, work, env, _ = installed
+    brickrl = str(bin_ / "brickrl")
+    help_ = _run([brickrl, "--help"], work, env).stdout
+    assert "train" in help_ and "emulate" in help_
+    version = _run([brickrl, "--version"], work, env).stdout
+    assert version.split() == ["brickrl", "0.1.0"]
+    # the installed package, not the checkout, and its own C pieces
+    where = _run(
+        [str(bin_ / "python"), "-c", "import brickrl.paths as p; print(p.host_binary('brick_emu'))"],
+        work,
+        env,
+    ).stdout.strip()
+    assert str(ROOT) not in where and "site-packages/brickrl/_native" in where, where
+    out = _run([brickrl, "train", "--steps", "2000", "--out", "runs"], work, env, timeout=300).stdout
+    (log,) = (work / "runs").glob("default-*/tables.qlog")
+    assert str(log.relative_to(work)) in out, "the run's log path, whole, in the piped output"
+    assert (log.parent / "learning-curve.png").stat().st_size > 10_000
+    text = _run([brickrl, "inspect", str(log)], work, env).stdout
+    assert "greedy" in text and "shape 24 states x 9 actions" in text
+    doc = json.loads(_run([brickrl, "inspect", "--json", str(log)], work, env).stdout)
+    assert (doc["n_states"], doc["n_actions"]) == (24, 9)
+
+
+def test_gymnasium_finds_the_light_room_with_no_import(
+    installed: tuple[Path, Path, dict[str, str], Path],
+) -> None:
+    bin_, work, env, _ = installed
+    code = (
+        "import json, sys\n"
+        "assert not {'lightroom', 'gymnasium', 'numpy'} & set(sys.modules)  # start-up stays light\n"
+        "import gymnasium as gym\n"
+        "env = gym.make('lightroom/LightRoom-v0', render_mode='rgb_array')\n"
+        "obs, _ = env.reset(seed=1)\n"
+        "v = gym.make_vec('lightroom/LightRoom-v0', num_envs=4, vectorization_mode='vector_entry_point')\n"
+        "print(json.dumps([env.spec.max_episode_steps, env.render().shape, obs.shape, type(v).__name__]))\n"
+    )
+    out = json.loads(_run([str(bin_ / "python"), "-c", code], work, env).stdout.splitlines()[-1])
+    assert out == [600, [200, 300, 3], [4], "LightRoomVectorEnv"]
+
+
+def test_installed_c_libraries_serve_the_other_backends(
+    installed: tuple[Path, Path, dict[str, str], Path],
+) -> None:
+    bin_, work, env, _ = installed
+    brickrl = str(bin_ / "brickrl")
+    argv = ["train", "--backend", "in-process", "--room", "small", "--steps", "1000", "--curve-seeds", "0"]
+    doc = json.loads(_run([brickrl, *argv, "--eval-starts", "20", "--out", "ip", "--json"], work, env).stdout)
+    assert Path(work / doc["log"]).exists() and 0 <= doc["scores"]["kept"]["success_rate"] <= 1
+    # the C core through libqcore.so (the cliff exits 1 when its greedy path misses the goal)
+    p = subprocess.run(
+        [brickrl, "train", "--task", "cliff", "--episodes", "150", "--out", "cliff", "--quiet"],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode in (0, 1) and "with the C core" in p.stdout, p.stderr
+    assert list((work / "cliff").glob("cliff-*/table.json"))
