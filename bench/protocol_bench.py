@@ -38,7 +38,10 @@ def dump_frames(kind: str, tries: int = 5) -> list[tuple[int, int]]:
     sent again (a busy machine can delay the emulator past its timeout)
     is the machine's cost, not the protocol's, so that dump is measured
     again."""
-    ours = {defs.frame_id("Control"), defs.TO_BRICK_BASE + 1, defs.TO_HOST_BASE + 1}
+    # ISO-TP on CAN; chunked transfers (XferBegin, its Ack, DownChunk) on byte links
+    requests = {defs.frame_id("Control"), defs.frame_id("XferBegin")}
+    ours = requests | {defs.TO_BRICK_BASE + 1, defs.TO_HOST_BASE + 1, defs.frame_id("DownChunk")}
+    ours |= {defs.frame_id("Ack"), defs.frame_id("XferResend")}
     for _ in range(tries):
         log = Collect()
         with open_link(kind, log=log, timeout=3.0) as link:
@@ -48,7 +51,7 @@ def dump_frames(kind: str, tries: int = 5) -> list[tuple[int, int]]:
             dump = link.client.dump_table()
             assert dump.table == link.brick.table()
         frames = [f for f in log.frames if f[0] in ours]
-        if sum(f[0] == defs.frame_id("Control") for f in frames) == 1:
+        if sum(f[0] in requests for f in frames) == 1 and defs.frame_id("XferResend") not in dict(frames):
             return frames
     raise SystemExit(f"{kind}: every one of {tries} dumps needed a retry")
 
@@ -65,7 +68,8 @@ def rows() -> list[list[str]]:
         ("vcan-fd", "CAN FD (virtual bus)"),
     ]:
         frames = dump_frames(kind)
-        transfer = [f for f in frames if f[0] != defs.frame_id("Control")]
+        transfer = [f for f in frames if f[0] not in (defs.frame_id("Control"), defs.frame_id("XferBegin"))]
+        transfer = [f for f in transfer if f[0] != defs.frame_id("Ack")]
         data = sum(n for _, n in frames)
         if kind.startswith(("lnp", "pty")):
             enc = lnp_encode if kind.startswith("lnp") else stream_encode

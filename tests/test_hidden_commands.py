@@ -37,7 +37,8 @@ def _hidden() -> Iterator[tuple[str, int, bytes]]:
     yield "SetSeed", defs.frame_id("SetSeed"), db.encode_message("SetSeed", seed)
     new_node = {"node": NODE, "seq": 9, "new_node": 2}
     yield "SetNode", defs.frame_id("SetNode"), db.encode_message("SetNode", new_node)
-    begin = {"node": NODE, "seq": 9, "dir": defs.choices("XferBegin", "dir")["dump"], "chunk": 8, "size": 0}
+    dump = defs.choices("XferBegin", "dir")["dump"]
+    begin = {"node": NODE, "seq": 9, "dir": dump, "chunk": 8, "size": 0, "copies": 1}
     yield "XferBegin", defs.frame_id("XferBegin"), db.encode_message("XferBegin", begin)
     yield "XferCheck", defs.frame_id("XferCheck"), db.encode_message("XferCheck", {"node": NODE, "seq": 9})
     # UpChunk and XferResend act only inside a transfer the host began with

@@ -483,14 +483,14 @@ CELLS = st.one_of(
         ["x", "", " 5", "5 ", "1_0", "\u0663", "1e2", "+5", "-0", "127", "128", "-129", "9" * 20, "nan"]
     ),
 )
-_CELL = re.compile(r"[+-]?[0-9]{1,4}", re.ASCII)
+_CELL = re.compile(r" *[+-]?[0-9]{1,4} *", re.ASCII)  # "1, 2, 3" is a good row
 
 
 @settings(max_examples=200, deadline=None, suppress_health_check=FUNC)
-@given(rows=st.lists(st.lists(CELLS, min_size=1, max_size=5), max_size=5))
-def test_csv_tables(tmp_path: Path, capsys, rows: list[list[str]]) -> None:  # type: ignore[no-untyped-def]
+@given(rows=st.lists(st.lists(CELLS, min_size=1, max_size=5), max_size=5), bom=st.booleans())
+def test_csv_tables(tmp_path: Path, capsys, rows: list[list[str]], bom: bool) -> None:  # type: ignore[no-untyped-def]
     case = Case(tmp_path)
-    path = case.file("t.csv", "\n".join(",".join(r) for r in rows) + "\n")
+    path = case.file("t.csv", "\ufeff" * bom + "\n".join(",".join(r) for r in rows) + "\n")
     kept = [r for r in rows if r != [""]]  # an empty line is no row
     good = (
         bool(kept)
@@ -735,7 +735,7 @@ def room_field_ok(field: str, v: object) -> bool | None:
     if field == "robot.substeps":
         return None if is_int(v, 1, 100) else False
     if field == "name":
-        ok = isinstance(v, str) and 1 <= len(v) <= 100 and v == v.strip() and v not in (".", "..")
+        ok = isinstance(v, str) and 1 <= len(v) <= 100 and v not in (".", "..")
         return ok and not any(c in "/\\" or unprintable(c) for c in v)
     if field in ("bogus", "robot.bogus"):
         return False
@@ -815,7 +815,11 @@ def test_room_fields(tmp_path: Path, capsys, field: str, value: object, cmd: str
 
 GOOD_ROOMS = st.fixed_dictionaries(
     {
-        "name": st.text(st.characters(codec="utf-8", categories=["L", "N"]), min_size=1, max_size=20),
+        "name": st.text(
+            st.characters(codec="utf-8", exclude_categories=["C", "Zl", "Zp"], exclude_characters="/\\"),
+            min_size=1,
+            max_size=20,
+        ).filter(lambda n: n not in (".", "..")),
         "width": st.floats(1.0, 100.0),
         "height": st.floats(1.0, 100.0),
         "ambient": st.floats(0, 100),
@@ -1022,12 +1026,19 @@ def test_arguments(tmp_path: Path, capsys, which: int, text: str) -> None:  # ty
     TALLY["arguments: refused bad"] += 1
 
 
+def test_the_joined_bound_counts_the_selections_starts() -> None:
+    from brickrl import selection, validate
+
+    assert validate.VALIDATION_STARTS == selection.VALIDATION_STARTS
+
+
 @pytest.mark.parametrize(
     "argv, word",
     [
         (["--steps", "100", "--dump-every", "500"], "--dump-every"),
         (["--steps", "2000000", "--dump-every", "1"], "--steps / --dump-every"),
         (["--seed", "4294967290", "--curve-seeds", "16"], "--seed + --curve-seeds"),
+        (["--eval-starts", "100000"], "robots"),
     ],
 )
 def test_arguments_taken_together(tmp_path: Path, capsys, argv: list[str], word: str) -> None:  # type: ignore[no-untyped-def]
@@ -1164,3 +1175,41 @@ def test_file_names_that_break_lines_get_one_line(tmp_path: Path, capsys, name: 
     path.write_bytes(b"not a table at all")
     rc, _, err = run(["inspect", str(path)], capsys)
     refused(rc, err, "not a", "line 1")
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [*MIRROR_RUN, "--room", "small", "--seed", "4294967295"],
+        [*MIRROR_RUN, "--curve-seeds", "1", "--room", "small", "--seed", "4294967294"],
+        [*MIRROR_RUN, "--room", "small", "--seed", "0"],
+        ["evaluate", str(DATA / "tony.qlog"), "--starts", "1", "--seed", "4294967295"],
+        ["train", "--task", "cliff", "--episodes", "5", "--mirror", "--seed", "4294967295", "--quiet"],
+    ],
+)
+def test_the_edges_of_the_ranges_run(tmp_path: Path, capsys, argv: list[str]) -> None:  # type: ignore[no-untyped-def]
+    if argv[0] == "train":
+        argv = [*argv, "--out", str(tmp_path / "out")]
+    rc, _, err = run(argv, capsys)
+    assert rc == 0 or (rc == 1 and "cliff" in argv and not err), err  # cliff: 1 when 5 episodes miss the goal
+
+
+def test_a_simulator_that_dies_is_reported_not_waited_for() -> None:
+    """A room the simulator cannot run (here: one whose sensing fails) used to kill the emulator's
+    simulator thread silently; the brick then waited for sensors for ever."""
+    import io
+    import threading
+
+    from brickrl.emulator import Emulator
+
+    class Broken:
+        def sense(self) -> None:
+            raise ValueError("room hostile: no free start")
+
+    emu = Emulator.__new__(Emulator)  # the simulator side only: no brick_emu process
+    emu.world, emu.target, emu.light_sum, emu.error = Broken(), 10, 0.0, None
+    emu.tracker = type("T", (), {"steps": 0})()
+    emu.finished = threading.Event()
+    emu._req, emu._resp = io.BytesIO(b"S\n"), io.BytesIO()
+    emu._serve()
+    assert emu.finished.is_set() and "no free start" in str(emu.error)

@@ -21,6 +21,7 @@ def test_transfers_survive_or_fail_cleanly(kind: str, rate: float) -> None:
     rng = random.Random(f"{kind}{rate}")
     with open_link(kind, faults=Faults(rate, seed=rng.getrandbits(32)), timeout=0.25, retries=2) as link:
         c, b = link.client, link.brick
+        c.transfer_budget = 8.0  # each transfer ends, whole or refused, within this (6 of them: under 60 s)
         applied = {b.table()}
         outcomes = {"ok": 0, "failed": 0}
         t0 = time.monotonic()
@@ -36,7 +37,7 @@ def test_transfers_survive_or_fail_cleanly(kind: str, rate: float) -> None:
                     assert dump.table == b.table()
                 outcomes["ok"] += 1
             except ProtocolError as e:
-                assert "failed" in str(e) or "did not answer" in str(e)
+                assert any(w in str(e) for w in ("failed", "did not answer", "did not complete")), str(e)
                 outcomes["failed"] += 1
             assert b.table() in applied, "a damaged table was applied"
         assert time.monotonic() - t0 < 60

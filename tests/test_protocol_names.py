@@ -80,10 +80,15 @@ def uses(path: Path) -> Iterator[Use]:
     tree = ast.parse(path.read_text())
     rel = path.relative_to(ROOT)
     for fn in ast.walk(tree):
+        # calls: once, over the whole module; replies and kinds: within one function
         if not isinstance(fn, ast.FunctionDef | ast.AsyncFunctionDef | ast.Module):
             continue
         body = fn.body
         for node in ast.walk(fn):
+            if isinstance(fn, ast.Module) and not isinstance(node, ast.Call):
+                continue
+            if not isinstance(fn, ast.Module) and isinstance(node, ast.Call):
+                continue
             if isinstance(node, ast.Call) and _str(node.args[0] if node.args else None):
                 name, msg = _called(node), str(_str(node.args[0]))
                 if name in NAMED_FIRST:

@@ -76,6 +76,7 @@ class Emulator:
         self.world = OneRobotWorld(room, seed)
         self.tracker = Tracker(1, episode_limit(room))
         self.finished = threading.Event()
+        self.error: Exception | None = None  # what stopped the simulator, if anything did
         self.light_sum = 0.0
         req_r, req_w = os.pipe()  # brick -> simulator
         resp_r, resp_w = os.pipe()  # simulator -> brick
@@ -149,8 +150,14 @@ class Emulator:
                     _, a, c = line.split()
                     world.step(np.array([int(a)]), np.array([int(c)]))
                     fresh = int(tr.after_step(world)[0])
-        except (OSError, ValueError):
+        except OSError:  # the pipes closed: the brick ended
             return
+        except Exception as e:  # any: a dead simulator must not leave the brick waiting unheard
+            if self._req.closed:  # close() while a read was waiting: the run is over
+                return
+            # the brick would wait for sensors for ever and training would blame the link
+            self.error = e
+            self.finished.set()
 
     def close(self) -> None:
         if self.proc.poll() is None:

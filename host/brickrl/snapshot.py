@@ -19,8 +19,8 @@ from .tablelog import LogError, read_log
 from .tasks import TASKS_BY_SHAPE
 from .validate import MAX_SIDE, MAX_TABLE_FILE, InputError, one_line, read_regular
 
-# one cell: ASCII digits only (int() would also take "1_0", " 5 " or "٣")
-_CELL = re.compile(r"[+-]?[0-9]{1,4}", re.ASCII)
+# one cell: ASCII digits, spaces around them ("1, 2, 3"); int() would also take "1_0" or "٣"
+_CELL = re.compile(r" *[+-]?[0-9]{1,4} *", re.ASCII)
 
 
 @dataclass(frozen=True)
@@ -133,7 +133,7 @@ def _read_npy(path: Path) -> np.ndarray:
 def _read_csv(path: Path) -> np.ndarray:
     raw = read_regular(path, "table file", MAX_TABLE_FILE)
     try:
-        lines = csv.reader(io.StringIO(raw.decode("utf-8")))
+        lines = csv.reader(io.StringIO(raw.decode("utf-8-sig")))  # a spreadsheet's BOM is no cell
         rows: list[list[int]] = []
         for n, row in enumerate(lines, 1):
             if not row or row[0].lstrip().startswith("#"):

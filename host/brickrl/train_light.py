@@ -168,6 +168,8 @@ def _train_emulator(args, room: Room, task: TaskSpec, params: fp.Params, keep, b
                 last_steps, last_light = 0, 0.0
                 while True:
                     done = emu.finished.wait(0.01)  # the brick runs ~7,000 steps a second
+                    if emu.error is not None:
+                        raise RuntimeError(f"the simulator stopped at step {emu.tracker.steps}: {emu.error}")
                     tr = emu.tracker
                     n = tr.steps - last_steps
                     light = (emu.light_sum - last_light) / n if n else 0.0

@@ -306,6 +306,8 @@ MAX_STARTS = 100_000  # evaluation starts: one vectorised run holds them all in 
 MAX_CURVE_SEEDS = 1_000
 MAX_CANDIDATES = 10_000  # --steps / --dump-every: every candidate is kept in memory and scored
 MAX_EPISODES = 10_000_000
+MAX_ROBOTS = 2_000_000  # the default run scores 17 x 60 x 200 = 204,000
+VALIDATION_STARTS = 100  # selection.VALIDATION_STARTS: the candidates are scored on these too
 
 
 def check_args(args: Any) -> None:
@@ -335,6 +337,15 @@ def check_args(args: Any) -> None:
                     "--steps / --dump-every",
                     f"{steps // every} candidates",
                     f"1..{MAX_CANDIDATES} candidates",
+                )
+            # every candidate of every seed is scored at once, one simulated robot per start
+            starts = max(get("eval_starts") or 0, VALIDATION_STARTS)
+            robots = (1 + (get("curve_seeds") or 0)) * (steps // every) * starts
+            if robots > MAX_ROBOTS:
+                raise InputError(
+                    "(1 + --curve-seeds) x (--steps / --dump-every) x --eval-starts",
+                    Plain(f"{robots:,} robots"),
+                    f"at most {MAX_ROBOTS:,} scored at once",
                 )
         seed, more = get("seed"), get("curve_seeds")
         if isinstance(seed, int) and isinstance(more, int) and seed + more > SEED_MAX:

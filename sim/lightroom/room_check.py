@@ -3,7 +3,7 @@ Room is built, and the built room checked as a whole (lamps and boxes
 inside it, room to start in, steps short enough for the physics).
 
 A refusal is a RoomError, one line: `WHERE: FIELD: VALUE, allowed RANGE`.
-The bounds (README.md, "Rooms") are wide enough for any room a robot could
+The bounds (README.md, "What the tools accept") are wide enough for any room a robot could
 drive in and narrow enough that nothing later overflows, divides by zero,
 or runs for hours: at most MAX_LIGHTS lamps and MAX_BOXES boxes, rooms of
 0.1 to 100 m a side, episodes of at most MAX_EPISODE_STEPS control steps.
@@ -146,13 +146,12 @@ def check_name(value: object, where: str) -> str:
     ok = (
         isinstance(value, str)
         and 1 <= len(value) <= MAX_NAME
-        and value == value.strip()
         and not any(c in "/\\" or unprintable(c) for c in value)
         and value not in (".", "..")
     )
     if not ok:
         raise RoomError(
-            where, "name", value, f"1..{MAX_NAME} printable characters without '/', '\\' or outer spaces"
+            where, "name", value, f"1..{MAX_NAME} printable characters without '/' or '\\', not '.' or '..'"
         )
     return value  # type: ignore[return-value]
 

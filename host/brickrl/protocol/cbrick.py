@@ -198,7 +198,10 @@ def attach_fd(
         out = brick.take(lnp)
         if out:
             count["brick_bytes"] = count.get("brick_bytes", 0) + len(out)
-            os.write(fd, damage(out))
+            try:
+                os.write(fd, damage(out))
+            except BrokenPipeError:  # the host end closed first: nobody is listening
+                return False
             busy = True
         return busy
 
