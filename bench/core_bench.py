@@ -100,12 +100,13 @@ def core(console: Console) -> None:
 def protocol(console: Console) -> None:
     t0 = time.time()
     sections = [
-        ("One 216-byte table dump: request, ISO-TP transfer and flow control", PROTO_HEAD, protocol_rows()),
+        ("One 216-byte table dump on a clean link: request, answer, transfer", PROTO_HEAD, protocol_rows()),
         ("Brick protocol code and RAM (bytes)", ["part", "text", "data", "bss"], protocol_sizes()),
     ]
     notes = [
-        "Wire bytes count every byte of the dump request, the brick's ISO-TP frames and the host's "
-        "flow control, with each transport's framing; CAN bits are counted without stuff bits.",
+        "Byte links (LNP, stream) carry tables in chunks (XferBegin, its Ack, the DownChunks); CAN in "
+        "ISO-TP (Control dump, the brick's frames, the host's flow control). Wire bytes count every byte "
+        "of those with each transport's framing; CAN bits are counted without stuff bits.",
         "The IR goal is 1.25 x the wire's time for 216 bytes (0.99 s at 218 B/s).",
     ]
     write(console, "protocol.md", "Protocol benchmark", sections, notes, t0)

@@ -107,12 +107,16 @@ def protocol_sizes() -> list[list[str]]:
     rows = []
     for label, tool, obj in [
         (
-            "RCX: LNP payload codec, ISO-TP, message bytes, brick link, store",
+            "RCX: LNP payload codec with COBS, chunks, message bytes, brick link, store (no ISO-TP)",
             "h8300-hms-size",
             RCX_BUILD / "proto.o",
         ),
         ("RCX: whole program (core, app, protocol, HAL)", "h8300-hms-size", RCX_BUILD / "tonyq.dc1"),
-        ("ARM7TDMI: all framings, ISO-TP, codecs, brick link", "arm-none-eabi-size", ARM_BUILD / "proto.o"),
+        (
+            "ARM7TDMI: all framings, ISO-TP and chunks, codecs, brick link",
+            "arm-none-eabi-size",
+            ARM_BUILD / "proto.o",
+        ),
     ]:
         t, d, b = _size(tool, obj)
         rows.append([label, str(t), str(d), str(b)])

@@ -44,6 +44,7 @@ def _state(link) -> tuple[object, ...]:  # type: ignore[no-untyped-def]
 def cell(kind: str, rate: float, n: int, seed: int) -> dict[str, object]:
     times: list[float] = []
     wire: list[int] = []
+    rounds: list[int] = []
     done = corrupt = changed = 0
     with open_link(kind, faults=Faults(rate, seed)) as link:
         client, brick = link.client, link.brick
@@ -66,6 +67,7 @@ def cell(kind: str, rate: float, n: int, seed: int) -> dict[str, object]:
                 if ok and took <= LIMIT[rate]:
                     done += 1
                 times.append(took)
+                rounds.append(client.last_transfer["begins"] + client.last_transfer["rounds"])
                 wire.append(link.counters["host_bytes"] + link.counters["brick_bytes"] - bytes0)
                 changed += _state(link) != before
         chunk = client.chunk_sizer.chunk()
@@ -76,6 +78,8 @@ def cell(kind: str, rate: float, n: int, seed: int) -> dict[str, object]:
         "median": statistics.median(times),
         "max": max(times),
         "wire": statistics.median(wire),
+        "rounds": statistics.median(rounds),
+        "rounds_max": max(rounds),
         "chunk": chunk,
         "err": err,
         "corrupt": corrupt,
@@ -97,6 +101,7 @@ def main(quick: bool = False) -> None:
                     f"{r['done']} / {r['total']} within {LIMIT[rate]:.0f} s",
                     f"{r['median']:.2f} s",
                     f"{r['max']:.2f} s",
+                    f"{r['rounds']:.0f} ({r['rounds_max']})",
                     f"{r['wire']:,.0f}",
                     str(r["chunk"]),
                     f"{r['err']:.3f}",
@@ -111,6 +116,7 @@ def main(quick: bool = False) -> None:
         "transfers complete",
         "median time",
         "longest",
+        "attempts: begins + rounds (median, most)",
         "wire bytes (median, both ways)",
         "chunk at the end",
         "byte error the host measured",
@@ -122,6 +128,8 @@ def main(quick: bool = False) -> None:
         "the damage (a third of it drops, a third flips, a third duplicates a byte) hits both directions. "
         "A new link starts with 61-byte chunks (5 on 8-byte frames) and learns the error rate from its first "
         "transfers, which are the slowest.",
+        "Attempts: the XferBegins a transfer sent (each with its copies) plus its rounds of chunks (all "
+        "chunks, then each resend of the missing ones); a clean transfer is 2.",
         "The LNP link is a pty with the IR tower's 2400-baud timing: every wait and the listen-before-talk "
         "are sized for IR, so it is the slowest.",
     ]

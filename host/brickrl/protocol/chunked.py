@@ -159,11 +159,12 @@ def _begin(
         client._pause(min(attempt, 3))  # a budget in time: the pauses stop growing
         attempt += 1
         trip = len(data) + defs.db().get_message_by_name("Ack").length + 2 * _framing(client)
-        copies = client.chunk_sizer.copies(trip)
-        for _ in range(copies):
+        sends = client.chunk_sizer.copies(trip)
+        client.last_transfer["begins"] += 1
+        for _ in range(sends):
             _send(client, defs.frame_id("XferBegin"), data)
         ack = client._wait("Ack", seq, cmd, wait)
-        client.chunk_sizer.observe_frames(1, ack is None, trip, copies)
+        client.chunk_sizer.observe_frames(1, ack is None, trip, sends)
         if ack is None:
             continue
         name = defs.status_name(ack["status"])
@@ -182,6 +183,7 @@ def upload(client: BrickClient, make_payload: Callable[[int], bytes], budget: fl
 
     deadline = time.monotonic() + budget
     sizer = client.chunk_sizer
+    client.last_transfer = {"begins": 0, "rounds": 0}
     up, state_len = defs.frame_id("UpChunk"), defs.db().get_message_by_name("XferState").length
     while time.monotonic() < deadline:
         seq = client._next_seq()
@@ -195,6 +197,7 @@ def upload(client: BrickClient, make_payload: Callable[[int], bytes], budget: fl
         first_round = True
         while time.monotonic() < deadline:
             copies = sizer.copies(chunk + sizer.overhead)
+            client.last_transfer["rounds"] += 1
             for _ in range(copies):  # copy after copy, not frame after frame: a burst hits one copy
                 for i in pending:
                     _send(client, up, _head("UpChunk", client, seq, index=i) + parts[i])
@@ -243,6 +246,7 @@ def dump(client: BrickClient, budget: float) -> bytes:
 
     deadline = time.monotonic() + budget
     sizer = client.chunk_sizer
+    client.last_transfer = {"begins": 0, "rounds": 0}
     while time.monotonic() < deadline:
         seq = client._next_seq()
         chunk = sizer.chunk()
@@ -280,6 +284,7 @@ def dump(client: BrickClient, budget: float) -> bytes:
             first, bits = _window(missing)
             asked = set(_named(first, bits))
             copies = sizer.copies(chunk + sizer.overhead)
+            client.last_transfer["rounds"] += 1
             resend = _head("XferResend", client, seq, first=first, bits=bits, copies=copies)
             for _ in range(sizer.copies(len(resend) + _framing(client))):
                 _send(client, defs.frame_id("XferResend"), resend)

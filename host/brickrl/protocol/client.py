@@ -124,6 +124,8 @@ class BrickClient:
         head = defs.db().get_message_by_name("UpChunk").length
         self.chunk_sizer = chunked.ChunkSizer((64 if fd else 8) - head, head + framing)
         self._chunk_frames: queue.Queue[tuple[int, int, bytes]] = queue.Queue()
+        # the last chunked transfer's XferBegins sent and its rounds of chunks (benchmarks)
+        self.last_transfer: dict[str, int] = {"begins": 0, "rounds": 0}
         self._down_chunk = defs.frame_id("DownChunk")
         self._rng = random.Random(node * 7919 + seed)
         self.tries: dict[str, list[int]] = {}  # how many sends each answered command took
