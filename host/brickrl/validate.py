@@ -20,6 +20,8 @@ import unicodedata
 from pathlib import Path
 from typing import Any
 
+from lightroom.room_check import file_kind
+
 MAX_TABLE_FILE = 4 << 20  # a 255 x 255 table as JSON hex is 130 KB; as int64 .npy 520 KB
 MAX_LOG_FILE = 4 << 30  # read whole into memory: 60,000 dumps of the largest table
 MAX_SIDE = 255  # states and actions each fit the brick's byte (DBC, pack_table)
@@ -84,19 +86,6 @@ def show(value: object, limit: int = 60) -> str:
 
 
 # -- files -------------------------------------------------------------------
-def _kind(mode: int) -> str:
-    for test, name in (
-        (stat.S_ISDIR, "a directory"),
-        (stat.S_ISFIFO, "a FIFO"),
-        (stat.S_ISCHR, "a character device"),
-        (stat.S_ISBLK, "a block device"),
-        (stat.S_ISSOCK, "a socket"),
-    ):
-        if test(mode):
-            return name
-    return "not a regular file"
-
-
 def check_regular(path: Path | str, what: str) -> os.stat_result:
     """Stat a path that is about to be read: a special file would block a
     reader (a FIFO with no writer) or never end (a device), so only
@@ -109,7 +98,7 @@ def check_regular(path: Path | str, what: str) -> os.stat_result:
         reason = getattr(e, "strerror", None) or str(e)
         raise InputError(what, Plain(reason), "a readable regular file", path) from None
     if not stat.S_ISREG(st.st_mode):
-        raise InputError(what, Plain(_kind(st.st_mode)), "a regular file", path)
+        raise InputError(what, Plain(file_kind(st.st_mode)), "a regular file", path)
     return st
 
 
@@ -125,7 +114,7 @@ def read_regular(path: Path | str, what: str, max_bytes: int) -> bytes:
         raise InputError(what, Plain(str(e.strerror)), "a readable regular file", path) from None
     with os.fdopen(fd, "rb") as f:
         if not stat.S_ISREG(os.fstat(fd).st_mode):
-            raise InputError(what, Plain(_kind(os.fstat(fd).st_mode)), "a regular file", path)
+            raise InputError(what, Plain(file_kind(os.fstat(fd).st_mode)), "a regular file", path)
         try:
             data = f.read(max_bytes + 1)
         except OSError as e:
@@ -146,7 +135,7 @@ def check_writable_target(path: Path | str, what: str) -> None:
         reason = getattr(e, "strerror", None) or str(e)
         raise InputError(what, Plain(reason), "a path that can be written", path) from None
     if not stat.S_ISREG(st.st_mode):
-        raise InputError(what, Plain(_kind(st.st_mode)), "a new or regular file", path)
+        raise InputError(what, Plain(file_kind(st.st_mode)), "a new or regular file", path)
 
 
 # -- JSON ----------------------------------------------------------------------

@@ -65,7 +65,8 @@ class Plain(str):
 MISSING = Plain("missing")
 
 
-def _kind(mode: int) -> str:
+def file_kind(mode: int) -> str:
+    """What a file that is not a regular one is (brickrl.validate says it the same way)."""
     for test, name in (
         (stat.S_ISDIR, "a directory"),
         (stat.S_ISFIFO, "a FIFO"),
@@ -286,7 +287,7 @@ def read_room_text(src: Any, where: str) -> str:
     try:
         st = os.stat(src)
         if not stat.S_ISREG(st.st_mode):
-            raise RoomError(where, "room file", Plain(_kind(st.st_mode)), "a regular file")
+            raise RoomError(where, "room file", Plain(file_kind(st.st_mode)), "a regular file")
         if st.st_size > MAX_ROOM_FILE:
             raise RoomError(
                 where, "room file", Plain(f"{st.st_size} bytes"), f"files up to {MAX_ROOM_FILE} bytes"
@@ -296,7 +297,7 @@ def read_room_text(src: Any, where: str) -> str:
         with os.fdopen(fd, "rb") as f:
             if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
                 raise RoomError(
-                    where, "room file", Plain(_kind(os.fstat(f.fileno()).st_mode)), "a regular file"
+                    where, "room file", Plain(file_kind(os.fstat(f.fileno()).st_mode)), "a regular file"
                 )
             raw = f.read(MAX_ROOM_FILE + 1)
     except OSError as e:
