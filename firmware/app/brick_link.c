@@ -115,6 +115,21 @@ static int isotp_out(void *ctx, const proto_frame *f)
 
 static void pump_chunks(brick_link *b);
 
+/* Another brick was heard on node n lately. */
+static int heard(const brick_link *b, qu8 n)
+{
+    qu8 bit = (qu8)(1u << (n & 7));
+    return ((b->heard[0][n >> 3] | b->heard[1][n >> 3]) & bit) != 0;
+}
+
+/* Other bricks' Status heartbeats and Pongs: which ids answer on the bus. */
+static void overhear(brick_link *b, const proto_frame *f)
+{
+    qu8 n = f->data[0];
+    if ((f->id == FRAME_ID(STATUS) || f->id == FRAME_ID(PONG)) && f->len >= 1 && n <= PROTO_MAX_NODE)
+        b->heard[0][n >> 3] |= (qu8)(1u << (n & 7));
+}
+
 /* An unsolicited frame of kind k: replaces the one of its kind not yet sent. */
 static void hold(brick_link *b, qu8 k, const qu8 *data)
 {
@@ -220,6 +235,7 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
     b->replied = 0;
     b->up.active = b->down.active = 0;
     b->up_status = UP_DONE_NOT;
+    memset(b->heard, 0, sizeof b->heard);
     st = store_restore(app, &b->node);
     b->store_ok = (qu8)(st == QC_OK);
     if (b->node > PROTO_MAX_NODE)
@@ -492,19 +508,23 @@ static void command(brick_link *b, const proto_frame *f)
         p.seed = GET(d, SET_SEED, SEED);
         st = qc_set_params(&b->app->core, &p);
         break;
-    case FRAME_ID(SET_NODE):
+    case FRAME_ID(SET_NODE): {
+        qu8 to = (qu8)GET(d, SET_NODE, NEW_NODE);
         if (f->len < LENGTH(SET_NODE)) {
             st = ST(BAD_LENGTH);
         } else if (GET(d, SET_NODE, NEW_NODE) > PROTO_MAX_NODE) {
             st = ST(BAD_NODE);
+        } else if (to != b->node && heard(b, to)) {
+            st = ST(NODE_TAKEN);
         } else {
             /* answered from the id the host addressed, then renamed */
-            ack(b, seq, cmd, store_save(b->app, (qu8)GET(d, SET_NODE, NEW_NODE)), 0);
-            b->node = (qu8)GET(d, SET_NODE, NEW_NODE);
+            ack(b, seq, cmd, store_save(b->app, to), 0);
+            b->node = to;
             set_isotp(b, b->tp.frame_len, b->tp.pad);
             return;
         }
         break;
+    }
     default:
         st = ST(UNKNOWN_COMMAND);
     }
@@ -527,7 +547,11 @@ void brick_rx(brick_link *b, const proto_frame *f)
 #endif
     /* Only the ids the DBC has the host send (gen.py writes the list):
      * replies of other bricks and other hosts' traffic are not ours. */
-    if (!BRICKRL_MSGS_FROM_HOST(f->id) || !for_me(b, f))
+    if (!BRICKRL_MSGS_FROM_HOST(f->id)) {
+        overhear(b, f);
+        return;
+    }
+    if (!for_me(b, f))
         return;
     host_turn(b); /* the host spoke to this brick */
     command(b, f);
@@ -583,6 +607,8 @@ void brick_poll(brick_link *b)
         PUT(buf, STATUS, TABLE_CRC_OK, b->store_ok);
         hold(b, UN_STATUS, buf);
         b->next_status = (qu16)(now + PROTO_STATUS_PERIOD_MS);
+        memcpy(b->heard[1], b->heard[0], sizeof b->heard[0]);
+        memset(b->heard[0], 0, sizeof b->heard[0]);
     }
     if (b->running && (qs32)(now - b->app->next_ms) >= 0) {
         if (tony_app_step(b->app) == QC_OK)

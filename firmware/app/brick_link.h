@@ -6,6 +6,7 @@
 
 #include "chunks.h"
 #include "isotp.h"
+#include "proto_consts.h"
 #include "tony_app.h"
 
 /* The transmit side has two parts (brick_tx takes from them in this order):
@@ -69,6 +70,10 @@ typedef struct {
     qu8 down_again;  /* rounds of the dump's last request still to send */
     qu8 down_first;  /* that request: first, bits (first 0xFF: every chunk) */
     qu32 down_bits;
+    /* Node ids other bricks were heard on (their Status or Pong), bit n of
+     * byte n / 8: [0] since the last Status went out, [1] the period
+     * before, so SetNode can refuse an id that answers on the bus. */
+    qu8 heard[2][(PROTO_MAX_NODE + 8) / 8];
     proto_frame txq[BRICK_TXQ];
     qu8 tx_head, tx_count;
 } brick_link;

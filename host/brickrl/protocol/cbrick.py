@@ -7,19 +7,29 @@ from __future__ import annotations
 import ctypes
 import os
 import random
+import shutil
+import tempfile
 import threading
 import time
 from collections.abc import Callable
 from functools import lru_cache
+from pathlib import Path
 
 import can
 
 from ..paths import host_binary
 
 
-@lru_cache(maxsize=1)
-def lib() -> ctypes.CDLL:
-    so = ctypes.CDLL(str(host_binary("libbrick.so")))
+@lru_cache(maxsize=8)
+def lib(copy: int = 0) -> ctypes.CDLL:
+    """The brick library; copy n > 0 loads a copy of it, a second brick
+    with statics of its own (two bricks on one bus in one process)."""
+    path = host_binary("libbrick.so")
+    if copy:
+        dup = Path(tempfile.gettempdir()) / f"brickrl-libbrick-{os.getpid()}-{copy}.so"
+        shutil.copyfile(path, dup)
+        path = dup
+    so = ctypes.CDLL(str(path))
     c_uint, c_buf = ctypes.c_uint, ctypes.c_char_p
     so.bs_init.argtypes = [c_uint, c_uint, c_uint, c_uint]
     so.bs_set_time.argtypes = [ctypes.c_ulong]
@@ -47,9 +57,15 @@ class CBrick:
     """The one C brick of libbrick.so (it keeps its state in statics)."""
 
     def __init__(
-        self, node: int = 1, frame_len: int = 8, seed: int = 1, pad: bool = False, keep_store: bool = False
+        self,
+        node: int = 1,
+        frame_len: int = 8,
+        seed: int = 1,
+        pad: bool = False,
+        keep_store: bool = False,
+        copy: int = 0,
     ) -> None:
-        self.so = lib()
+        self.so = lib(copy)
         self.t0 = time.monotonic()
         if not keep_store:  # a new brick, not one restarted with its memory
             self.so.bs_store_clear()

@@ -6,6 +6,7 @@ from __future__ import annotations
 import queue
 import random
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -132,6 +133,9 @@ class BrickClient:
         self._seq = 0
         self._replies: queue.Queue[can.Message] = queue.Queue()
         self._ids = {defs.frame_id(n) for n in ("Ack", "Pong", "XferState")}
+        self._pong = defs.frame_id("Pong")
+        self._pongs: dict[int, float] = {}  # when a Pong of each seq came
+        self.twins = False  # two bricks answered one Ping
         self._tele = {defs.frame_id(n): n for n in ("Telemetry", "Status", "Sensors", "Error")}
         self._tele_len = {i: defs.db().get_message_by_frame_id(i).length for i in self._tele}
         self.telemetry = TelemetryQueue(self._tele, maxsize=100_000)
@@ -171,6 +175,8 @@ class BrickClient:
         if msg.is_error_frame or not msg.data or msg.data[0] != self.node:
             return
         if msg.arbitration_id in self._ids:
+            if msg.arbitration_id == self._pong and len(msg.data) > 1:
+                self._check_twin(msg.data[1])
             self._replies.put(msg)
         elif msg.arbitration_id == self._down_chunk and len(msg.data) >= 3:
             head = defs.db().decode_message(self._down_chunk, bytes(msg.data[:3]), decode_choices=False)
@@ -181,6 +187,14 @@ class BrickClient:
             and not self.telemetry.full()
         ):
             self.telemetry.put((msg.arbitration_id, bytes(msg.data)))
+
+    def _check_twin(self, seq: int) -> None:
+        """Two Pongs to one Ping: two bricks answer this node id."""
+        now = time.monotonic()
+        if now - self._pongs.get(seq, -10.0) < 2.0:
+            self.twins = True
+            warnings.warn(f"two bricks answer node {self.node}: give one of them another id", stacklevel=1)
+        self._pongs[seq] = now
 
     def _next_seq(self) -> int:
         self._seq = (self._seq + 1) & 0xFF

@@ -88,4 +88,5 @@ STATUS_TEXT = {
     "store_corrupt": "the brick's persistent memory holds no valid table",
     "bad_node": "node id out of range",
     "bad_op": "unknown control operation",
+    "node_taken": "another brick answers on that node id",
 }
