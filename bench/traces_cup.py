@@ -14,33 +14,76 @@ from brickrl.mirror_trace import REPLACE, WATKINS, TraceParams
 from brickrl.tracelib import CTraceCore
 from rltasks import cup
 
-SEEDS = 16
-EPISODES = 3000
-EPS = 0.01
-EPS_BYTE = 3  # 0.0117
+SEEDS = list(range(16))  # reported; the constants were tuned on seeds 100-115
+EPISODES = 1000
+EPS0, EPS_OVER = 0.05, 600  # epsilon 0.05 down linearly to 0 at episode 600, then greedy
 REWARD_UNITS = 8  # the core gets the lecture's reward x 8 as int16 ...
 SHIFT = -6  # ... times 2^-6: 1 LSB = 8 reward units, +1000 = 125 LSB, -500 = -62.5 LSB
 CAP = 64
 CFG = cup.CupConfig()
 
 
-def int8_params(seed: int) -> TraceParams:
-    # alpha 102/256 = 0.398, gamma 127/128 = 0.992, lambda 115/128 = 0.898
-    return TraceParams(WATKINS, fp.ROUND_STOCHASTIC, 102, 127, EPS_BYTE, 115, REPLACE, SHIFT, seed)
+def eps_byte(episode: int) -> int:
+    return round(256 * float(cup.epsilon_at(episode, EPS0, EPS_OVER)))  # 13/256 .. 0
+
+
+def int8_params(seed: int, eps: int) -> TraceParams:
+    # alpha 102/256 = 0.398, gamma 127/128 = 0.992, lambda 115/128 = 0.898; set_params restarts
+    # the core's PRNG from the seed, so each epsilon step gets its own stream
+    mixed = (seed * 7919 + eps * 104729 + 1) & 0xFFFFFFFF
+    return TraceParams(WATKINS, fp.ROUND_STOCHASTIC, 102, 127, eps, 115, REPLACE, SHIFT, mixed)
 
 
 class Int8Runs:
+    """One C core per seed; epsilon follows the schedule, changed (qt_set_params,
+    which also clears the traces) only between episodes."""
+
     def __init__(self, seeds: list[int]) -> None:
-        self.cores = [CTraceCore(cup.N_STATES, cup.N_ACTIONS, CAP, int8_params(s)) for s in seeds]
+        self.seeds = seeds
+        self.eps = [eps_byte(0)] * len(seeds)
+        p = [int8_params(s, self.eps[0]) for s in seeds]
+        self.cores = [CTraceCore(cup.N_STATES, cup.N_ACTIONS, CAP, q) for q in p]
+        self.ep = [0] * len(seeds)
+
+    def _ended(self, i: int) -> None:
+        self.ep[i] += 1
+        b = eps_byte(self.ep[i])
+        if b != self.eps[i]:
+            self.eps[i] = b
+            self.cores[i].set_params(int8_params(self.seeds[i], b))
 
     def step(self, s, r, term):  # type: ignore[no-untyped-def]
         rr = np.clip(np.rint(r * REWARD_UNITS), -32768, 32767).astype(np.int64)
-        out = [c.step(int(s[i]), int(rr[i]), bool(term[i])) for i, c in enumerate(self.cores)]
-        return np.array([-1 if o is None else o[0] for o in out], dtype=np.int64)
+        out = []
+        for i, c in enumerate(self.cores):
+            o = c.step(int(s[i]), int(rr[i]), bool(term[i]))
+            if term[i]:
+                self._ended(i)
+            out.append(-1 if o is None else o[0])
+        return np.array(out, dtype=np.int64)
 
     def episode_start(self, which) -> None:  # type: ignore[no-untyped-def]
         for i in np.flatnonzero(which):
             self.cores[i].episode_start()
+            self._ended(int(i))
+
+
+class FloatRuns:
+    """float64 Watkins's Q(lambda), epsilon per run on the same schedule."""
+
+    def __init__(self, runs: int, seed: int) -> None:
+        self.fl = cup.FloatQLambda(runs, 0.4, 0.99, 0.9, EPS0, seed=seed)
+        self.ep = np.zeros(runs, dtype=np.int64)
+        self.fl.eps = cup.epsilon_at(self.ep, EPS0, EPS_OVER)
+
+    def step(self, s, r, term):  # type: ignore[no-untyped-def]
+        self.ep += term
+        self.fl.eps = cup.epsilon_at(self.ep, EPS0, EPS_OVER)
+        return self.fl.step(s, r, term)
+
+    def episode_start(self, which) -> None:  # type: ignore[no-untyped-def]
+        self.ep += which
+        self.fl.episode_start(which)
 
 
 def greedy_swing(q: np.ndarray, seed: int = 99) -> dict[str, np.ndarray]:
@@ -71,7 +114,7 @@ def _pictures(c8: cup.CupCurve, cf: cup.CupCurve, swing: dict[str, np.ndarray], 
         k = curve.caught.shape[1] // block
         rate = curve.caught[:, : k * block].reshape(curve.caught.shape[0], k, block).mean(axis=2)
         xs = (np.arange(k) + 1) * block
-        axes[0].plot(xs, np.median(rate, axis=0), color=col, label=f"{label}, median over {SEEDS} seeds")
+        axes[0].plot(xs, np.median(rate, axis=0), color=col, label=f"{label}, median over {len(SEEDS)} seeds")
         axes[0].fill_between(
             xs, np.percentile(rate, 10, axis=0), np.percentile(rate, 90, axis=0), color=col, alpha=0.2
         )
@@ -128,21 +171,30 @@ def _stable(curve: cup.CupCurve) -> str:
     got = sorted(a for a in at if a is not None)
     if not got:
         return f"0 of {len(at)} seeds"
-    return f"{len(got)} of {len(at)} seeds; median {int(np.median(got))} (first {got[0]}, last {got[-1]})"
+    q1, q3 = np.percentile(got, [25, 75])
+    return (
+        f"{len(got)} of {len(at)} seeds; median {int(np.median(got))} "
+        f"(25th-75th {q1:.0f}-{q3:.0f}, first {got[0]}, last {got[-1]})"
+    )
+
+
+def _held(curve: cup.CupCurve) -> str:
+    """Seeds whose every one of the last 200 episodes was a catch."""
+    return f"{int(curve.caught[:, -200:].all(axis=1).sum())} of {curve.caught.shape[0]}"
 
 
 def cup_traces(results: Path, episodes: int = EPISODES) -> tuple[list, list[str]]:
-    seeds = list(range(1, SEEDS + 1))
-    i8 = Int8Runs(seeds)
-    c8 = cup.run_episodes(i8.step, i8.episode_start, SEEDS, episodes, CFG, seed=7)
-    fl = cup.FloatQLambda(SEEDS, 0.4, 0.99, 0.9, EPS, seed=1)
-    cf = cup.run_episodes(fl.step, fl.episode_start, SEEDS, episodes, CFG, seed=7)
-    # the picture: the first seed whose frozen table catches the ball (or seed 1's attempt)
-    demo, swing = 1, greedy_swing(i8.cores[0].table().astype(np.int64))
+    n = len(SEEDS)
+    i8 = Int8Runs(SEEDS)
+    c8 = cup.run_episodes(i8.step, i8.episode_start, n, episodes, CFG, seed=7)
+    fr = FloatRuns(n, seed=SEEDS[0])
+    cf = cup.run_episodes(fr.step, fr.episode_start, n, episodes, CFG, seed=7)
+    # the picture: the first seed whose frozen table catches the ball (or the first seed's attempt)
+    demo, swing = SEEDS[0], greedy_swing(i8.cores[0].table().astype(np.int64))
     for k, core in enumerate(i8.cores):
         tried = greedy_swing(core.table().astype(np.int64))
         if tried["caught"][0]:
-            demo, swing = k + 1, tried
+            demo, swing = SEEDS[k], tried
             break
     swing["seed"] = np.array([demo])
     _pictures(c8, cf, swing, results)
@@ -156,17 +208,25 @@ def cup_traces(results: Path, episodes: int = EPISODES) -> tuple[list, list[str]
                 f"{np.median(curve.caught[:, :200].mean(axis=1)) * 100:.0f}%",
                 f"{np.median(last):.0f}% ({np.percentile(last, 10):.0f}-{np.percentile(last, 90):.0f})",
                 f"{fall:.0f}%",
+                _held(curve),
                 _stable(curve),
             ]
         )
+    tables = np.array([core.table() for core in i8.cores])
     notes = [
-        f"Ball in a cup: {SEEDS} seeds, {episodes} episodes each (at most {CFG.max_steps} control steps of "
-        f"{CFG.dt * CFG.substeps:.2f} s), Watkins's Q(lambda), replacing traces, epsilon {EPS}; int8: alpha "
+        f"Ball in a cup: seeds {SEEDS[0]}-{SEEDS[-1]} (constants tuned on seeds 100-115), {episodes} "
+        f"episodes each (at most {CFG.max_steps} control steps of {CFG.dt * CFG.substeps:.2f} s), the ball "
+        f"starting hanging at rest, caught in the box |theta - pi| < {CFG.target_width:.4f} rad, |theta'| < "
+        f"{CFG.target_speed} rad/s; Watkins's Q(lambda), replacing traces, epsilon {EPS0} down linearly to 0 "
+        f"at episode {EPS_OVER} (int8: {eps_byte(0)}/256 .. 0 in steps of 1/256); int8: alpha "
         f"102/256, gamma 127/128, lambda 115/128, the lecture's rewards x {REWARD_UNITS} as int16 at reward "
         f"shift {SHIFT} (1 LSB = 8 units), stochastic rounding, a trace list of {CAP}. "
         "Physics and constants: sim/rltasks/README.md.",
+        f"int8 saturation: the largest return is 1000 + pi^2 = {(1000 + np.pi**2) / 8:.1f} LSB; after the "
+        f"run {int((tables == 127).sum())} of the {n} tables' {tables.size} cells are at +127, "
+        f"{int((tables == -128).sum())} at -128 (largest {int(tables.max())}, smallest {int(tables.min())}).",
         f"The picture's swing, seed {demo}'s int8 table frozen (the first seed whose frozen table catches "
-        f"from the picture's start, else seed 1): {'caught' if swing['caught'][0] else 'NOT caught'} "
+        f"from the start, else seed {SEEDS[0]}): {'caught' if swing['caught'][0] else 'NOT caught'} "
         f"after {swing['t'][-1]:.2f} s.",
     ]
     head = [
@@ -174,6 +234,7 @@ def cup_traces(results: Path, episodes: int = EPISODES) -> tuple[list, list[str]
         "caught, episodes 1-200 (median)",
         "caught, last 200 (median, 10th-90th)",
         "left the rail, last 200",
+        "seeds catching in all of the last 200",
         "stable swing-up (10 catches in a row) from episode",
     ]
-    return [("Ball in a cup with Q(lambda): 16 seeds", head, rows)], notes
+    return [(f"Ball in a cup with Q(lambda): {n} seeds", head, rows)], notes

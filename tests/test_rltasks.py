@@ -67,3 +67,22 @@ def test_cup_boxes_and_rewards_are_the_lecture_s() -> None:
     assert caught[0] and r[0] == 1000.0  # in the cup
     assert term[1] and not caught[1] and r[1] == -500.0 - 5 * abs(env.xd[1])  # off the rail
     assert not term[2] and np.isclose(r[2], cup.wrap(env.th[2:3])[0] ** 2)  # theta squared
+
+
+def test_cup_catch_is_the_lecture_s_top_box_and_epsilon_decays() -> None:
+    # "near D1 at low angular velocity" is the box the learner sees there: angle box 180 degrees
+    # (170 .. 190), angular-velocity box 0 (|theta'| < 0.75, nearest 0 of -1.5, 0, 1.5)
+    cfg = cup.CupConfig()
+    th = np.array([np.pi - 0.17, np.pi + 0.17, np.pi - 0.18, np.pi, np.pi])
+    thd = np.array([0.0, 0.0, 0.0, 0.74, 0.76])
+    env = cup.Cup(5, cfg, seed=2)
+    env.th[:], env.thd[:] = th, thd
+    boxes = cup.box(env.x, env.xd, th, thd)
+    _, _, caught, _ = env.step(np.full(5, 2))
+    in_box = (boxes // 3 % cup.N_THETA == cup.N_THETA // 2) & (boxes % 3 == 1)
+    assert list(in_box) == [True, True, False, True, False]
+    assert list(caught) == [True, True, False, True, False]
+    fresh = cup.Cup(4, cfg, seed=3)
+    assert np.all(fresh.th == 0.0) and np.all(fresh.thd == 0.0)  # the ball starts hanging at rest
+    e = cup.epsilon_at([0, 300, 600, 900], 0.05, 600)
+    assert np.allclose(e, [0.05, 0.025, 0.0, 0.0])

@@ -39,9 +39,19 @@ class CupConfig:
     rail: tuple[float, float] = (-0.05, 0.65)  # leave it and the episode ends
     x0: float = 0.3
     target: float = np.pi  # D1: the cup, straight above the hand
-    target_width: float = 0.2  # rad
-    target_speed: float = 0.3  # rad/s
+    # "near D1 at low angular velocity" is the one box the learner can see there: the 180-degree
+    # angle box (half-width 10 degrees) and the middle angular-velocity box (nearest 0 of -1.5, 0, 1.5)
+    target_width: float = float(np.radians(TH_STEP_DEG / 2))  # rad, 0.1745
+    target_speed: float = float(THD_CENTRES[2] / 2)  # rad/s, 0.75
+    th0_spread: float = 0.0  # rad; the ball starts hanging at rest (uniform in +-th0_spread)
     max_steps: int = 400  # 20 s, then the episode is cut (not a terminal state)
+
+
+def epsilon_at(episode: npt.ArrayLike, start: float = 0.05, over: int = 600) -> FloatArray:
+    """The exploration schedule (the lecture gives no epsilon): from `start`
+    down linearly to 0 at episode `over` (0-based), then greedy."""
+    e = np.asarray(episode, dtype=np.float64)
+    return start * np.clip(1.0 - e / over, 0.0, 1.0)
 
 
 def box(x: FloatArray, xd: FloatArray, th: FloatArray, thd: FloatArray) -> IntArray:
@@ -74,11 +84,12 @@ class Cup:
         self.reset(np.ones(runs, dtype=bool))
 
     def reset(self, which: BoolArray) -> None:
-        """Hand still at x0, ball hanging with a small random angle."""
+        """Hand still at x0, ball hanging (at rest, or within th0_spread)."""
         n = int(which.sum())
         self.x[which] = self.cfg.x0
         self.xd[which] = 0.0
-        self.th[which] = self.rng.uniform(-0.1, 0.1, n)
+        sp = self.cfg.th0_spread
+        self.th[which] = self.rng.uniform(-sp, sp, n) if sp > 0 else 0.0
         self.thd[which] = 0.0
         self.t[which] = 0
 
@@ -121,7 +132,8 @@ class Cup:
 
 class FloatQLambda:
     """float64 Watkins's Q(lambda), replacing traces, epsilon-greedy with
-    random tie-break, vectorised over runs (the int8 core's rule in floats)."""
+    random tie-break, vectorised over runs (the int8 core's rule in floats).
+    `eps` may be set to one epsilon per run between steps (a schedule)."""
 
     def __init__(
         self,
