@@ -50,7 +50,8 @@ def lnp_cases() -> dict:
     """What the host hears through the IR tower (its own echo first), what
     the brick's side hears, and which frames each must take from it."""
     db, fid = defs.db(), defs.frame_id
-    ping = lnp_encode(fid("Ping"), db.encode_message("Ping", {"node": 1, "seq": 7, "host_version": 1}))
+    ping_data = db.encode_message("Ping", {"node": 1, "seq": 7, "host_version": 1})
+    ping = lnp_encode(fid("Ping"), ping_data)
     pong_data = db.encode_message(
         "Pong",
         {
@@ -94,6 +95,13 @@ def lnp_cases() -> dict:
         ),
         ("a reply cut short, then a whole one", ping, pong[:-3] + ack, good),
         ("noise, then a reply", ping, b"\x55\xaa\xf0" + ack, good),
+        # the brick spoke first: its F0 is not taken for the echo's
+        (
+            "the reply before the echo",
+            b"",
+            pong + ping,
+            [[fid("Pong"), pong_data.hex()], [fid("Ping"), ping_data.hex()]],
+        ),
     ]
     long_ok = lnp_payload(0x6FF, bytes(range(64)))  # any 11-bit id: the codec knows no messages
     body = bytes([0x08, 0x00, 1, 2])

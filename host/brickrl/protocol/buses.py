@@ -129,11 +129,15 @@ class ByteStreamBus(can.BusABC):
         if not echo:
             return data
         i = 0
-        while i < len(data) and echo and data[i] == echo[0]:
-            del echo[0]
+        while i < len(data) and i < len(echo) and data[i] == echo[i]:
             i += 1
-        if i < len(data) and echo:
-            echo.clear()  # the echo was garbled: what follows is the brick's
+        if i < len(data) and i < len(echo):
+            # Not the echo (or a garbled one): the bytes that matched may be
+            # the start of the brick's own frame (every LNP packet starts
+            # with F0), so they are given back to the parser, not dropped.
+            echo.clear()
+            return data
+        del echo[:i]
         return data[i:]
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
