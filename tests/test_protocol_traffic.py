@@ -50,10 +50,15 @@ def test_tower_echo_is_dropped_even_when_garbled() -> None:
         assert bus._drop_echo(sent + reply) == reply  # a clean echo, then the brick
         bus._echo += sent
         garbled = bytes([sent[0], sent[1] ^ 0x40]) + sent[2:]
-        # the echo broke after one byte: the rest is left to the parser, which rejects it
+        # the echo broke after one byte: all of it goes to the parser, which rejects it
         rest = bus._drop_echo(garbled + reply)
-        assert rest == garbled[1:] + reply and not bus._echo
+        assert rest == garbled + reply and not bus._echo
         frames = bus._deframer.feed(rest)
         assert frames == [(0x181, b"\x01" * 8)]
+        # the brick spoke before the echo came: its F0 is not lost to the echo
+        bus._echo += sent
+        rest = bus._drop_echo(reply + sent)
+        assert rest == reply + sent and not bus._echo
+        assert bus._deframer.feed(rest) == [(0x181, b"\x01" * 8), (0x100, b"\x01\x02\x03")]
     finally:
         bus.shutdown()
