@@ -33,13 +33,6 @@ from brickrl.trace_vectors import random_trace_script, random_walk_mirror, run_t
 from brickrl.tracelib import CTraceCore, CValueCore, random_walk
 from brickrl.vectors import run_binary
 
-COUNTED: dict[str, int] = {}
-
-
-def _count(name: str, n: int) -> None:
-    COUNTED[name] = COUNTED.get(name, 0) + n
-
-
 trace_params_st = st.builds(
     TraceParams,
     algo=st.integers(0, 1),
@@ -97,7 +90,6 @@ def test_control_stream_identical(ns, na, cap, params, fill, hot, steps) -> None
         assert got == m.step(s, r, k < 6)
     assert c.table_bytes() == m.table_bytes()
     assert c.trace_bytes() == m.trace_bytes()
-    _count("control (ctypes)", len(steps))
 
 
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -128,7 +120,6 @@ def test_value_stream_identical(ns, cap, ep_cap, params, fill, steps) -> None:  
         m.step(s, r, k < 8)
     assert c.table_bytes() == m.table_bytes()
     assert c.trace_bytes() == m.trace_bytes()
-    _count("value (ctypes)", len(steps))
 
 
 def test_one_million_transitions_through_sanitized_runner() -> None:
@@ -140,7 +131,6 @@ def test_one_million_transitions_through_sanitized_runner() -> None:
         script, n = random_trace_script(rng, 10_000, edge=i % 2 == 1)
         total += n
         assert run_binary([tracerun], script) == run_trace_mirror(script), f"script {i} differs"
-    _count("scripts (host)", total)
     assert total >= 1_000_000
 
 
@@ -153,7 +143,6 @@ def test_arm_build_gives_identical_bytes() -> None:
         assert arm == run_binary([HOST_BUILD / "tracerun"], script) == run_trace_mirror(script)
         assert arm.count("tdump") >= 1
         total += n
-    _count("scripts (qemu-arm)", total)
 
 
 @pytest.mark.parametrize("algo", [0, 1, 2])
@@ -163,7 +152,6 @@ def test_random_walk_batch_matches_the_mirror(algo: int) -> None:
     assert got.tolist() == random_walk_mirror(p, 5, 32, 0, 1, 20, 77)
     got = random_walk(p, 19, 0, -1, 1, 5, 78)
     assert got.tolist() == random_walk_mirror(p, 19, 0, -1, 1, 5, 78)
-    _count("random walk", 25)
 
 
 @pytest.mark.parametrize("rounding", [fp.ROUND_FLOOR, fp.ROUND_HALF_UP])
@@ -225,13 +213,6 @@ def test_nudge_rounds_like_the_spec() -> None:
     v.step(0, 0)
     v.step(1, 1000, True)
     assert v.v[0] == (1000 * 16 * 255 * 64) >> 21
-
-
-def test_counted_over_a_million(request) -> None:  # type: ignore[no-untyped-def]
-    """Runs last in this file: the transitions compared above, in all."""
-    if len(COUNTED) < 4:
-        pytest.skip("run with the whole file to count")
-    assert sum(COUNTED.values()) >= 1_000_000, COUNTED
 
 
 def _rcx_sizes(obj) -> tuple[int, int, int]:  # type: ignore[no-untyped-def]
