@@ -34,6 +34,7 @@ if TYPE_CHECKING:
     from .client import BrickClient
 
 MIN_CHUNK = 4
+HEAD = defs.db().get_message_by_name("UpChunk").length  # a chunk frame's header (DownChunk's too)
 WINDOW = 32  # chunks after the first missing one that XferState and XferResend name
 
 
@@ -201,7 +202,7 @@ def upload(client: BrickClient, make_payload: Callable[[int], bytes], budget: fl
             for _ in range(copies):  # copy after copy, not frame after frame: a burst hits one copy
                 for i in pending:
                     _send(client, up, _head("UpChunk", client, seq, index=i) + parts[i])
-            _on_the_air(client, chunk + 3, copies * len(pending))
+            _on_the_air(client, chunk + HEAD, copies * len(pending))
             reply = None
             trip = len(check) + state_len + 2 * _framing(client)
             while reply is None and time.monotonic() < deadline:
@@ -256,7 +257,8 @@ def dump(client: BrickClient, budget: float) -> bytes:
         got: dict[int, bytes] = {}
         n: int | None = None
         asked: set[int] | None = None  # what the last XferResend asked for (None: everything)
-        gap = client._reply_wait(7, chunk + 3)
+        resend_len = defs.db().get_message_by_name("XferResend").length
+        gap = client._reply_wait(resend_len, chunk + HEAD)
         first_round = True
         while time.monotonic() < deadline:
             try:

@@ -128,12 +128,14 @@ class BrickClient:
         # the last chunked transfer's XferBegins sent and its rounds of chunks (benchmarks)
         self.last_transfer: dict[str, int] = {"begins": 0, "rounds": 0}
         self._down_chunk = defs.frame_id("DownChunk")
+        self._chunk_head = defs.db().get_message_by_name("DownChunk").length
         self._rng = random.Random(node * 7919 + seed)
         self.tries: dict[str, list[int]] = {}  # how many sends each answered command took
         self._seq = 0
         self._replies: queue.Queue[can.Message] = queue.Queue()
         self._ids = {defs.frame_id(n) for n in ("Ack", "Pong", "XferState")}
         self._pong = defs.frame_id("Pong")
+        self._pong_seq = defs.db().get_message_by_name("Pong").get_signal_by_name("seq").start // 8
         self._pongs: dict[int, float] = {}  # when a Pong of each seq came
         self.twins = False  # two bricks answered one Ping
         self._tele = {defs.frame_id(n): n for n in ("Telemetry", "Status", "Sensors", "Error")}
@@ -175,12 +177,13 @@ class BrickClient:
         if msg.is_error_frame or not msg.data or msg.data[0] != self.node:
             return
         if msg.arbitration_id in self._ids:
-            if msg.arbitration_id == self._pong and len(msg.data) > 1:
-                self._check_twin(msg.data[1])
+            if msg.arbitration_id == self._pong and len(msg.data) > self._pong_seq:
+                self._check_twin(msg.data[self._pong_seq])
             self._replies.put(msg)
-        elif msg.arbitration_id == self._down_chunk and len(msg.data) >= 3:
-            head = defs.db().decode_message(self._down_chunk, bytes(msg.data[:3]), decode_choices=False)
-            self._chunk_frames.put((int(head["seq"]), int(head["index"]), bytes(msg.data[3:])))
+        elif msg.arbitration_id == self._down_chunk and len(msg.data) >= self._chunk_head:
+            n = self._chunk_head
+            head = defs.db().decode_message(self._down_chunk, bytes(msg.data[:n]), decode_choices=False)
+            self._chunk_frames.put((int(head["seq"]), int(head["index"]), bytes(msg.data[n:])))
         elif (
             msg.arbitration_id in self._tele  # a frame too short to decode is a foreign one: skip it
             and len(msg.data) >= self._tele_len[msg.arbitration_id]
