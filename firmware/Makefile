@@ -12,7 +12,7 @@ PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/hunt.c proto/stream.c proto/ln
 # brickOS parses LNP itself: the RCX needs only the payload codec; it has no
 # CAN, so no ISO-TP either (BRICK_NO_ISOTP: chunked transfers only)
 RCX_PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/lnp_frame.c
-LINK_SRC := app/store.c app/chunks.c app/brick_link.c
+LINK_SRC := app/store.c app/chunks.c app/auth.c core/mac.c app/brick_link.c
 INC := -Icore -Ihal -Iapp -Iproto -I$(GEN)
 
 # The brick's codecs come from the protocol definition, never by hand.

@@ -7,8 +7,8 @@
 #include "proto_consts.h"
 #include "store.h"
 
-/* The largest transfer: the seeker's table; the current task's may be less. */
-#define XFER_SIZE (BRICK_XFER_HEAD + TONY_APP_CELLS + 2)
+/* The largest transfer: the seeker's table, signed; the current task's may be less. */
+#define XFER_SIZE (BRICK_XFER_HEAD + TONY_APP_CELLS + 2 + AUTH_TRAILER)
 #define ST(name) ((int)BRICKRL_MSGS_ACK_STATUS_##name##_CHOICE)
 
 typedef char xfer_head_matches_dbc[(BRICK_XFER_HEAD == LENGTH(TABLE_HEADER)) ? 1 : -1];
@@ -20,7 +20,7 @@ typedef char largest_table_is_the_dbcs[(TONY_APP_CELLS == PROTO_MAX_TABLE_CELLS)
 MESSAGE_HAS(ACK, 5);
 MESSAGE_HAS(ERROR, 3);
 MESSAGE_HAS(PING, 3);
-MESSAGE_HAS(PONG, 9);
+MESSAGE_HAS(PONG, 11);
 MESSAGE_HAS(CONTROL, 3);
 MESSAGE_HAS(SET_PARAMS, 8);
 MESSAGE_HAS(SET_SEED, 3);
@@ -35,9 +35,14 @@ MESSAGE_HAS(XFER_CHECK, 2);
 MESSAGE_HAS(XFER_RESEND, 5);
 MESSAGE_HAS(XFER_STATE, 4);
 MESSAGE_HAS(DOWN_CHUNK, 3);
+MESSAGE_HAS(PAIR, 2);
 /* A chunk frame is its header, then the chunk's bytes. */
 typedef char chunk_heads_match[(LENGTH(UP_CHUNK) == LENGTH(DOWN_CHUNK) && AT(UP_CHUNK, INDEX) == AT(DOWN_CHUNK, INDEX)) ? 1 : -1];
 #define CHUNK_HEAD LENGTH(UP_CHUNK)
+/* A signed frame is its body and the trailer, at most FRAME_MAX_DATA: the
+ * body of a frame_len link's frame is what is left. */
+#define BODY_MAX(b) ((qu8)((b)->tp.frame_len < FRAME_MAX_DATA - AUTH_TRAILER ? (b)->tp.frame_len \
+                                                                        : FRAME_MAX_DATA - AUTH_TRAILER))
 #define UP_DONE_NOT 0xFF
 /* Commands carry node and seq in bytes 0 and 1, which for_me and command
  * read before they know which command it is. */
@@ -49,6 +54,9 @@ typedef char commands_start_with_node_and_seq[(NODE_SEQ_FIRST(PING) && NODE_SEQ_
 typedef char commands_node_and_seq_are_bytes[1 + NODE_SEQ_BYTES(PING) + NODE_SEQ_BYTES(CONTROL) +
                                              NODE_SEQ_BYTES(SET_PARAMS) + NODE_SEQ_BYTES(SET_SEED) +
                                              NODE_SEQ_BYTES(SET_NODE)];
+
+/* Pong's paired flag is a bit of the same byte. */
+typedef char paired_beside_mode[(AT(PONG, PAIRED) == AT(PONG, RUNNING)) ? 1 : -1];
 
 /* running and mode share a byte in Pong and Status, in the same places;
  * a dump's header flags carry them alike (bit 0 running, bit 1 greedy). */
@@ -80,9 +88,53 @@ static const qu8 unsol_len[BRICK_UNSOL] = {LENGTH(TELEMETRY), LENGTH(STATUS), LE
 /* The deadlines live on the 16-bit clock (ISO-TP's, MS16_*): under 32 s. */
 typedef char periods_fit_16_bits[(PROTO_HOST_WINDOW_MS < 32768 && PROTO_STATUS_PERIOD_MS < 32768) ? 1 : -1];
 
+static void keep_auth(brick_link *b)
+{
+    store_keep_auth(b->app, b->node, &b->auth);
+}
+
+/* The next counter for a frame this brick signs. */
+static qu32 next_tx(brick_link *b)
+{
+    brick_auth *a = &b->auth;
+    if (++a->tx >= a->tx_floor) { /* kept before it is used */
+        a->tx_floor = a->tx + PROTO_COUNTER_FLOOR_STEP;
+        keep_auth(b);
+    }
+    return a->tx;
+}
+
+/* The body of len bytes at data signed in place (paired only), bound to
+ * bind; returns the frame's length. */
+static qu8 seal(brick_link *b, qu16 id, qu8 *data, qu8 len, const qu8 *bind)
+{
+    if (!b->auth.paired)
+        return len;
+    return (qu8)auth_seal(&b->auth.key, id, data, len, next_tx(b), bind);
+}
+
+/* A host counter above the last one taken: taken (replays, stale frames
+ * and counters about to wrap refused). */
+static int fresh(brick_link *b, qu32 ctr)
+{
+    brick_auth *a = &b->auth;
+    if (ctr <= a->rx || ctr > 0xFFFFFFFFul - PROTO_COUNTER_FLOOR_STEP)
+        return ST(STALE);
+    a->rx = ctr;
+    if (ctr >= a->rx_floor) {
+        a->rx_floor = ctr + PROTO_COUNTER_FLOOR_STEP;
+        keep_auth(b);
+    }
+    return QC_OK;
+}
+
+static const qu8 unasked[AUTH_TAG] = {0, 0, 0, 0};
+
 /* A reply into the ring, after the replies already there; reserve: slots
- * it must leave free. 0 when it does not fit (it is dropped). */
-static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve)
+ * it must leave free. 0 when it does not fit (it is dropped). bind: the
+ * tag of the request it answers, signed with it; 0: not signed (ISO-TP's
+ * own frames, whose transfer is signed whole). */
+static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve, const qu8 *bind)
 {
     proto_frame *f;
     qu8 i;
@@ -93,8 +145,8 @@ static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve
         i -= BRICK_TXQ; /* no divide on the H8/300 */
     f = &b->txq[i];
     f->id = id;
-    f->len = len;
     memcpy(f->data, data, len);
+    f->len = bind ? seal(b, id, f->data, len, bind) : len;
     b->tx_count++;
     return 1;
 }
@@ -109,7 +161,7 @@ static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve
 static int isotp_out(void *ctx, const proto_frame *f)
 {
     return enqueue((brick_link *)ctx, f->id, f->data, f->len,
-                   (qu8)((f->data[0] & 0xF0) == 0x30 ? 0 : BRICK_TX_SPARE));
+                   (qu8)((f->data[0] & 0xF0) == 0x30 ? 0 : BRICK_TX_SPARE), 0);
 }
 #endif
 
@@ -179,8 +231,8 @@ int brick_tx(brick_link *b, proto_frame *out)
         k++;
     b->unsol &= (qu8)~(1 << k);
     out->id = (qu16)(FRAME_ID(TELEMETRY) + k);
-    out->len = unsol_len[k];
-    memcpy(out->data, b->unsol_data[k], out->len);
+    memcpy(out->data, b->unsol_data[k], unsol_len[k]);
+    out->len = seal(b, out->id, out->data, unsol_len[k], unasked);
     return 1;
 }
 
@@ -192,7 +244,7 @@ static void ack(brick_link *b, qu8 seq, qu8 cmd, int status, qu8 detail)
     PUT(buf, ACK, CMD, cmd);
     PUT(buf, ACK, STATUS, (qu8)status);
     PUT(buf, ACK, DETAIL, detail);
-    enqueue(b, FRAME_ID(ACK), buf, sizeof buf, 0);
+    enqueue(b, FRAME_ID(ACK), buf, sizeof buf, 0, b->auth.bind);
     if (status)
         b->errors++;
 }
@@ -203,7 +255,7 @@ static void error(brick_link *b, qu8 code, qu8 detail)
     PUT(buf, ERROR, NODE, b->node);
     PUT(buf, ERROR, CODE, code);
     PUT(buf, ERROR, DETAIL, detail);
-    enqueue(b, FRAME_ID(ERROR), buf, sizeof buf, 0);
+    enqueue(b, FRAME_ID(ERROR), buf, sizeof buf, 0, unasked);
 }
 
 static void set_isotp(brick_link *b, qu8 frame_len, qu8 pad)
@@ -236,7 +288,9 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
     b->up.active = b->down.active = 0;
     b->up_status = UP_DONE_NOT;
     memset(b->heard, 0, sizeof b->heard);
-    st = store_restore(app, &b->node);
+    memset(&b->auth, 0, sizeof b->auth);
+    b->pair_open = 0;
+    st = store_restore(app, &b->node, &b->auth);
     b->store_ok = (qu8)(st == QC_OK);
     if (b->node > PROTO_MAX_NODE)
         b->node = 1;
@@ -247,8 +301,18 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
         error(b, (qu8)st, 0);
 }
 
+void brick_pair(brick_link *b, const qu8 *key)
+{
+    brick_auth *a = &b->auth;
+    if (a->paired && mac_equal(a->key.k, key, MAC_KEY_BYTES))
+        return;
+    mac_key_setup(&a->key, key);
+    a->paired = 1;
+    keep_auth(b);
+}
+
 /* A consistent snapshot in tx_buf, the table copied before the first frame
- * goes; returns the transfer's size. */
+ * goes, signed and bound to the request's tag; returns the transfer's size. */
 static qu16 snapshot(brick_link *b, qu8 seq)
 {
     qu8 *p = b->tp.tx_buf;
@@ -262,7 +326,9 @@ static qu16 snapshot(brick_link *b, qu8 seq)
     PUT(p, TABLE_HEADER, FLAGS, mode_byte(b));
     memcpy(p + BRICK_XFER_HEAD, b->app->table, n);
     crc16_append(p, (qu16)(BRICK_XFER_HEAD + n));
-    return (qu16)(BRICK_XFER_HEAD + n + 2);
+    memcpy(b->down_bind, b->auth.bind, AUTH_TAG);
+    n = (qu16)(BRICK_XFER_HEAD + n + 2);
+    return b->auth.paired ? auth_seal(&b->auth.key, FRAME_ID(TABLE_HEADER), p, n, next_tx(b), b->down_bind) : n;
 }
 
 /* Control dump: by ISO-TP; a brick without it sends chunks as full as its
@@ -271,8 +337,8 @@ static int start_dump(brick_link *b, qu8 seq)
 {
 #ifdef BRICK_NO_ISOTP
     b->down_again = 0;
-    return chunks_begin(&b->down, seq, snapshot(b, seq), (qu8)(b->tp.frame_len - CHUNK_HEAD), 1) ? QC_OK
-                                                                                                : ST(BUSY);
+    return chunks_begin(&b->down, seq, snapshot(b, seq), (qu8)(BODY_MAX(b) - CHUNK_HEAD), 1) ? QC_OK
+                                                                                             : ST(BUSY);
 #else
     if (isotp_tx_busy(&b->tp))
         return ST(BUSY);
@@ -283,14 +349,22 @@ static int start_dump(brick_link *b, qu8 seq)
 
 /* An upload lands in the ISO-TP buffer (by ISO-TP or in chunks); the live
  * table changes only after every check has passed, in one copy between
- * two control steps. Returns the status it acknowledged. */
-static int finish_upload(brick_link *b, qu16 n)
+ * two control steps. Its trailer's counter must be above the host's last
+ * (ISO-TP), or above the last before the XferBegin of its chunks (made
+ * before it, for the size the XferBegin carries). Returns the status it
+ * acknowledged, bound to the transfer's tag. */
+static int finish_upload(brick_link *b, qu16 n, qu8 chunked)
 {
     const qu8 *p = b->tp.rx_buf;
     qu16 cn = cells(b);
-    int status = QC_OK;
+    qu32 ctr = 0;
+    int status = auth_open(&b->auth, &b->auth.key, FRAME_ID(TABLE_HEADER), p, n, &n, &ctr);
     qu8 seq = n >= BRICK_XFER_HEAD + 2 ? GET8(p, TABLE_HEADER, SEQ) : 0;
-    if (n < BRICK_XFER_HEAD + 2)
+    if (status == QC_OK)
+        status = chunked ? (ctr > b->up_floor ? QC_OK : ST(STALE)) : fresh(b, ctr);
+    if (status != QC_OK)
+        ;
+    else if (n < BRICK_XFER_HEAD + 2)
         status = ST(BAD_LENGTH);
     else if (GET(p, TABLE_HEADER, VERSION) != PROTO_PROTOCOL_VERSION)
         status = ST(BAD_VERSION);
@@ -331,7 +405,7 @@ static void pump_chunks(brick_link *b)
         PUT(buf, DOWN_CHUNK, SEQ, b->down.seq);
         PUT(buf, DOWN_CHUNK, INDEX, i);
         memcpy(buf + CHUNK_HEAD, b->tp.tx_buf + chunks_at(&b->down, i), len);
-        enqueue(b, FRAME_ID(DOWN_CHUNK), buf, (qu8)(CHUNK_HEAD + len), BRICK_TX_SPARE);
+        enqueue(b, FRAME_ID(DOWN_CHUNK), buf, (qu8)(CHUNK_HEAD + len), BRICK_TX_SPARE, b->down_bind);
     }
 }
 
@@ -343,11 +417,11 @@ static qu8 again(qu8 copies)
 
 /* XferBegin: an upload into rx_buf, or a dump from a new snapshot. Chunks
  * fill frames of the link's length; a padded CAN FD bus keeps ISO-TP. */
-static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq)
+static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq, qu32 before)
 {
     qu8 chunk = GET8(d, XFER_BEGIN, CHUNK);
     qu32 size = GET(d, XFER_BEGIN, SIZE);
-    if (b->tp.pad || chunk > b->tp.frame_len - CHUNK_HEAD)
+    if (b->tp.pad || chunk > BODY_MAX(b) - CHUNK_HEAD)
         return ST(BAD_LENGTH);
     if (GET8(d, XFER_BEGIN, DIR) == BRICKRL_MSGS_XFER_BEGIN_DIR_DUMP_CHOICE) {
         if (TX_BUSY(b))
@@ -359,6 +433,7 @@ static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq)
     if (GET8(d, XFER_BEGIN, DIR) != BRICKRL_MSGS_XFER_BEGIN_DIR_UPLOAD_CHOICE)
         return ST(BAD_OP);
     b->up_status = UP_DONE_NOT;
+    b->up_floor = before;
     if (size > ISOTP_MAX || !chunks_begin(&b->up, seq, (qu16)size, chunk, 0)) {
         b->up.active = 0;
         return ST(BAD_LENGTH);
@@ -374,23 +449,23 @@ static void xfer_state(brick_link *b)
     PUT(buf, XFER_STATE, SEQ, b->up.seq);
     PUT(buf, XFER_STATE, FIRST, chunks_missing(&b->up, &bits));
     PUT(buf, XFER_STATE, BITS, bits);
-    enqueue(b, FRAME_ID(XFER_STATE), buf, sizeof buf, 0);
+    enqueue(b, FRAME_ID(XFER_STATE), buf, sizeof buf, 0, b->auth.bind);
 }
 
 /* The chunk frames and the checks on them, which no Ack answers. */
-static void xfer_frame(brick_link *b, const proto_frame *f, qu8 seq)
+static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
 {
     const qu8 *d = f->data;
     if (f->id == FRAME_ID(UP_CHUNK)) {
-        qu8 i = GET8(d, UP_CHUNK, INDEX), len = (qu8)(f->len - CHUNK_HEAD);
+        qu8 i = GET8(d, UP_CHUNK, INDEX), len = (qu8)(flen - CHUNK_HEAD);
         qu32 bits;
-        if (f->len < CHUNK_HEAD || seq != b->up.seq || b->up_status != UP_DONE_NOT ||
+        if (flen < CHUNK_HEAD || seq != b->up.seq || b->up_status != UP_DONE_NOT ||
             !chunks_got(&b->up, i, len))
             return;
         memcpy(b->tp.rx_buf + chunks_at(&b->up, i), d + CHUNK_HEAD, len);
         if (chunks_missing(&b->up, &bits) == b->up.n) {
             b->up.active = 0;
-            b->up_status = (qu8)finish_upload(b, b->up.size);
+            b->up_status = (qu8)finish_upload(b, b->up.size, 1);
         }
     } else if (f->id == FRAME_ID(XFER_CHECK)) {
         if (seq != b->up.seq || (!b->up.active && b->up_status == UP_DONE_NOT))
@@ -399,7 +474,8 @@ static void xfer_frame(brick_link *b, const proto_frame *f, qu8 seq)
             ack(b, seq, PROTO_UPLOAD_CMD, b->up_status, 0); /* the answer, again */
         else
             xfer_state(b);
-    } else if (f->len >= LENGTH(XFER_RESEND) && b->down.active && seq == b->down.seq) {
+    } else if (flen >= LENGTH(XFER_RESEND) && b->down.active && seq == b->down.seq) {
+        memcpy(b->down_bind, b->auth.bind, AUTH_TAG);
         b->down_first = GET8(d, XFER_RESEND, FIRST);
         b->down_bits = GET(d, XFER_RESEND, BITS);
         b->down_again = again(GET8(d, XFER_RESEND, COPIES));
@@ -425,9 +501,9 @@ int brick_control(brick_link *b, qu8 op, qu8 seq)
         qc_episode_start(&b->app->core);
         return QC_OK;
     case BRICKRL_MSGS_CONTROL_OP_SAVE_CHOICE:
-        return store_save(b->app, b->node);
+        return store_save(b->app, b->node, &b->auth);
     case BRICKRL_MSGS_CONTROL_OP_RESTORE_CHOICE:
-        return store_restore(b->app, &b->node);
+        return store_restore(b->app, &b->node, 0);
     case BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE:
         return start_dump(b, seq);
     case BRICKRL_MSGS_CONTROL_OP_GREEDY_CHOICE:
@@ -444,21 +520,84 @@ static int for_me(const brick_link *b, const proto_frame *f)
     return f->len >= 1 && (f->data[0] == b->node || f->data[0] == PROTO_BROADCAST_NODE);
 }
 
+/* Pair: node, seq, the key, signed with that key. Taken only with a hand
+ * on the brick; the Ack is signed with the new key. */
+static int pair(brick_link *b, const proto_frame *f)
+{
+    mac_key k;
+    qu16 body;
+    qu32 ctr;
+    const qu8 *key = f->data + LENGTH(PAIR);
+    if (f->len != LENGTH(PAIR) + MAC_KEY_BYTES + AUTH_TRAILER)
+        return ST(BAD_LENGTH);
+    if (!b->pair_open)
+        return ST(PAIR_CLOSED);
+    mac_key_setup(&k, key);
+    if (auth_open(&b->auth, &k, f->id, f->data, f->len, &body, &ctr))
+        return ST(BAD_TAG); /* damaged on the way: the key is not taken */
+    brick_pair(b, key);
+    return QC_OK;
+}
+
+/* The frame's trailer checked: QC_OK and the body's length in *len, or
+ * why it is refused. An unpaired brick takes Ping alone (and Pair); a
+ * paired one answers an unsigned Ping too (with a Pong signed but bound
+ * to nothing, which no host takes as an answer), and a signed Ping's
+ * counter is a nonce, not checked. */
+static int authentic(brick_link *b, const proto_frame *f, qu8 *len)
+{
+    qu16 body;
+    qu32 ctr;
+    int st;
+    *len = f->len;
+    memset(b->auth.bind, 0, AUTH_TAG);
+    if (!b->auth.paired)
+        return f->id == FRAME_ID(PING) ? QC_OK : ST(NOT_PAIRED);
+    st = auth_open(&b->auth, &b->auth.key, f->id, f->data, f->len, &body, &ctr);
+    if (f->id == FRAME_ID(PING) && st == ST(UNSIGNED))
+        return QC_OK;
+    if (st == QC_OK)
+        *len = (qu8)body;
+    if (st || f->id == FRAME_ID(PING))
+        return st;
+    if (f->id == FRAME_ID(XFER_BEGIN))
+        b->up_floor = b->auth.rx; /* the upload's own trailer, made before, is above this */
+    return fresh(b, ctr);
+}
+
 static void command(brick_link *b, const proto_frame *f)
 {
     const qu8 *d = f->data;
-    qu8 cmd = (qu8)f->id, seq = f->len >= 2 ? d[1] : 0;
+    qu8 cmd = (qu8)f->id, seq = f->len >= 2 ? d[1] : 0, len;
     int st = QC_OK;
     qc_params p = b->app->core.p;
+    if (f->id == FRAME_ID(PAIR)) {
+        memset(b->auth.bind, 0, AUTH_TAG);
+        if (f->len >= AUTH_TRAILER)
+            memcpy(b->auth.bind, d + f->len - AUTH_TAG, AUTH_TAG);
+        st = pair(b, f);
+        ack(b, seq, cmd, st, 0);
+        return;
+    }
+    st = authentic(b, f, &len);
+    if (st) {
+        /* Refused and said why, unless no one could take the answer: a
+         * broadcast (another host's, for its own bricks) or a chunk. */
+        if (d[0] != PROTO_BROADCAST_NODE && f->id != FRAME_ID(UP_CHUNK))
+            ack(b, seq, cmd, st, 0);
+        else
+            b->errors++;
+        return;
+    }
     if (f->id == FRAME_ID(UP_CHUNK) || f->id == FRAME_ID(XFER_CHECK) || f->id == FRAME_ID(XFER_RESEND)) {
-        if (f->len >= 2)
-            xfer_frame(b, f, seq);
+        if (len >= 2)
+            xfer_frame(b, f, len, seq);
         return;
     }
     switch (f->id) {
     case FRAME_ID(PING): {
         qu8 buf[LENGTH(PONG)];
-        if (f->len < LENGTH(PING)) {
+        if (len < LENGTH(PING)) {
             st = ST(BAD_LENGTH);
             break;
         }
@@ -468,13 +607,14 @@ static void command(brick_link *b, const proto_frame *f)
         PUT(buf, PONG, FIRMWARE_VERSION, PROTO_FIRMWARE_VERSION);
         PUT(buf, PONG, N_STATES, b->app->core.n_states);
         PUT(buf, PONG, N_ACTIONS, b->app->core.n_actions);
-        PUT(buf, PONG, RUNNING, mode_byte(b)); /* and MODE */
+        PUT(buf, PONG, RUNNING, (qu8)(mode_byte(b) | BITS(PONG, PAIRED, b->auth.paired))); /* and MODE */
         PUT(buf, PONG, HOST_VERSION_SEEN, GET8(d, PING, HOST_VERSION));
-        enqueue(b, FRAME_ID(PONG), buf, sizeof buf, 0);
+        PUT(buf, PONG, COUNTER, b->auth.rx);
+        enqueue(b, FRAME_ID(PONG), buf, sizeof buf, 0, b->auth.bind);
         return;
     }
     case FRAME_ID(CONTROL):
-        if (f->len < LENGTH(CONTROL)) {
+        if (len < LENGTH(CONTROL)) {
             st = ST(BAD_LENGTH);
             break;
         }
@@ -484,12 +624,12 @@ static void command(brick_link *b, const proto_frame *f)
             return;
         break;
     case FRAME_ID(XFER_BEGIN):
-        st = f->len < LENGTH(XFER_BEGIN) ? ST(BAD_LENGTH) : xfer_begin(b, d, seq);
+        st = len < LENGTH(XFER_BEGIN) ? ST(BAD_LENGTH) : xfer_begin(b, d, seq, b->up_floor);
         ack(b, seq, cmd, st, 0);
         pump_chunks(b); /* a dump's chunks follow its Ack */
         return;
     case FRAME_ID(SET_PARAMS):
-        if (f->len < LENGTH(SET_PARAMS)) {
+        if (len < LENGTH(SET_PARAMS)) {
             st = ST(BAD_LENGTH);
             break;
         }
@@ -501,7 +641,7 @@ static void command(brick_link *b, const proto_frame *f)
         st = tony_app_set(b->app, &p, GET8(d, SET_PARAMS, TASK));
         break;
     case FRAME_ID(SET_SEED):
-        if (f->len < LENGTH(SET_SEED)) {
+        if (len < LENGTH(SET_SEED)) {
             st = ST(BAD_LENGTH);
             break;
         }
@@ -510,7 +650,7 @@ static void command(brick_link *b, const proto_frame *f)
         break;
     case FRAME_ID(SET_NODE): {
         qu8 to = (qu8)GET(d, SET_NODE, NEW_NODE);
-        if (f->len < LENGTH(SET_NODE)) {
+        if (len < LENGTH(SET_NODE)) {
             st = ST(BAD_LENGTH);
         } else if (GET(d, SET_NODE, NEW_NODE) > PROTO_MAX_NODE) {
             st = ST(BAD_NODE);
@@ -518,7 +658,7 @@ static void command(brick_link *b, const proto_frame *f)
             st = ST(NODE_TAKEN);
         } else {
             /* answered from the id the host addressed, then renamed */
-            ack(b, seq, cmd, store_save(b->app, to), 0);
+            ack(b, seq, cmd, store_save(b->app, to, &b->auth), 0);
             b->node = to;
             set_isotp(b, b->tp.frame_len, b->tp.pad);
             return;
@@ -538,10 +678,15 @@ void brick_rx(brick_link *b, const proto_frame *f)
         int ev;
         host_turn(b); /* the host spoke to this brick */
         ev = isotp_on_frame(&b->tp, f, (qu16)hal_now_ms());
-        if (ev == ISOTP_RX_DONE)
-            finish_upload(b, b->tp.rx_len);
-        else if (ev == ISOTP_RX_ERROR)
+        if (ev == ISOTP_RX_DONE) {
+            if (b->auth.paired)
+                finish_upload(b, b->tp.rx_len, 0);
+            else
+                ack(b, 0, PROTO_UPLOAD_CMD, ST(NOT_PAIRED), 0);
+        } else if (ev == ISOTP_RX_ERROR) {
+            memset(b->auth.bind, 0, AUTH_TAG);
             ack(b, 0, PROTO_UPLOAD_CMD, ST(BAD_LENGTH), 1);
+        }
         return;
     }
 #endif

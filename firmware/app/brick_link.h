@@ -4,6 +4,7 @@
 #ifndef BRICK_LINK_H
 #define BRICK_LINK_H
 
+#include "auth.h"
 #include "chunks.h"
 #include "isotp.h"
 #include "proto_consts.h"
@@ -74,6 +75,15 @@ typedef struct {
      * byte n / 8: [0] since the last Status went out, [1] the period
      * before, so SetNode can refuse an id that answers on the bus. */
     qu8 heard[2][(PROTO_MAX_NODE + 8) / 8];
+    /* The pairing: key and counters (auth.h). Paired, the brick takes
+     * only frames signed with the key, each with a counter above the last
+     * it took (a Ping's is a nonce: Ping changes nothing), and signs
+     * everything it sends. pair_open: a hand is on the brick (the port
+     * sets it: the RCX's pairing buttons held), so Pair may set a key. */
+    brick_auth auth;
+    qu8 pair_open;
+    qu8 down_bind[AUTH_TAG]; /* the tag of the request the dump's chunks answer */
+    qu32 up_floor;           /* the host counter before the upload's XferBegin */
     proto_frame txq[BRICK_TXQ];
     qu8 tx_head, tx_count;
 } brick_link;
@@ -82,6 +92,9 @@ typedef struct {
 void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad);
 /* A frame from the transport. */
 void brick_rx(brick_link *b, const proto_frame *f);
+/* Pair with key (16 bytes): the key built into the program, or the one a
+ * Pair brought. The same key again changes nothing; counters never go back. */
+void brick_pair(brick_link *b, const qu8 *key);
 /* Timers (ISO-TP, heartbeat) and, when running and due, one control step. */
 void brick_poll(brick_link *b);
 /* A Control op (BRICKRL_MSGS_CONTROL_OP_*) from the brick itself, its

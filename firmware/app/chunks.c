@@ -2,30 +2,47 @@
 
 #include <string.h>
 
-#define BIT(c, i) ((c)->map[(i) >> 3] & (qu8)(1u << ((i) & 7)))
-#define SET(c, i) ((c)->map[(i) >> 3] |= (qu8)(1u << ((i) & 7)))
-#define CLEAR(c, i) ((c)->map[(i) >> 3] &= (qu8)~(1u << ((i) & 7)))
+/* One function for every bit of the map: its address is worked out once in
+ * the program rather than in each caller (the H8/300 shifts by one bit an
+ * instruction). op: 0 reads the bit, CH_SET sets it, CH_CLEAR clears it;
+ * each returns the bit as it was. */
+#define CH_SET 1
+#define CH_CLEAR 2
+
+static qu8 bit_op(const chunks *c, qu8 i, qu8 op)
+{
+    qu8 *p = (qu8 *)&c->map[i >> 3]; /* op 0 never writes: c may be const */
+    qu8 m = (qu8)(1u << (i & 7));
+    qu8 was = (qu8)(*p & m);
+    if (op & CH_SET)
+        *p |= m;
+    if (op & CH_CLEAR)
+        *p &= (qu8)~m;
+    return was;
+}
 
 int chunks_begin(chunks *c, qu8 seq, qu16 size, qu8 chunk, qu8 sending)
 {
-    qu16 n = 0, left = size;
-    qu8 i;
+    qu16 left = size;
+    qu8 n = 0, i;
     if (chunk < CHUNKS_MIN || size == 0)
         return 0;
-    while (left) { /* size / chunk, rounded up, with no divide */
-        left = left > chunk ? (qu16)(left - chunk) : 0;
-        if (++n > CHUNKS_MAX)
-            return 0;
+    for (;;) { /* size / chunk, rounded up, with no divide */
+        if (++n == 0)
+            return 0; /* over CHUNKS_MAX (255) chunks */
+        if (left <= chunk)
+            break;
+        left = (qu16)(left - chunk);
     }
     c->size = size;
     c->seq = seq;
     c->chunk = chunk;
-    c->n = (qu8)n;
+    c->n = n;
     c->next = 0;
     memset(c->map, 0, sizeof c->map);
     if (sending)
-        for (i = 0; i < c->n; i++)
-            SET(c, i);
+        for (i = 0; i < n; i++)
+            bit_op(c, i, CH_SET);
     c->active = 1;
     return 1;
 }
@@ -48,40 +65,49 @@ int chunks_got(chunks *c, qu8 i, qu8 len)
 {
     if (!c->active || i >= c->n || len != chunks_len(c, i))
         return 0;
-    SET(c, i);
+    bit_op(c, i, CH_SET);
     return 1;
+}
+
+/* Missing chunks j, j + 1, ... (at most 16, none from n on) as bits. */
+static qu16 missing16(const chunks *c, qu16 j)
+{
+    qu16 b = 0, m = 1;
+    for (; m && j < c->n; j++, m = (qu16)(m << 1))
+        if (!bit_op(c, (qu8)j, 0))
+            b |= m;
+    return b;
 }
 
 qu8 chunks_missing(const chunks *c, qu32 *bits)
 {
-    qu8 first = 0, k;
-    *bits = 0;
-    while (first < c->n && BIT(c, first))
+    qu8 first = 0;
+    while (first < c->n && bit_op(c, first, 0))
         first++;
-    for (k = 0; k < 32 && first + 1 + k < c->n; k++)
-        if (!BIT(c, first + 1 + k))
-            *bits |= (qu32)1 << k;
+    /* bit k: chunk first + 1 + k */
+    *bits = missing16(c, (qu16)(first + 1)) | (qu32)missing16(c, (qu16)(first + 17)) << 16;
     return first;
 }
 
 void chunks_resend(chunks *c, qu8 first, qu32 bits)
 {
-    qu8 k;
-    if (first < c->n)
-        SET(c, first);
-    for (k = 0; k < 32; k++)
-        if ((bits >> k & 1) && first + 1 + k < c->n)
-            SET(c, first + 1 + k);
+    qu8 j = first;
     if (first < c->next)
         c->next = first;
+    if (first >= c->n)
+        return; /* and so is every chunk bits names */
+    bit_op(c, first, CH_SET);
+    /* bit k: chunk first + 1 + k; j never passes n (at most 255) */
+    for (; bits && ++j < c->n; bits >>= 1)
+        if (bits & 1)
+            bit_op(c, j, CH_SET);
 }
 
 int chunks_take(chunks *c, qu8 *i)
 {
     qu8 k;
     for (k = c->next; k < c->n; k++)
-        if (BIT(c, k)) {
-            CLEAR(c, k);
+        if (bit_op(c, k, CH_CLEAR)) {
             c->next = (qu8)(k + 1);
             *i = k;
             return 1;

@@ -8,11 +8,17 @@
 
 #define CELLS TONY_APP_CELLS
 /* blob: magic, version, node, the five parameter bytes, the seed (4,
- * little-endian), task, mode, the table buffer, CRC-16 (big-endian) */
+ * little-endian), task, mode, paired, the key (16), the host and brick
+ * counter floors (4 each, little-endian), the table buffer, CRC-16
+ * (big-endian) */
 #define AT_SEED 8
 #define AT_TASK 12
 #define AT_MODE 13
-typedef char head_is_whole[(AT_MODE + 1 == STORE_HEAD) ? 1 : -1];
+#define AT_PAIRED 14
+#define AT_KEY 15
+#define AT_RX_FLOOR (AT_KEY + MAC_KEY_BYTES)
+#define AT_TX_FLOOR (AT_RX_FLOOR + 4)
+typedef char head_is_whole[(AT_TX_FLOOR + 4 == STORE_HEAD) ? 1 : -1];
 
 typedef char store_fits_every_port[(STORE_SIZE <= HAL_STORE_MAX) ? 1 : -1];
 /* The five parameter bytes travel as one block: algo, rounding, alpha,
@@ -21,7 +27,19 @@ typedef char store_fits_every_port[(STORE_SIZE <= HAL_STORE_MAX) ? 1 : -1];
 typedef char params_are_a_block[(offsetof(qc_params, algo) == 0 &&
                                  offsetof(qc_params, epsilon) == PARAMS - 1) ? 1 : -1];
 
-void store_pack(const tony_app *app, qu8 node, qu8 *blob)
+static void pack_auth(const brick_auth *a, qu8 *blob)
+{
+    blob[AT_PAIRED] = (qu8)(a && a->paired);
+    if (!blob[AT_PAIRED]) {
+        memset(blob + AT_KEY, 0, STORE_HEAD - AT_KEY);
+        return;
+    }
+    memcpy(blob + AT_KEY, a->key.k, MAC_KEY_BYTES);
+    msg_put(blob + AT_RX_FLOOR, a->rx_floor, 4);
+    msg_put(blob + AT_TX_FLOOR, a->tx_floor, 4);
+}
+
+void store_pack(const tony_app *app, qu8 node, const brick_auth *auth, qu8 *blob)
 {
     const qc_params *p = &app->core.p;
     blob[0] = STORE_MAGIC;
@@ -31,6 +49,7 @@ void store_pack(const tony_app *app, qu8 node, qu8 *blob)
     msg_put(blob + AT_SEED, p->seed, 4);
     blob[AT_TASK] = app->task_id;
     blob[AT_MODE] = app->greedy;
+    pack_auth(auth, blob);
     memcpy(blob + STORE_HEAD, app->table, CELLS);
     crc16_append(blob, STORE_HEAD + CELLS);
 }
@@ -44,7 +63,7 @@ int store_check(const qu8 *blob)
     return QC_OK;
 }
 
-int store_apply(tony_app *app, const qu8 *blob, qu8 *node)
+int store_apply(tony_app *app, const qu8 *blob, qu8 *node, brick_auth *auth)
 {
     qc_params p;
     int err = store_check(blob);
@@ -52,7 +71,7 @@ int store_apply(tony_app *app, const qu8 *blob, qu8 *node)
         return err;
     memcpy(&p, blob + 3, PARAMS);
     p.seed = msg_get(blob + AT_SEED, 4);
-    if (blob[AT_MODE] > 1)
+    if (blob[AT_MODE] > 1 || blob[AT_PAIRED] > 1)
         return QC_E_PARAM;
     err = tony_app_set(app, &p, blob[AT_TASK]); /* checks all before it changes any */
     if (err)
@@ -61,21 +80,41 @@ int store_apply(tony_app *app, const qu8 *blob, qu8 *node)
     qc_episode_start(&app->core); /* the last transition is not in this table */
     app->greedy = blob[AT_MODE];
     *node = blob[2];
+    if (auth && blob[AT_PAIRED]) { /* counters start where no used one reaches */
+        mac_key_setup(&auth->key, blob + AT_KEY);
+        auth->rx = auth->rx_floor = msg_get(blob + AT_RX_FLOOR, 4);
+        auth->tx = auth->tx_floor = msg_get(blob + AT_TX_FLOOR, 4);
+        auth->paired = 1;
+    }
     return QC_OK;
 }
 
 /* Static, not on the stack: brickOS gives a task a small stack. */
 static qu8 blob[STORE_SIZE];
 
-int store_save(const tony_app *app, qu8 node)
+static int write_blob(void)
 {
-    store_pack(app, node, blob);
     return hal_store_write(blob, STORE_SIZE) ? (int)BRICKRL_MSGS_ACK_STATUS_STORE_CORRUPT_CHOICE : QC_OK;
 }
 
-int store_restore(tony_app *app, qu8 *node)
+int store_save(const tony_app *app, qu8 node, const brick_auth *auth)
+{
+    store_pack(app, node, auth, blob);
+    return write_blob();
+}
+
+int store_restore(tony_app *app, qu8 *node, brick_auth *auth)
 {
     if (hal_store_read(blob, STORE_SIZE))
         return (int)BRICKRL_MSGS_ACK_STATUS_STORE_CORRUPT_CHOICE;
-    return store_apply(app, blob, node);
+    return store_apply(app, blob, node, auth);
+}
+
+int store_keep_auth(const tony_app *app, qu8 node, const brick_auth *auth)
+{
+    if (hal_store_read(blob, STORE_SIZE) || store_check(blob))
+        return store_save(app, node, auth);
+    pack_auth(auth, blob);
+    crc16_append(blob, STORE_HEAD + CELLS);
+    return write_blob();
 }

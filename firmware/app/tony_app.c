@@ -68,25 +68,26 @@ void tony_app_set_greedy(tony_app *app, qu8 greedy)
 int tony_app_decide(tony_app *app, const tony_sense *in, qu8 *mode_a, qu8 *mode_c)
 {
     qs8 reward;
-    qu8 state, action = 0, explored = 0;
+    qu8 state;
     int err;
     state = tony_task_observe(&app->task, in, &reward, app->task_id);
+    /* The action and whether it explored go straight to where the last
+     * step is kept: qc_step writes neither unless it succeeds. */
     if (app->greedy) {
-        action = qc_greedy(&app->core, state); /* no draw, no update */
+        app->last_action = qc_greedy(&app->core, state); /* no draw, no update */
+        app->last_explored = 0;
     } else {
-        err = qc_step(&app->core, state, reward, 0, &action, &explored);
+        err = qc_step(&app->core, state, reward, 0, &app->last_action, &app->last_explored);
         if (err)
             return err;
     }
-    tony_act(&app->task, action);
-    tony_motors(action, mode_a, mode_c);
+    tony_act(&app->task, app->last_action);
+    tony_motors(app->last_action, &app->motor_a, &app->motor_c);
+    *mode_a = app->motor_a;
+    *mode_c = app->motor_c;
     app->last_state = state;
-    app->last_action = action;
-    app->last_explored = explored;
     app->last_reward = reward;
     app->last_sense = *in;
-    app->motor_a = *mode_a;
-    app->motor_c = *mode_c;
     app->steps++;
     app->next_ms += app->period_ms;
     return QC_OK;

@@ -18,7 +18,7 @@ void hal_wait_until(qu32 t);
 /* Persistent memory: one blob of up to HAL_STORE_MAX bytes that survives
  * restarts (and on the RCX, switching off). Both return 0 on success; a
  * read fails unless exactly len bytes were stored. */
-#define HAL_STORE_MAX 664 /* app/store.h's blob, with the seeker's 72 x 9 table */
+#define HAL_STORE_MAX 689 /* app/store.h's blob, with the seeker's 72 x 9 table */
 int hal_store_write(const qu8 *data, qu16 len);
 int hal_store_read(qu8 *data, qu16 len);
 /* Show one control step (LCD on the brick, a trace line on the host). */

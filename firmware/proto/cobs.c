@@ -1,39 +1,46 @@
 #include "cobs.h"
 
+/* Pointers rather than indices: on the H8/300 each indexed access costs a
+ * zero extension and an add. */
 qu8 cobs_encode(const qu8 *in, qu8 n, qu8 *out, qu8 avoid)
 {
-    qu8 code_at = 0, code = 1, o = 1, i;
+    qu8 *code_at = out, *o = out + 1, code = 1, b;
     if (n > COBS_MAX_IN)
         return 0;
-    for (i = 0; i < n; i++) {
-        if (in[i] == 0) {
-            out[code_at] = (qu8)(code ^ avoid);
+    for (; n; n--) {
+        b = *in++; /* read before o, never ahead of in, writes its place */
+        if (b == 0) {
+            *code_at = code;
             code_at = o++;
             code = 1;
         } else {
-            out[o++] = (qu8)(in[i] ^ avoid);
+            *o++ = b;
             code++;
         }
     }
-    out[code_at] = (qu8)(code ^ avoid);
-    return o;
+    *code_at = code;
+    n = (qu8)(o - out);
+    while (o > out) /* the plain code, then `avoid` kept out of it */
+        *--o ^= avoid;
+    return n;
 }
 
 int cobs_decode(const qu8 *in, qu8 n, qu8 *out, qu8 avoid)
 {
-    qu8 i = 0, o = 0, code, k;
-    while (i < n) {
-        code = (qu8)(in[i++] ^ avoid);
-        if (code == 0 || code - 1 > n - i)
+    const qu8 *end = in + n;
+    qu8 *o = out, code, k, b;
+    while (in < end) {
+        code = (qu8)(*in++ ^ avoid);
+        if (code == 0 || code - 1 > end - in)
             return -1;
-        for (k = 1; k < code; k++) {
-            qu8 b = (qu8)(in[i++] ^ avoid);
+        for (k = code; --k;) {
+            b = (qu8)(*in++ ^ avoid);
             if (b == 0)
                 return -1;
-            out[o++] = b;
+            *o++ = b;
         }
-        if (code != 0xFF && i < n)
-            out[o++] = 0;
+        if (code != 0xFF && in < end)
+            *o++ = 0;
     }
-    return o;
+    return (int)(o - out);
 }

@@ -7,7 +7,7 @@
 
 #include "frame.h"
 
-#define ISOTP_MAX 660     /* largest message either way: a 72 x 9 table transfer */
+#define ISOTP_MAX 668     /* largest message either way: a 72 x 9 table transfer, signed */
 #define ISOTP_TIMEOUT 1000 /* N_Bs and N_Cr, ms */
 #define ISOTP_PAD 0xCC
 

@@ -147,3 +147,18 @@ unsigned char *bs_store(unsigned *len)
     *len = l;
     return p;
 }
+
+/* The key built into the program (the emulator's --key): taken when the
+ * store holds no pairing, as brick_init left it. */
+void bs_builtin_key(const unsigned char *key)
+{
+    if (!link.auth.paired)
+        brick_pair(&link, key);
+}
+/* A hand on the brick: Pair is taken while open. */
+void bs_set_pair_open(unsigned open) { link.pair_open = (qu8)(open != 0); }
+unsigned bs_paired(void) { return link.auth.paired; }
+/* The highest host counter taken, and the brick's own last one. */
+unsigned long bs_rx_counter(void) { return link.auth.rx; }
+unsigned long bs_tx_counter(void) { return link.auth.tx; }
+unsigned bs_errors(void) { return link.errors; }

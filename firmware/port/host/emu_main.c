@@ -30,8 +30,14 @@
  * end, the brick-clock time it was running, frames and bytes sent, the
  * transmitter's busy time in us and ms (0 without --air-baud), and the
  * latest a step ran after it was due.
+ * --key HEX (32 hex digits): the pairing key built into the program, taken
+ * when the store holds no pairing of its own; --key-file FILE reads it from
+ * a file (kept out of the process list). --pair-open: a hand on the brick
+ * the whole run, so a host's Pair is taken.
+ *
  * Usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S] [--store FILE]
- *        [--lnp] [--realtime] [--air-baud B] [--air-bits N] [--quiet-ms Q] [--telemetry-every N] */
+ *        [--lnp] [--realtime] [--air-baud B] [--air-bits N] [--quiet-ms Q] [--telemetry-every N]
+ *        [--key HEX | --key-file FILE] [--pair-open] */
 #define _XOPEN_SOURCE 600
 #define _DEFAULT_SOURCE
 #include <arpa/inet.h>
@@ -423,8 +429,40 @@ static void save_store(void)
 static void usage(void)
 {
     fprintf(stderr, "usage: brick_emu --sim-in FD --sim-out FD [--tcp PORT] [--node N] [--seed S] [--store FILE]\n"
-                    "       [--lnp] [--realtime] [--air-baud B] [--air-bits N] [--quiet-ms Q] [--telemetry-every N]\n");
+                    "       [--lnp] [--realtime] [--air-baud B] [--air-bits N] [--quiet-ms Q] [--telemetry-every N]\n"
+                    "       [--key HEX | --key-file FILE] [--pair-open]\n");
     exit(2);
+}
+
+/* 32 hex digits (whitespace around them allowed) into 16 bytes; 0 on success. */
+static int parse_key(const char *hex, qu8 *key)
+{
+    int i;
+    unsigned v;
+    while (*hex == ' ' || *hex == '\n' || *hex == '\t')
+        hex++;
+    for (i = 0; i < MAC_KEY_BYTES; i++) {
+        if (sscanf(hex + 2 * i, "%2x", &v) != 1 || !hex[2 * i + 1] || hex[2 * i] == ' ' || hex[2 * i + 1] == ' ')
+            return -1;
+        key[i] = (qu8)v;
+    }
+    hex += 2 * MAC_KEY_BYTES;
+    while (*hex == ' ' || *hex == '\n' || *hex == '\r' || *hex == '\t')
+        hex++;
+    return *hex ? -1 : 0;
+}
+
+static int read_key_file(const char *path, qu8 *key)
+{
+    char buf[128];
+    size_t n;
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return -1;
+    n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = 0;
+    return parse_key(buf, key);
 }
 
 int main(int argc, char **argv)
@@ -434,9 +472,15 @@ int main(int argc, char **argv)
     unsigned node = 1;
     unsigned long seed = 1;
     qu32 last_wall;
+    qu8 key[MAC_KEY_BYTES];
+    int have_key = 0, pair_open = 0;
     struct sigaction sa;
     for (i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : 0;
+        if (!strcmp(a, "--pair-open")) {
+            pair_open = 1;
+            continue;
+        }
         if (!strcmp(a, "--realtime") || !strcmp(a, "--lnp")) {
             *(a[2] == 'r' ? &realtime : &lnp) = 1;
             continue;
@@ -464,7 +508,13 @@ int main(int argc, char **argv)
             quiet_us = (long long)(strtod(v, 0) * 1000);
         else if (!strcmp(a, "--telemetry-every"))
             tele_every = atoi(v);
-        else
+        else if (!strcmp(a, "--key") || !strcmp(a, "--key-file")) {
+            if ((a[5] ? read_key_file(v, key) : parse_key(v, key)) != 0) {
+                fprintf(stderr, "brick_emu: %s %s: not a key of 32 hex digits\n", a, a[5] ? v : "(given)");
+                exit(2);
+            }
+            have_key = 1;
+        } else
             usage();
     }
     if (sim_in < 0 || sim_out < 0 || air_baud < 0 || air_bits <= 0 || tele_every > 255)
@@ -482,6 +532,9 @@ int main(int argc, char **argv)
     tony_app_default_params(&p, (qu32)seed);
     tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS);
     brick_init(&blink, &app, (qu8)node, 64, 0);
+    if (have_key && !blink.auth.paired)
+        brick_pair(&blink, key);
+    blink.pair_open = (qu8)pair_open;
     if (tele_every >= 0)
         blink.tele_every = (qu8)tele_every;
     stream_rx_init(&srx, to_brick, 0);

@@ -19,25 +19,31 @@ static qu8 last_left = 50, last_right = 50;
 
 void hal_init(void)
 {
-    ds_active(&SENSOR_1);
-    ds_active(&SENSOR_3);
+    /* ds_active(&SENSOR_1), then ds_active(&SENSOR_3): brickOS's inline
+     * function picks the bit by comparing the sensor's address with each
+     * pad's, and gcc 3.4 keeps those comparisons for SENSOR_1 (AD_C, bit 2;
+     * SENSOR_3 is AD_A, bit 0). The same two bit sets, straight: */
+    bit_set(&ds_activation, 2);
+    bit_set(&ds_activation, 0);
     motor_a_speed(MAX_SPEED);
     motor_c_speed(MAX_SPEED);
 }
 
-/* One input: its touch sensor's state, and its light when that is open. */
-static qu8 side(unsigned raw, qu8 *light)
+/* One input, its unscaled reading: its touch sensor's state, and its light
+ * when that is open. (ds_scale here, once, rather than at each call.) */
+static qu8 side(unsigned reading, qu8 *light)
 {
-    qu8 touch = rcx_touch_closed((qu16)raw);
+    qu16 raw = (qu16)ds_scale(reading);
+    qu8 touch = rcx_touch_closed(raw);
     if (!touch)
-        *light = rcx_light_pct((qu16)raw);
+        *light = rcx_light_pct(raw);
     return touch;
 }
 
 void hal_sense(tony_sense *out)
 {
-    out->front = side(ds_scale(SENSOR_1), &last_left);
-    out->rear = side(ds_scale(SENSOR_3), &last_right);
+    out->front = side(SENSOR_1, &last_left);
+    out->rear = side(SENSOR_3, &last_right);
     out->light_left = last_left;
     out->light_right = last_right;
 }

@@ -37,12 +37,18 @@ static qu8 after(qu8 i)
     return (qu8)(i + 1 == RXQ ? 0 : i + 1); /* no divide on the H8/300 */
 }
 
+/* One multiply (the H8/300's 8-bit one) for both ends of the queue. */
+static proto_frame *slot(qu8 i)
+{
+    return &rxq[i];
+}
+
 static void on_packet(const unsigned char *data, unsigned char len)
 {
     qu8 next = after(rx_in);
     if (next == rx_out)
         return; /* full: the protocol retries what is dropped here */
-    if (lnp_payload_decode(data, len, &rxq[rx_in]))
+    if (lnp_payload_decode(data, len, slot(rx_in)))
         rx_in = next;
 }
 
@@ -76,8 +82,10 @@ static int sender(int argc, char **argv)
 
 int link_rcx_init(void)
 {
-    rx_in = rx_out = 0;
-    tx_len = closing = 0;
+    rx_in = 0; /* each on its own: a chained assignment rereads the volatile */
+    rx_out = 0;
+    tx_len = 0;
+    closing = 0;
     lnp_integrity_set_handler(on_packet);
     return execi(sender, 0, 0, PRIO_NORMAL, LINK_RCX_SENDER_STACK) < 0 ? -1 : 0;
 }
@@ -89,10 +97,11 @@ void link_rcx_close(void)
 
 int link_rcx_recv(proto_frame *f)
 {
-    if (rx_out == rx_in)
+    qu8 out = rx_out; /* only this side writes it */
+    if (out == rx_in)
         return 0;
-    *f = rxq[rx_out];
-    rx_out = after(rx_out);
+    *f = *slot(out);
+    rx_out = after(out);
     return 1;
 }
 

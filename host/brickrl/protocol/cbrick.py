@@ -50,6 +50,10 @@ def lib(copy: int = 0) -> ctypes.CDLL:
     so.bs_set_telemetry_every.argtypes = [c_uint]
     so.bs_txq_size.restype = c_uint
     so.bs_tx_spare.restype = c_uint
+    so.bs_builtin_key.argtypes = [c_buf]
+    so.bs_set_pair_open.argtypes = [c_uint]
+    so.bs_rx_counter.restype = ctypes.c_ulong
+    so.bs_tx_counter.restype = ctypes.c_ulong
     return so
 
 
@@ -64,13 +68,36 @@ class CBrick:
         pad: bool = False,
         keep_store: bool = False,
         copy: int = 0,
+        key: bytes | None = None,
     ) -> None:
+        """key: the pairing key built into the program (taken when the store
+        holds no pairing); None: a brick that must be paired first."""
         self.so = lib(copy)
         self.t0 = time.monotonic()
         if not keep_store:  # a new brick, not one restarted with its memory
             self.so.bs_store_clear()
         self.store_ok = self.so.bs_init(node, frame_len, int(pad), seed) == 1
+        if key is not None:
+            if len(key) != 16:
+                raise ValueError(f"a pairing key is 16 bytes, not {len(key)}")
+            self.so.bs_builtin_key(key)
         self.lock = threading.Lock()
+
+    def hand_on(self, held: bool = True) -> None:
+        """A hand on the brick (its pairing buttons held): Pair is taken."""
+        with self.lock:
+            self.so.bs_set_pair_open(int(held))
+
+    def paired(self) -> bool:
+        return bool(self.so.bs_paired())
+
+    def counters(self) -> tuple[int, int]:
+        """The highest host counter the brick took, and its own last one."""
+        return int(self.so.bs_rx_counter()), int(self.so.bs_tx_counter())
+
+    def errors(self) -> int:
+        """What the brick's Status reports: commands refused since it started (mod 256)."""
+        return int(self.so.bs_errors())
 
     def now(self) -> None:
         self.so.bs_set_time(int((time.monotonic() - self.t0) * 1000))

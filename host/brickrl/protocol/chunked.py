@@ -26,8 +26,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
-import can
-
 from . import defs
 
 if TYPE_CHECKING:
@@ -142,7 +140,7 @@ def _framing(client: BrickClient) -> int:
 
 
 def _send(client: BrickClient, can_id: int, data: bytes) -> None:
-    client.bus.send(can.Message(arbitration_id=can_id, data=data, is_extended_id=False, is_fd=len(data) > 8))
+    client.send_frame(can_id, data)  # signed, each copy with a counter of its own
 
 
 def _begin(
@@ -229,8 +227,9 @@ def upload(client: BrickClient, make_payload: Callable[[int], bytes], budget: fl
     raise ProtocolError(f"table upload to node {client.node} did not complete within {budget:.0f} s")
 
 
-def _count(got: dict[int, bytes], chunk: int) -> int | None:
-    """The transfer's chunk count, once its header (in the first chunks) is in."""
+def _count(got: dict[int, bytes], chunk: int, trailer: int) -> int | None:
+    """The transfer's chunk count, once its header (in the first chunks) is
+    in; trailer: the signature's bytes after the CRC (0 unsigned)."""
     head, i = b"", 0
     while len(head) < defs.HEADER_LEN and i in got:
         head += got[i]
@@ -238,7 +237,7 @@ def _count(got: dict[int, bytes], chunk: int) -> int | None:
     if len(head) < defs.HEADER_LEN:
         return None
     sig = defs.db().decode_message("TableHeader", head[: defs.HEADER_LEN], decode_choices=False)
-    return -(-(defs.HEADER_LEN + int(sig["n_states"]) * int(sig["n_actions"]) + 2) // chunk)
+    return -(-(defs.HEADER_LEN + int(sig["n_states"]) * int(sig["n_actions"]) + 2 + trailer) // chunk)
 
 
 def dump(client: BrickClient, budget: float) -> bytes:
@@ -267,7 +266,7 @@ def dump(client: BrickClient, budget: float) -> bytes:
                 cseq = None
             if cseq == seq:
                 got[index] = data
-                n = n if n is not None else _count(got, chunk)
+                n = n if n is not None else _count(got, chunk, client._trailer)
                 if n is None or len(got) < n:
                     continue
             elif cseq is not None:

@@ -14,7 +14,7 @@ import can
 import isotp
 from cantools.database.errors import EncodeError
 
-from . import chunked, defs
+from . import auth, chunked, defs
 from .airtime import LinkTiming, backoff
 from .framing import crc16
 
@@ -105,14 +105,28 @@ class BrickClient:
         seed: int = 0,
         transfers: str = "auto",
         transfer_budget: float = 60.0,
+        key: bytes | None = None,
     ) -> None:
         """transfers: "isotp", "chunks" (chunked.py: selective repeat), or
         "auto": chunks on a byte link (a bus that tells its timing), ISO-TP
-        on CAN. transfer_budget: seconds a table transfer may take in all."""
+        on CAN. transfer_budget: seconds a table transfer may take in all.
+        key: the brick's pairing key (auth.py): every frame is signed with
+        it and only the brick's answers to this host's frames are taken;
+        without one the host can only Ping and pair."""
         if transfers not in ("auto", "isotp", "chunks"):
             raise ValueError(f"transfers {transfers!r}: auto, isotp or chunks")
         if not 0 <= node <= defs.MAX_NODE:
             raise ValueError(f"node {node} outside 0..{defs.MAX_NODE}")
+        if key is not None and len(key) != auth.KEY_BYTES:
+            raise ValueError(f"a pairing key is {auth.KEY_BYTES} bytes, not {len(key)}")
+        if key is not None and bus.protocol == can.CanProtocol.CAN_20:
+            raise ValueError(
+                "classic CAN frames hold 8 bytes, too few for a signed frame (its body and an "
+                f"{auth.TRAILER}-byte trailer): use a CAN FD bus or a byte link"
+            )
+        self.auth = auth.HostAuth(key) if key is not None else None
+        self._pairing: auth.HostAuth | None = None
+        self.refused = 0  # frames from this node that failed their tag or counter
         self.bus, self.node, self.fd = bus, node, fd
         self.timeout, self.retries = timeout, retries
         # A byte link says how fast it is (buses.ByteStreamBus.timing): every
@@ -123,7 +137,9 @@ class BrickClient:
         self.transfer_budget = transfer_budget
         framing = self.timing.frame_bytes(0) if self.timing else 0
         head = defs.db().get_message_by_name("UpChunk").length
-        self.chunk_sizer = chunked.ChunkSizer((64 if fd else 8) - head, head + framing)
+        # a signed frame's body leaves room for the trailer in the 64 bytes a frame may have
+        body = min(64 if fd else 8, 64 - auth.TRAILER)
+        self.chunk_sizer = chunked.ChunkSizer(body - head, head + framing + auth.TRAILER)
         self._chunk_frames: queue.Queue[tuple[int, int, bytes]] = queue.Queue()
         # the last chunked transfer's XferBegins sent and its rounds of chunks (benchmarks)
         self.last_transfer: dict[str, int] = {"begins": 0, "rounds": 0}
@@ -136,10 +152,14 @@ class BrickClient:
         self._ids = {defs.frame_id(n) for n in ("Ack", "Pong", "XferState")}
         self._pong = defs.frame_id("Pong")
         self._pong_seq = defs.db().get_message_by_name("Pong").get_signal_by_name("seq").start // 8
+        self._pong_len = defs.db().get_message_by_name("Pong").length
+        self._ack_cmd = defs.db().get_message_by_name("Ack").get_signal_by_name("cmd").start // 8
+        self._unsigned_pongs: queue.Queue[bytes] = queue.Queue()
         self._pongs: dict[int, float] = {}  # when a Pong of each seq came
         self.twins = False  # two bricks answered one Ping
         self._tele = {defs.frame_id(n): n for n in ("Telemetry", "Status", "Sensors", "Error")}
         self._tele_len = {i: defs.db().get_message_by_frame_id(i).length for i in self._tele}
+        self._binds = self._bind_ids()
         self.telemetry = TelemetryQueue(self._tele, maxsize=100_000)
         self.notifier = can.Notifier(bus, [self._on_message], timeout=0.01)
         self._open_isotp()
@@ -173,9 +193,51 @@ class BrickClient:
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    @staticmethod
+    def _bind_ids() -> dict[int, tuple[int, ...]]:
+        """For each brick frame, the host frames it may answer (their tags
+        are its binds): by Ack.cmd for an Ack, the request for the rest;
+        the brick's unasked frames are bound to nothing (empty)."""
+        fid = defs.frame_id
+        out: dict[int, tuple[int, ...]] = {
+            fid("Pong"): (fid("Ping"),),
+            fid("XferState"): (fid("XferCheck"),),
+            fid("DownChunk"): (fid("XferBegin"), fid("XferResend")),
+        }
+        for m in defs.db().messages:
+            if m.senders == ["HOST"]:
+                out[-(m.frame_id & 0xFF) - 1] = (m.frame_id,)  # an Ack's cmd, as a negative key
+        out[-defs.UPLOAD_CMD - 1] = (defs.frame_id("TableHeader"), fid("UpChunk"), fid("XferCheck"))
+        return out
+
+    def _authentic(self, can_id: int, data: bytes) -> bytes | None:
+        """The body of a brick frame signed with this host's key and bound
+        to what this host asked (or unasked and fresh); None otherwise."""
+        if can_id == defs.frame_id("Ack"):
+            cmd = data[self._ack_cmd] if len(data) > self._ack_cmd else -1
+            ids = self._binds.get(-cmd - 1, ())
+        else:
+            ids = self._binds.get(can_id, ())
+        for who in (self._pairing, self.auth):
+            if who is None:
+                continue
+            binds = who.asked(*ids) if ids else [auth.UNBOUND]
+            body = who.accept(can_id, data, binds) if binds else None
+            if body is not None:
+                return body
+        return None
+
     def _on_message(self, msg: can.Message) -> None:
         if msg.is_error_frame or not msg.data or msg.data[0] != self.node:
             return
+        if self.auth is not None or self._pairing is not None:
+            body = self._authentic(msg.arbitration_id, bytes(msg.data))
+            if body is None:
+                if msg.arbitration_id == self._pong and len(msg.data) == self._pong_len:
+                    self._unsigned_pongs.put(bytes(msg.data))  # an unpaired brick: said so, never obeyed
+                self.refused += 1
+                return
+            msg = can.Message(arbitration_id=msg.arbitration_id, data=body, is_extended_id=False)
         if msg.arbitration_id in self._ids:
             if msg.arbitration_id == self._pong and len(msg.data) > self._pong_seq:
                 self._check_twin(msg.data[self._pong_seq])
@@ -210,8 +272,22 @@ class BrickClient:
         except EncodeError as e:  # a value the definition does not allow: nothing is sent
             raise ValueError(f"{name}: {e}") from None
         seq = self._next_seq()
-        self.bus.send(can.Message(arbitration_id=defs.frame_id(name), data=data, is_extended_id=False))
+        self.send_frame(defs.frame_id(name), data)
         return seq
+
+    def send_frame(self, can_id: int, body: bytes, counter: int | None = None) -> None:
+        """One frame, signed when this host has a key (each call with a new
+        counter, copies too: the brick takes a counter once)."""
+        data = self.auth.sign(can_id, body, counter) if self.auth is not None else body
+        self.bus.send(
+            can.Message(arbitration_id=can_id, data=data, is_extended_id=False, is_fd=len(data) > 8)
+        )
+
+    def _sync(self) -> None:
+        """Before the first signed command: a Ping, whose Pong tells the
+        highest counter the brick took; this host goes on above it."""
+        if self.auth is not None and not self.auth.synced:
+            self.ping()
 
     def _wait(self, reply: str, seq: int, cmd: int | None, timeout: float) -> dict[str, int] | None:
         deadline = time.monotonic() + timeout
@@ -273,12 +349,20 @@ class BrickClient:
     def command(self, name: str, **signals: int) -> dict[str, int]:
         cmd = defs.frame_id(name) & 0xFF
         msg = defs.db().get_message_by_name(name)
-        wait = self._reply_wait(msg.length, defs.db().get_message_by_name("Ack").length)
+        wait = self._reply_wait(
+            msg.length + self._trailer, defs.db().get_message_by_name("Ack").length + self._trailer
+        )
+        self._sync()
+        resynced = False
         for attempt in range(self.retries + 1):
             self._pause(attempt)
             seq = self._send(name, **signals)
             ack = self._wait("Ack", seq, cmd, wait)
             if ack is None:
+                continue
+            if ack["status"] == defs.STATUS["stale"] and self.auth is not None and not resynced:
+                self.auth.synced, resynced = False, True  # the brick took a higher counter since
+                self._sync()
                 continue
             self._count(name, attempt + 1)
             if ack["status"] != defs.STATUS["ok"]:
@@ -293,11 +377,25 @@ class BrickClient:
         name = defs.status_name(status)
         return f"node {self.node} refused {what}: {defs.STATUS_TEXT.get(name, name)} ({name})"
 
+    @property
+    def _trailer(self) -> int:
+        return auth.TRAILER if self.auth is not None else 0
+
     def ping(self) -> dict[str, int]:
-        wait = self._reply_wait(defs.db().get_message_by_name("Ping").length, 8)
+        """The brick's versions and state. With a key, the Ping carries a
+        fresh nonce and only a Pong signed with the key and bound to it is
+        taken; it tells the brick's counters (the next command goes above)."""
+        wait = self._reply_wait(
+            defs.db().get_message_by_name("Ping").length + self._trailer, self._pong_len + self._trailer
+        )
+        while not self._unsigned_pongs.empty():
+            self._unsigned_pongs.get_nowait()
         for attempt in range(self.retries + 1):
             self._pause(attempt)
-            seq = self._send("Ping", host_version=defs.PROTOCOL_VERSION)
+            head = {"node": self.node, "seq": (self._seq + 1) & 0xFF, "host_version": defs.PROTOCOL_VERSION}
+            data = defs.db().encode_message("Ping", head)
+            seq = self._next_seq()
+            self.send_frame(defs.frame_id("Ping"), data, auth.nonce() if self.auth is not None else None)
             pong = self._wait("Pong", seq, None, wait)
             if pong is not None:
                 self._count("Ping", attempt + 1)
@@ -306,8 +404,56 @@ class BrickClient:
                         f"node {self.node} speaks protocol {pong['protocol_version']}, "
                         f"this host {defs.PROTOCOL_VERSION}"
                     )
+                if self.auth is not None:
+                    self.auth.raise_to(pong["counter"])
                 return pong
+            if not self._unsigned_pongs.empty():
+                raise ProtocolError(
+                    f"node {self.node} answered unsigned: it is not paired with this key "
+                    "(pair it: `brickrl pair`, with a hand on the brick)"
+                )
         raise ProtocolError(f"node {self.node} did not answer Ping: no brick, wrong node id or a dead link")
+
+    def pair(self, key: bytes) -> None:
+        """Offer the brick a new key (16 bytes): it takes it only while a
+        hand is on it (its pairing buttons held). Once it has, this host
+        signs with the key; the brick's Ack is signed with it too."""
+        if len(key) != auth.KEY_BYTES:
+            raise ValueError(f"a pairing key is {auth.KEY_BYTES} bytes, not {len(key)}")
+        offer = auth.HostAuth(key)
+        pair_id = defs.frame_id("Pair")
+        cmd = pair_id & 0xFF
+        ack_len = defs.db().get_message_by_name("Ack").length
+        wait = self._reply_wait(defs.db().get_message_by_name("Pair").length + 16 + auth.TRAILER, ack_len + 8)
+        self._pairing = offer
+        try:
+            for attempt in range(self.retries + 1):
+                self._pause(attempt)
+                seq = self._next_seq()
+                body = defs.db().encode_message("Pair", {"node": self.node, "seq": seq}) + key
+                self.bus.send(
+                    can.Message(
+                        arbitration_id=pair_id,
+                        data=offer.sign(pair_id, body),
+                        is_extended_id=False,
+                        is_fd=True,
+                    )
+                )
+                ack = self._wait("Ack", seq, cmd, wait)
+                if ack is None:
+                    continue
+                if ack["status"] != defs.STATUS["ok"]:
+                    raise ProtocolError(self._refusal("the pairing", ack["status"]))
+                self.auth, offer.brick_counter = offer, None
+                self.auth.synced = False
+                self._sync()
+                return
+        finally:
+            self._pairing = None
+        raise ProtocolError(
+            f"node {self.node} did not take the key: is a hand on the brick (its pairing buttons held), "
+            "or is it paired with another key? (its refusal is signed with that key)"
+        )
 
     def control(self, op: str) -> None:
         """One of the DBC's ops by name (defs.OPS): start, stop, greedy, ..."""
@@ -353,6 +499,7 @@ class BrickClient:
         for attempt in range(self.retries + 1):
             self._pause(attempt)
             self._drain_isotp()
+            self._sync()
             seq = self._send("Control", op=defs.OPS["dump"])
             deadline = time.monotonic() + max(3 * self.timeout, begin)  # for the transfer to begin
             data = None
@@ -371,7 +518,7 @@ class BrickClient:
                 problems.append("no transfer")
                 continue
             try:
-                head, table = unpack_table(bytes(data))
+                head, table = unpack_table(self._open_transfer(bytes(data), defs.frame_id("Control")))
             except ValueError as e:
                 problems.append(str(e))
                 continue
@@ -394,28 +541,53 @@ class BrickClient:
     def _dump_chunked(self) -> TableDump:
         deadline = time.monotonic() + self.transfer_budget
         problems = []
+        self._sync()
         while (left := deadline - time.monotonic()) > 0:
             data = chunked.dump(self, left)
             try:
-                head, table = unpack_table(data)
-            except ValueError as e:  # every chunk passed its frame's CRC: the brick's own fault
-                problems.append(str(e))
+                head, table = unpack_table(self._open_transfer(data, defs.frame_id("XferBegin")))
+            except ValueError as e:  # every chunk passed its frame's CRC (and tag): the brick's own fault
+                if str(e) not in problems:
+                    problems.append(str(e))
                 continue
             self._count("dump", 1 + len(problems))
             shape, flags = (head["n_states"], head["n_actions"]), head["flags"]
             return TableDump(table, *shape, head["steps"], bool(flags & 1), bool(flags & 2))
         raise ProtocolError(f"table dump from node {self.node} failed: " + "; ".join(problems))
 
+    def _open_transfer(self, data: bytes, request: int) -> bytes:
+        """A dump's bytes without their trailer, once its tag (bound to the
+        request that asked for it) is this brick's; ValueError otherwise."""
+        if self.auth is None:
+            return data
+        body = self.auth.accept(defs.frame_id("TableHeader"), data, self.auth.asked(request), ordered=False)
+        if body is None:
+            raise ValueError("table transfer not signed by this brick for this request")
+        return body
+
+    def _seal_transfer(self, payload: bytes) -> bytes:
+        """An upload's trailer: the transfer signed whole, with its own counter."""
+        if self.auth is None:
+            return payload
+        return self.auth.sign(defs.frame_id("TableHeader"), payload)
+
     def _upload_chunked(self, table: bytes, n_states: int, n_actions: int) -> None:
         deadline = time.monotonic() + self.transfer_budget
         tries = 0
+        self._sync()
         while (left := deadline - time.monotonic()) > 0:
             tries += 1
-            ack = chunked.upload(self, lambda seq: pack_table(table, n_states, n_actions, seq), left)
+            ack = chunked.upload(
+                self, lambda seq: self._seal_transfer(pack_table(table, n_states, n_actions, seq)), left
+            )
             name = defs.status_name(ack["status"])
             if name == "ok":
                 self._count("upload", tries)
                 return
+            if name == "stale" and self.auth is not None:
+                self.auth.synced = False
+                self._sync()
+                continue
             if name not in ("bad_crc", "bad_length", "busy"):
                 raise ProtocolError(self._refusal("the table upload", ack["status"]))
         budget = self.transfer_budget
@@ -426,10 +598,11 @@ class BrickClient:
         if self.chunked:
             return self._upload_chunked(table, n_states, n_actions)
         problems = []
+        self._sync()
         for attempt in range(self.retries + 1):
             self._pause(attempt)
             seq = self._next_seq()
-            payload = pack_table(table, n_states, n_actions, seq)
+            payload = self._seal_transfer(pack_table(table, n_states, n_actions, seq))
             try:
                 self.stack.send(payload, send_timeout=self._transfer_time(len(payload)))
             except isotp.BlockingSendFailure as e:
@@ -438,7 +611,7 @@ class BrickClient:
             # the stack is done when the port has the bytes, not when the air
             # has carried them: the wait for the Ack counts their air time
             air = self.timing.transfer(len(payload)) if self.timing else 0.0
-            ack = self._wait("Ack", seq, defs.UPLOAD_CMD, air + self._reply_wait(0, 5))
+            ack = self._wait("Ack", seq, defs.UPLOAD_CMD, air + self._reply_wait(0, 5 + self._trailer))
             if ack is None:
                 problems.append("no ack")
                 continue
@@ -446,6 +619,11 @@ class BrickClient:
             if name == "ok":
                 self._count("upload", attempt + 1)
                 return
+            if name == "stale" and self.auth is not None:
+                problems.append(name)
+                self.auth.synced = False
+                self._sync()
+                continue
             if name in ("bad_crc", "bad_length", "busy"):  # damaged on the way: send again
                 problems.append(name)
                 continue

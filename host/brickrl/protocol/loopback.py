@@ -5,6 +5,7 @@ Used by the tests and the protocol benchmark."""
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import itertools
 import os
 import socket
@@ -67,19 +68,26 @@ def open_link(
     retries: int = 3,
     log: Path | can.Listener | None = None,
     keepalive: float | None = None,
+    key: bytes | None | str = "derived",
 ) -> Iterator[Link]:
+    """key: the pairing key built into the brick and given to the client;
+    "derived" (a key made from seed, the same every run), or None: an
+    unpaired brick and a client without a key."""
     if kind not in KINDS:
         raise ValueError(f"unknown link {kind!r}; one of {', '.join(KINDS)}")
     fd = kind.endswith("-fd")
     # CAN FD frames on a bus must have CAN FD lengths; byte links carry any length
-    brick = CBrick(node=node, frame_len=64 if fd else 8, seed=seed, pad=kind == "vcan-fd")
+    if key == "derived":
+        key = hashlib.sha256(f"brickrl loopback {seed}".encode()).digest()[:16]
+    assert not isinstance(key, str)
+    brick = CBrick(node=node, frame_len=64 if fd else 8, seed=seed, pad=kind == "vcan-fd", key=key)
     counters = {"host_frames": 0, "host_data": 0, "host_bytes": 0, "brick_bytes": 0}
     cleanup: list[Callable[[], None]] = []
     try:
         if kind.startswith("vcan"):
             ch = f"brickrl-loop-{next(_channels)}"
-            side = can.Bus(interface="virtual", channel=ch, fd=True)
-            bus: can.BusABC = _CountingBus(can.Bus(interface="virtual", channel=ch, fd=True), counters)
+            side = can.Bus(interface="virtual", channel=ch, protocol=can.CanProtocol.CAN_FD)
+            bus: can.BusABC = _CountingBus(can.Bus(interface="virtual", channel=ch, protocol=can.CanProtocol.CAN_FD), counters)
             pump = attach_bus(brick, side)
             cleanup += [side.shutdown, pump.stop]
         elif kind.startswith(("pty", "lnp")):
@@ -112,7 +120,12 @@ def open_link(
         if log is not None:
             bus = TeeBus(bus, log)
         client = BrickClient(
-            bus, node=node if client_node is None else client_node, fd=fd, timeout=timeout, retries=retries
+            bus,
+            node=node if client_node is None else client_node,
+            fd=fd,
+            timeout=timeout,
+            retries=retries,
+            key=key,
         )
         cleanup += [bus.shutdown, client.close]
         yield Link(client, brick, bus, counters)
