@@ -11,7 +11,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
-from brickrl.protocol import defs
+from brickrl.protocol import auth, defs
+from brickrl.protocol.client import pack_table
 from brickrl.protocol.framing import (
     LNP_INTEGRITY,
     cobs_encode,
@@ -21,6 +22,7 @@ from brickrl.protocol.framing import (
     lnp_payload,
     stream_encode,
 )
+from brickrl.protocol.mac import MacKey
 
 
 def samples(msg):  # type: ignore[no-untyped-def]
@@ -63,7 +65,9 @@ def lnp_cases() -> dict:
             "n_actions": 9,
             "running": 0,
             "mode": 0,
+            "paired": 1,
             "host_version_seen": 1,
+            "counter": 1234,
         },
     )
     ack_data = db.encode_message(
@@ -133,8 +137,60 @@ def lnp_cases() -> dict:
     }
 
 
+def signed_cases() -> list[dict]:
+    """Signed frames (AuthTrailer): a host's commands, the brick's answers
+    bound to them, an unasked frame and a signed upload, under one key."""
+    db, fid = defs.db(), defs.frame_id
+    key = bytes(range(0x10, 0x20))
+    mac = MacKey(key)
+    out = []
+
+    def case(
+        what: str, direction: int, name: str, body: bytes, counter: int, bind: bytes = auth.UNBOUND
+    ) -> bytes:
+        frame = auth.seal(mac, direction, fid(name), body, counter, bind)
+        out.append(
+            {
+                "what": what,
+                "key": key.hex(),
+                "direction": direction,
+                "id": fid(name),
+                "body": body.hex(),
+                "counter": counter,
+                "bind": bind.hex(),
+                "frame": frame.hex(),
+            }
+        )
+        return frame[-auth.TAG :]
+
+    params = db.encode_message(
+        "SetParams",
+        {"node": 1, "seq": 3, "algo": 0, "rounding": 0, "alpha": 32, "gamma": 115, "epsilon": 25, "task": 0},
+    )
+    asked = case("SetParams from the host", auth.TO_BRICK, "SetParams", params, 1000)
+    ack = db.encode_message(
+        "Ack", {"node": 1, "seq": 3, "cmd": fid("SetParams") & 0xFF, "status": 0, "detail": 0}
+    )
+    case("its Ack, bound to its tag", auth.TO_HOST, "Ack", ack, 77, asked)
+    ping = db.encode_message("Ping", {"node": 1, "seq": 4, "host_version": defs.PROTOCOL_VERSION})
+    case("a Ping, its counter a nonce", auth.TO_BRICK, "Ping", ping, 0xDEADBEEF)
+    tele = db.encode_message(
+        "Telemetry", {"node": 1, "step": 41, "state": 7, "action": 3, "reward": -1, "explored": 1}
+    )
+    case("an unasked Telemetry", auth.TO_HOST, "Telemetry", tele, 78)
+    pair = db.encode_message("Pair", {"node": 1, "seq": 5}) + key
+    case("Pair, signed with the key it offers", auth.TO_BRICK, "Pair", pair, 1)
+    case("a table upload, signed whole", auth.TO_BRICK, "TableHeader", pack_table(bytes(216), 24, 9, 6), 1001)
+    return out
+
+
 def main() -> None:
-    out = {"protocol_version": defs.PROTOCOL_VERSION, "messages": [], "lnp": lnp_cases()}
+    out = {
+        "protocol_version": defs.PROTOCOL_VERSION,
+        "messages": [],
+        "lnp": lnp_cases(),
+        "signed": signed_cases(),
+    }
     for msg in defs.db().messages:
         for sig in samples(msg):
             data = msg.encode(sig)

@@ -17,16 +17,19 @@ from brickrl.protocol.cbrick import CBrick, attach_bus
 from brickrl.protocol.client import BrickClient, ProtocolError
 
 _channels = count()
+KEY = bytes(range(16))
+FD = can.CanProtocol.CAN_FD
 
 
 @contextmanager
 def two_bricks(node_a: int, node_b: int) -> Iterator[tuple[BrickClient, CBrick, CBrick]]:
     ch = f"brickrl-two-{next(_channels)}"
-    a, b = CBrick(node=node_a), CBrick(node=node_b, copy=1)
-    sides = [can.Bus(interface="virtual", channel=ch) for _ in range(2)]
+    # both paired with one key: one host's two bricks
+    a, b = CBrick(node=node_a, frame_len=64, key=KEY), CBrick(node=node_b, frame_len=64, key=KEY, copy=1)
+    sides = [can.Bus(interface="virtual", channel=ch, protocol=FD) for _ in range(2)]
     pumps = [attach_bus(a, sides[0]), attach_bus(b, sides[1])]
-    host = can.Bus(interface="virtual", channel=ch)
-    client = BrickClient(host, node=node_a, timeout=0.3)
+    host = can.Bus(interface="virtual", channel=ch, protocol=FD)
+    client = BrickClient(host, node=node_a, fd=True, timeout=0.3, key=KEY)
     try:
         time.sleep(0.3)  # each brick's first Status heartbeat is out and overheard
         yield client, a, b

@@ -156,10 +156,12 @@ class BrickClient:
         self._ack_cmd = defs.db().get_message_by_name("Ack").get_signal_by_name("cmd").start // 8
         self._unsigned_pongs: queue.Queue[bytes] = queue.Queue()
         self._pongs: dict[int, float] = {}  # when a Pong of each seq came
+        self._pinged: dict[int, float] = {}  # when this host sent the Ping of each seq
         self.twins = False  # two bricks answered one Ping
         self._tele = {defs.frame_id(n): n for n in ("Telemetry", "Status", "Sensors", "Error")}
         self._tele_len = {i: defs.db().get_message_by_frame_id(i).length for i in self._tele}
         self._binds = self._bind_ids()
+        self._lengths = {m.frame_id: m.length for m in defs.db().messages}
         self.telemetry = TelemetryQueue(self._tele, maxsize=100_000)
         self.notifier = can.Notifier(bus, [self._on_message], timeout=0.01)
         self._open_isotp()
@@ -225,11 +227,15 @@ class BrickClient:
             body = who.accept(can_id, data, binds) if binds else None
             if body is not None:
                 return body
+        if self.auth is None and len(data) == self._lengths.get(can_id):
+            return data  # pairing, keyless: an unpaired brick's answer (a refusal) is unsigned
         return None
 
     def _on_message(self, msg: can.Message) -> None:
         if msg.is_error_frame or not msg.data or msg.data[0] != self.node:
             return
+        if msg.arbitration_id == self._pong and len(msg.data) > self._pong_seq:
+            self._check_twin(msg.data[self._pong_seq])  # signed or not: a brick with another key counts
         if self.auth is not None or self._pairing is not None:
             body = self._authentic(msg.arbitration_id, bytes(msg.data))
             if body is None:
@@ -239,8 +245,6 @@ class BrickClient:
                 return
             msg = can.Message(arbitration_id=msg.arbitration_id, data=body, is_extended_id=False)
         if msg.arbitration_id in self._ids:
-            if msg.arbitration_id == self._pong and len(msg.data) > self._pong_seq:
-                self._check_twin(msg.data[self._pong_seq])
             self._replies.put(msg)
         elif msg.arbitration_id == self._down_chunk and len(msg.data) >= self._chunk_head:
             n = self._chunk_head
@@ -254,8 +258,12 @@ class BrickClient:
             self.telemetry.put((msg.arbitration_id, bytes(msg.data)))
 
     def _check_twin(self, seq: int) -> None:
-        """Two Pongs to one Ping: two bricks answer this node id."""
+        """Two Pongs to one Ping of this host's, within 2 s of it: two
+        bricks answer this node id. (A Ping replayed later, which the brick
+        answers again, is outside the window.)"""
         now = time.monotonic()
+        if now - self._pinged.get(seq, -10.0) > 2.0:
+            return
         if now - self._pongs.get(seq, -10.0) < 2.0:
             self.twins = True
             warnings.warn(f"two bricks answer node {self.node}: give one of them another id", stacklevel=1)
@@ -395,6 +403,7 @@ class BrickClient:
             head = {"node": self.node, "seq": (self._seq + 1) & 0xFF, "host_version": defs.PROTOCOL_VERSION}
             data = defs.db().encode_message("Ping", head)
             seq = self._next_seq()
+            self._pinged[seq] = time.monotonic()
             self.send_frame(defs.frame_id("Ping"), data, auth.nonce() if self.auth is not None else None)
             pong = self._wait("Pong", seq, None, wait)
             if pong is not None:

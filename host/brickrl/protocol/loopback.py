@@ -68,7 +68,7 @@ def open_link(
     retries: int = 3,
     log: Path | can.Listener | None = None,
     keepalive: float | None = None,
-    key: bytes | None | str = "derived",
+    key: bytes | str | None = "derived",
 ) -> Iterator[Link]:
     """key: the pairing key built into the brick and given to the client;
     "derived" (a key made from seed, the same every run), or None: an
@@ -86,8 +86,9 @@ def open_link(
     try:
         if kind.startswith("vcan"):
             ch = f"brickrl-loop-{next(_channels)}"
-            side = can.Bus(interface="virtual", channel=ch, protocol=can.CanProtocol.CAN_FD)
-            bus: can.BusABC = _CountingBus(can.Bus(interface="virtual", channel=ch, protocol=can.CanProtocol.CAN_FD), counters)
+            fd_bus = {"interface": "virtual", "channel": ch, "protocol": can.CanProtocol.CAN_FD}
+            side = can.Bus(**fd_bus)
+            bus: can.BusABC = _CountingBus(can.Bus(**fd_bus), counters)
             pump = attach_bus(brick, side)
             cleanup += [side.shutdown, pump.stop]
         elif kind.startswith(("pty", "lnp")):
