@@ -61,7 +61,7 @@ def emulator_run(steps: int, p: fp.Params) -> tuple[float, bytes]:
     with Emulator(room, steps, seed=p.seed) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 t0 = time.perf_counter()
                 start_learning(brick, p)
                 emu.finished.wait(600)
@@ -214,7 +214,7 @@ def same_bytes(room) -> tuple[list[list[str]], str]:  # type: ignore[no-untyped-
     with Emulator(room, TRAIN_STEPS, seed=1) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 start_learning(brick, p, task.id)
                 emu.finished.wait(600)
                 last = brick.dump_table()

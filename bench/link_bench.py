@@ -20,6 +20,7 @@ from tests.ir_medium import IrMedium
 
 from brickrl import fixedpoint as fp
 from brickrl.emulator import Emulator, start_learning
+from brickrl.keys import default_key_file, key_for_emulator
 from brickrl.protocol.cbrick import CBrick, attach_bus
 from brickrl.protocol.client import BrickClient, ProtocolError
 from lightroom import load_room
@@ -41,7 +42,9 @@ def ir_rig(damage: float = 0.0, seed: int = 1, client: bool = True) -> Iterator[
     medium; the host on the medium's pty through brickrl-lnp (client=False:
     the pty is left for another program, e.g. the CLI)."""
     room = load_room("small")
-    with Emulator(room, 10**7, seed=1, realtime=True, air_baud=2400, air_bits=11, lnp=True) as emu:
+    # another program (the CLI) finds the key where it looks for it
+    key = None if client else key_for_emulator(default_key_file())
+    with Emulator(room, 10**7, seed=1, realtime=True, air_baud=2400, air_bits=11, lnp=True, key=key) as emu:
         fd = os.open(emu.link, os.O_RDWR | os.O_NOCTTY)
         tty.setraw(fd)
         try:
@@ -51,7 +54,7 @@ def ir_rig(damage: float = 0.0, seed: int = 1, client: bool = True) -> Iterator[
                     return
                 bus = can.Bus(interface="brickrl-lnp", channel=ir.host_path, lbt_seed=seed)
                 try:
-                    with BrickClient(bus, node=1, fd=True, timeout=1.0, seed=seed) as brick:
+                    with BrickClient(bus, node=1, fd=True, timeout=1.0, seed=seed, key=emu.key) as brick:
                         yield Rig(brick, emu, ir)
                 finally:
                     bus.shutdown()
@@ -65,7 +68,7 @@ def stream_rig() -> Iterator[Rig]:
     with Emulator(room, 10**7, seed=1, realtime=True) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=1.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=1.0, key=emu.key) as brick:
                 yield Rig(brick, emu)
         finally:
             bus.shutdown()
@@ -73,15 +76,23 @@ def stream_rig() -> Iterator[Rig]:
 
 @contextlib.contextmanager
 def can_rig() -> Iterator[Rig]:
-    """The C brick in-process on python-can's virtual bus, on the wall clock."""
+    """The C brick in-process on python-can's virtual bus, on the wall clock:
+    a CAN FD bus (signed commands are longer than 8 bytes), tables by
+    ISO-TP in classic 8-byte frames."""
     chan = f"brickrl-bench-{os.getpid()}-{time.monotonic_ns()}"
-    brick_bus = can.Bus(interface="virtual", channel=chan, receive_own_messages=False)
-    host_bus = can.Bus(interface="virtual", channel=chan, receive_own_messages=False)
-    cbrick = CBrick(node=1, frame_len=8)
+    fd = {
+        "interface": "virtual",
+        "channel": chan,
+        "receive_own_messages": False,
+        "protocol": can.CanProtocol.CAN_FD,
+    }
+    brick_bus, host_bus = can.Bus(**fd), can.Bus(**fd)
+    key = bytes(range(16))
+    cbrick = CBrick(node=1, frame_len=8, key=key)
     cbrick.so.bs_set_sense(40, 20, 0, 0)
     pump = attach_bus(cbrick, brick_bus)
     try:
-        with BrickClient(host_bus, node=1, fd=False, timeout=1.0) as brick:
+        with BrickClient(host_bus, node=1, fd=False, timeout=1.0, key=key) as brick:
             yield Rig(brick)
     finally:
         pump.stop()

@@ -19,6 +19,13 @@ settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _own_key_file(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """The CLI's pairing key file in a folder of the run's, never the user's
+    ~/.config (subprocesses inherit it)."""
+    os.environ["BRICKRL_KEY_FILE"] = str(tmp_path_factory.mktemp("keys") / "brick.key")
+
+
 def _need(path: Path) -> Path:
     if not path.exists():
         pytest.fail(f"{path} missing: run `make firmware` (make test does) before pytest")

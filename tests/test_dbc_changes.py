@@ -50,18 +50,18 @@ CHANGES = {
         _edit(
             ("BO_ 258 SetParams: 8 HOST", "BO_ 258 SetParams: 9 HOST"),
             (' SG_ task : 56|8@1+ (1,0) [0|255] "" BRICK', ' SG_ task : 64|8@1+ (1,0) [0|255] "" BRICK'),
-            (' SG_ epsilon : 48|8@1+', ' SG_ epsilon : 56|8@1+'),
-            (' SG_ gamma : 40|8@1+', ' SG_ gamma : 48|8@1+'),
-            (' SG_ alpha : 32|8@1+ (1,0) [0|255]', ' SG_ alpha : 32|16@1+ (1,0) [0|65535]'),
+            (" SG_ epsilon : 48|8@1+", " SG_ epsilon : 56|8@1+"),
+            (" SG_ gamma : 40|8@1+", " SG_ gamma : 48|8@1+"),
+            (" SG_ alpha : 32|8@1+ (1,0) [0|255]", " SG_ alpha : 32|16@1+ (1,0) [0|65535]"),
         ),
         "SET_PARAMS_ALPHA_is_wider_than_the_byte_the_code_keeps",
     ),
     "SetNode.new_node and Ack.detail widened to 16 bits": (
         _edit(
             ("BO_ 260 SetNode: 3 HOST", "BO_ 260 SetNode: 4 HOST"),
-            (' SG_ new_node : 16|8@1+ (1,0) [0|255]', ' SG_ new_node : 16|16@1+ (1,0) [0|65535]'),
+            (" SG_ new_node : 16|8@1+ (1,0) [0|255]", " SG_ new_node : 16|16@1+ (1,0) [0|65535]"),
             ("BO_ 384 Ack: 5 BRICK", "BO_ 384 Ack: 6 BRICK"),
-            (' SG_ detail : 32|8@1+ (1,0) [0|255]', ' SG_ detail : 32|16@1+ (1,0) [0|65535]'),
+            (" SG_ detail : 32|8@1+ (1,0) [0|255]", " SG_ detail : 32|16@1+ (1,0) [0|65535]"),
         ),
         None,
     ),

@@ -38,7 +38,7 @@ def test_the_emulated_brick_keeps_serving_when_tcp_clients_leave() -> None:
     with Emulator(room, 10**9, seed=3, tcp=True) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 start_learning(brick, Params(0, 1, 115, 115, 38, 3))
         finally:
             bus.shutdown()  # gone while the brick runs and sends telemetry
@@ -48,7 +48,7 @@ def test_the_emulated_brick_keeps_serving_when_tcp_clients_leave() -> None:
         assert emu.proc.poll() is None, f"brick_emu died: {emu.proc.returncode}"
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 assert brick.ping()["node"] == 1
                 first = brick.dump_table()
                 time.sleep(0.3)

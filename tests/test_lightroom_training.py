@@ -27,7 +27,7 @@ def emulator_table(room_name: str, steps: int, params: fp.Params, telemetry: lis
     with Emulator(room, steps, seed=params.seed, telemetry_every=None if telemetry is None else 1) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 start_learning(brick, params)
                 assert emu.finished.wait(120), "the emulator did not finish"
                 time.sleep(0.2)
@@ -98,7 +98,7 @@ def test_emulator_over_tcp_keeps_its_memory_in_a_file(tmp_path) -> None:  # type
         assert emu.link.startswith("socket://127.0.0.1:")
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 brick.control("start")
                 assert emu.finished.wait(60)
                 time.sleep(0.2)
@@ -107,11 +107,13 @@ def test_emulator_over_tcp_keeps_its_memory_in_a_file(tmp_path) -> None:  # type
                 brick.set_node(4)
         finally:
             bus.shutdown()
-    # a new emulator process on the same store file: the table and the node id are back
-    with Emulator(room, 0, seed=9, store=store, node=1) as emu:
+        key = emu.key
+    # a new emulator process on the same store file: the table, the node id
+    # and the pairing are back (the store's pairing wins over a built-in key)
+    with Emulator(room, 0, seed=9, store=store, node=1, key=bytes(16)) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=4, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=4, fd=True, timeout=2.0, key=key) as brick:
                 assert brick.ping()["node"] == 4
                 assert brick.dump_table().table == learned
         finally:

@@ -16,16 +16,22 @@ import can
 
 from brickrl.emulator import Emulator
 from brickrl.protocol import defs
+from brickrl.protocol.auth import HostAuth
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.client import BrickClient
 from brickrl.protocol.framing import Deframer, crc16, lnp_encode, stream_encode
 from lightroom import load_room
 
+from .signing import KEY, tx_frames
+
 TELEMETRY, STATUS, SENSORS = (defs.frame_id(n) for n in ("Telemetry", "Status", "Sensors"))
 UNSOLICITED = {TELEMETRY, STATUS, SENSORS}
-ACK, PONG = defs.frame_id("Ack"), defs.frame_id("Pong")
+ACK, PONG, CONTROL = defs.frame_id("Ack"), defs.frame_id("Pong"), defs.frame_id("Control")
 WINDOW = defs.HOST_WINDOW_MS
 PERIOD = 100  # ms, the control period (TONY_APP_PERIOD_MS)
+TRAILER = defs.db().get_message_by_name("AuthTrailer").length
+# a dump: the table header, the 24 x 9 table, its CRC and the transfer's trailer
+DUMP_SIZE = defs.HEADER_LEN + 24 * 9 + 2 + TRAILER
 
 
 def _decode(can_id: int, data: bytes) -> dict[str, int]:
@@ -36,7 +42,7 @@ class Brick:
     """The C brick on a clock the test sets, frame by frame."""
 
     def __init__(self, telemetry_every: int | None = None, frame_len: int = 64) -> None:
-        self.b = CBrick(node=1, frame_len=frame_len)
+        self.b = CBrick(node=1, frame_len=frame_len, host_key=KEY)  # paired: what it is given is signed
         if telemetry_every is not None:
             self.b.telemetry_every(telemetry_every)
         self.so, self.seq = self.b.so, 0
@@ -49,7 +55,8 @@ class Brick:
         self.so.bs_poll()
 
     def tx(self) -> list[tuple[int, bytes]]:
-        return self.b.tx_frames()
+        """What the brick sent, each frame's trailer checked and cut off."""
+        return tx_frames(self.b)
 
     def command(self, name: str, node: int = 1, **signals: int) -> int:
         self.seq = (self.seq + 1) & 0xFF
@@ -110,8 +117,8 @@ def test_a_dump_goes_before_the_telemetry_of_the_steps_it_spans() -> None:
     last_tp = max(i for i, k in enumerate(kinds) if k == defs.TO_HOST_BASE + 1)
     first_unsolicited = min(i for i, k in enumerate(kinds) if k in UNSOLICITED)
     assert last_tp < first_unsolicited, "telemetry went out during the transfer"
-    size = defs.HEADER_LEN + 24 * 9 + 2  # 6 bytes in the first frame, 7 in each next one
-    assert kinds.count(defs.TO_HOST_BASE + 1) == -(-(size - 6) // 7)
+    # 6 bytes in the first frame, 7 in each next one
+    assert kinds.count(defs.TO_HOST_BASE + 1) == -(-(DUMP_SIZE - 6) // 7)
     assert TELEMETRY in kinds[first_unsolicited:]  # and then the telemetry goes on
 
 
@@ -151,10 +158,11 @@ def test_a_queue_full_of_replies_keeps_the_first_and_a_transfer_leaves_room() ->
     for _ in range(20):  # and the transfer goes on to its end
         b.at(b.t + 1)
         tp += [f for f in b.tx() if f[0] == defs.TO_HOST_BASE + 1]
-    size = defs.HEADER_LEN + 24 * 9 + 2
-    assert len(tp) == 1 + -(-(size - 6) // 7)
-    whole = b"".join(data[2:] if i == 0 else data[1:] for i, (_, data) in enumerate(tp))[:size]
-    assert crc16(whole[:-2]) == int.from_bytes(whole[-2:], "big")  # nothing lost on the way
+    assert len(tp) == 1 + -(-(DUMP_SIZE - 6) // 7)
+    whole = b"".join(data[2:] if i == 0 else data[1:] for i, (_, data) in enumerate(tp))[:DUMP_SIZE]
+    table = b.b.host.accept(defs.frame_id("TableHeader"), whole, b.b.host.asked(CONTROL), ordered=False)
+    assert table is not None, "the dump's trailer is not the brick's, for the request"
+    assert crc16(table[:-2]) == int.from_bytes(table[-2:], "big")  # nothing lost on the way
 
 
 def test_nothing_unsolicited_within_the_host_window_then_telemetry_resumes() -> None:
@@ -254,14 +262,23 @@ def test_the_unsolicited_air_budget_at_2400_baud() -> None:
 
 
 @contextlib.contextmanager
-def _running(emu: Emulator) -> Iterator[tuple[BrickClient, float]]:
+def _running(emu: Emulator, baud: int) -> Iterator[tuple[BrickClient, float]]:
+    """A paired host that has started the brick; and when the brick started:
+    the start's Ack (signed, with its trailer) was on the air since then."""
+    ack_air = _signed_wire("Ack") * 11 / baud
     bus = can.Bus(interface="brickrl-stream", channel=emu.link)
     try:
-        with BrickClient(bus, node=1, fd=True, timeout=2.0) as c:
+        with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as c:
             c.control("start")
-            yield c, time.monotonic()
+            yield c, time.monotonic() - ack_air
     finally:
         bus.shutdown()
+
+
+def _signed_wire(name: str) -> int:
+    """The bytes of a signed frame of this kind on the stream framing."""
+    length = defs.db().get_message_by_name(name).length + TRAILER
+    return len(stream_encode(defs.frame_id(name), bytes(length)))
 
 
 def _rate(s: dict[str, int]) -> float:
@@ -272,7 +289,7 @@ def test_realtime_emulator_takes_10_steps_a_wall_second_within_its_air_budget() 
     steps = 20
     with (
         Emulator(load_room("small"), steps, realtime=True, air_baud=2400) as emu,
-        _running(emu) as (_, t0),
+        _running(emu, 2400) as (_, t0),
     ):
         assert emu.finished.wait(10)
         wall = time.monotonic() - t0
@@ -280,19 +297,32 @@ def test_realtime_emulator_takes_10_steps_a_wall_second_within_its_air_budget() 
     assert s["steps"] == steps
     assert abs(wall - steps / 10) <= 0.05 * steps / 10, f"{steps} steps in {wall:.3f} s of wall time"
     assert abs(_rate(s) - 10) <= 0.5, s
-    # the brick's own air share: the DBC's rates on stream framing (6 bytes
-    # a frame), plus the Ack and the first heartbeat of a short run
-    assert 0.08 < s["air_us"] / 1000 / s["clock_ms"] < 0.2, s
+    # the brick's own air share: the DBC's rates of signed frames on stream
+    # framing, plus the Pong and the Ack the host waited for and the first
+    # heartbeat of a short run
+    byte_ms = 11 / 2400 * 1000
+    wire = {n: _signed_wire(n) for n in ("Telemetry", "Status", "Sensors", "Ack", "Pong")}
+    rates = (
+        (
+            wire["Telemetry"] * 10 / defs.TELEMETRY_EVERY_STEPS
+            + wire["Status"] * 1000 / defs.STATUS_PERIOD_MS
+            + wire["Sensors"] * 10 / defs.SENSORS_EVERY_STEPS
+        )
+        * byte_ms
+        / 1000
+    )
+    extra = sum(wire[n] for n in ("Ack", "Pong", "Status", "Sensors")) * byte_ms / s["clock_ms"]
+    assert 0.5 * rates < s["air_us"] / 1000 / s["clock_ms"] < rates + extra, (s, rates, extra)
 
 
 def test_the_control_loop_keeps_its_period_when_the_link_cannot_keep_up() -> None:
-    """Telemetry every step at 1200 baud (14 bytes, 128 ms of air each, a
-    step every 100 ms): the transmitter is never free, the steps stay on
+    """Telemetry every step at 1200 baud (23 bytes signed, 211 ms of air
+    each, a step every 100 ms): the transmitter is never free, the steps stay on
     time, the oldest telemetry is dropped."""
     steps = 20
     with (
         Emulator(load_room("small"), steps, realtime=True, air_baud=1200, telemetry_every=1) as emu,
-        _running(emu) as (c, _),
+        _running(emu, 1200) as (c, _),
     ):
         assert emu.finished.wait(10)
         time.sleep(0.3)
@@ -330,7 +360,8 @@ def test_the_emulated_brick_listens_before_it_talks() -> None:
                 return got
 
             start = defs.db().encode_message("Control", {"node": 1, "seq": 1, "op": defs.OPS["start"]})
-            os.write(fd, stream_encode(defs.frame_id("Control"), start))
+            assert emu.key is not None  # a paired emulator: its host signs what it says
+            os.write(fd, stream_encode(CONTROL, HostAuth(emu.key).sign(CONTROL, start)))
             assert TELEMETRY in _kinds(run(1.0, babble=False))
             run(0.15, babble=True)  # what had started before the babble
             quiet = run(0.8, babble=True)

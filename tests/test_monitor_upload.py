@@ -11,6 +11,7 @@ from collections.abc import Iterator
 import pytest
 
 from brickrl.cli import main
+from brickrl.keys import default_key_file, key_for_emulator, load_key
 from brickrl.paths import ROOT
 from brickrl.protocol import defs
 from brickrl.protocol.cbrick import CBrick, attach_fd
@@ -21,7 +22,9 @@ from brickrl.snapshot import load
 def brick_on_pty() -> Iterator[tuple[CBrick, str]]:
     master, slave = os.openpty()
     tty.setraw(slave)
-    brick = CBrick(node=1, frame_len=64)
+    # paired with the key the CLI reads ($BRICKRL_KEY_FILE, made for the run);
+    # what the test itself sends the brick it signs as that host
+    brick = CBrick(node=1, frame_len=64, host_key=key_for_emulator(default_key_file()))
     pump = attach_fd(brick, master, lnp=False)
     try:
         yield brick, os.ttyname(slave)
@@ -129,7 +132,7 @@ def test_upload_of_a_kept_seeker_table_switches_the_task_and_acts_greedily(tmp_p
         assert brick.table()[: 72 * 9] == kept.table
         bus = can.Bus(interface="brickrl-stream", channel=pty)
         try:
-            with BrickClient(bus, node=1, fd=True) as c:
+            with BrickClient(bus, node=1, fd=True, key=load_key(default_key_file())) as c:
                 pong = c.ping()
         finally:
             bus.shutdown()

@@ -10,15 +10,33 @@ import pytest
 from brickrl.protocol import cbrick, defs
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.client import pack_table
+from brickrl.protocol.framing import crc16
+
+from .signing import KEY, raw_frames, tx_frames
 
 TABLE = bytes((i * 11 + 3) & 0xFF for i in range(216))
 # app/store.h: 14 head bytes (magic, version, node, params, seed, task,
-# mode), room for the seeker's 72 x 9 table, CRC
-STORE_SIZE = 14 + defs.MAX_TABLE_CELLS + 2
+# mode), 25 of the pairing (paired, key, host and brick counter floors),
+# room for the seeker's 72 x 9 table, CRC
+SETTINGS, HEAD = 14, 39
+PAIRED, KEY_AT, RX_FLOOR, TX_FLOOR = 14, 15, 31, 35
+STORE_SIZE = HEAD + defs.MAX_TABLE_CELLS + 2
+ACK, ERROR, STATUS, PING = (defs.frame_id(n) for n in ("Ack", "Error", "Status", "Ping"))
+CONTROL, TABLE_HEADER = defs.frame_id("Control"), defs.frame_id("TableHeader")
+
+
+def _decode(can_id: int, data: bytes) -> dict[str, int]:
+    return {k: int(v) for k, v in defs.db().decode_message(can_id, data, decode_choices=False).items()}
+
+
+def _acks(b: CBrick) -> list[str]:
+    return [defs.status_name(_decode(i, d)["status"]) for i, d in tx_frames(b) if i == ACK]
 
 
 def _upload_and_save(b: CBrick) -> None:
-    payload = pack_table(TABLE, 24, 9, seq=1)
+    """The table, signed whole by the brick's host, then Control save."""
+    assert b.host is not None
+    payload = b.host.sign(TABLE_HEADER, pack_table(TABLE, 24, 9, seq=1))
     # single ISO-TP transfer in 64-byte frames, straight into the brick
     to_brick = defs.TO_BRICK_BASE + 1
     b.rx_frame(to_brick, bytes([0x10 | (len(payload) >> 8), len(payload) & 0xFF]) + payload[:62])
@@ -27,38 +45,89 @@ def _upload_and_save(b: CBrick) -> None:
         b.rx_frame(to_brick, bytes([0x20 | sn]) + payload[pos : pos + 63])
         pos, sn = pos + 63, (sn + 1) & 0xF
     assert b.table() == TABLE
-    b.rx_frame(defs.frame_id("Control"), defs.db().encode_message("Control", {"node": 1, "seq": 2, "op": 3}))
-    b.tx_frames()  # drop the acks
+    b.rx_frame(CONTROL, defs.db().encode_message("Control", {"node": 1, "seq": 2, "op": defs.OPS["save"]}))
+    assert _acks(b) == ["ok", "ok"]  # the upload's and the save's
 
 
-def test_table_params_and_node_survive_a_restart() -> None:
-    b = CBrick(node=1, frame_len=64)
+def test_table_params_node_and_pairing_survive_a_restart() -> None:
+    b = CBrick(node=1, frame_len=64, host_key=KEY)
     _upload_and_save(b)
-    again = CBrick(node=1, frame_len=64, keep_store=True)
-    assert again.store_ok
+    assert b.host is not None
+    stop = defs.db().encode_message("Control", {"node": 1, "seq": 3, "op": defs.OPS["stop"]})
+    recorded = b.host.sign(CONTROL, stop)  # a frame signed before the restart, never sent
+    rx, tx = b.counters()
+    blob = b.store()
+    assert len(blob) == STORE_SIZE and blob[:2] == bytes([0x51, 3])  # magic, STORE_VERSION 3
+    assert blob[PAIRED] == 1 and blob[KEY_AT:RX_FLOOR] == KEY
+    again = CBrick(node=1, frame_len=64, keep_store=True)  # no key built in: paired by its store alone
+    assert again.store_ok and again.paired()
     assert again.table() == TABLE
+    # the counters start above every one taken and used before the restart
+    assert again.counters()[0] > rx and again.counters()[1] >= tx
+    assert int.from_bytes(blob[RX_FLOOR:TX_FLOOR], "little") == again.counters()[0]
+    # the same host goes on: its Ping learns the brick's counter, its next command is taken
+    again.host = b.host
+    again.rx_frame(PING, defs.db().encode_message("Ping", {"node": 1, "seq": 4, "host_version": 2}))
+    (pong,) = [_decode(i, d) for i, d in tx_frames(again) if i == defs.frame_id("Pong")]
+    assert pong["paired"] == 1 and pong["counter"] == again.counters()[0]
+    b.host.raise_to(pong["counter"])
+    again.rx_frame(CONTROL, defs.db().encode_message("Control", {"node": 1, "seq": 5, "op": defs.OPS["learn"]}))
+    assert _acks(again) == ["ok"]
+    # and what was signed before the restart is stale after it
+    again.so.bs_rx_frame(CONTROL, recorded, len(recorded))
+    assert _acks(again) == ["stale"]
 
 
-@pytest.mark.parametrize("where", [0, 1, 5, 12, 13, 100, 229, 400, STORE_SIZE - 1])
+def _reported(again: CBrick) -> None:
+    """A brick that found its store bad: reset, unpaired, and says so."""
+    assert not again.store_ok
+    assert again.table() == bytes(216)  # reset, not the damaged one
+    assert not again.paired()  # nor with the key the bad store held
+    again.now()
+    again.so.bs_poll()  # the first heartbeat
+    frames = raw_frames(again)  # unsigned: it has no key
+    errors = [d for cid, d in frames if cid == ERROR]
+    assert errors, "no error report at start"
+    code = _decode(ERROR, errors[0])["code"]
+    assert defs.status_name(code) in ("bad_crc", "bad_version")
+    status = [d for cid, d in frames if cid == STATUS]
+    assert _decode(STATUS, status[0])["table_crc_ok"] == 0
+
+
+@pytest.mark.parametrize(
+    "where", [0, 1, 5, 12, 13, PAIRED, 20, RX_FLOOR + 1, TX_FLOOR + 3, 100, 254, 425, STORE_SIZE - 1]
+)
 def test_a_damaged_store_is_reported_and_never_used(where: int) -> None:
-    b = CBrick(node=1, frame_len=64)
+    b = CBrick(node=1, frame_len=64, host_key=KEY)
     _upload_and_save(b)
     n = ctypes.c_uint()
     mem = b.so.bs_store(ctypes.byref(n))
     assert n.value == STORE_SIZE
     mem[where] ^= 0x5A
+    _reported(CBrick(node=1, frame_len=64, keep_store=True))
+
+
+def test_a_store_of_version_2_is_refused() -> None:
+    b = CBrick(node=1, frame_len=64, host_key=KEY)
+    _upload_and_save(b)
+    blob = b.store()
+    # version 2's layout and length (the 14 head bytes, the table buffer, CRC): not read at all
+    old = bytes([0x51, 2]) + blob[2:SETTINGS] + blob[HEAD:-2]
+    b.so.bs_store_clear()
+    assert b.so.bs_store_load(old + crc16(old).to_bytes(2, "big"), len(old) + 2) == 0
     again = CBrick(node=1, frame_len=64, keep_store=True)
-    assert not again.store_ok
-    assert again.table() == bytes(216)  # reset, not the damaged one
-    again.now()
-    again.so.bs_poll()  # the first heartbeat
-    frames = again.tx_frames()
-    errors = [d for cid, d in frames if cid == defs.frame_id("Error")]
-    assert errors, "no error report at start"
-    code = defs.db().decode_message("Error", errors[0], decode_choices=False)["code"]
-    assert defs.status_name(code) in ("bad_crc", "bad_version")
-    status = [d for cid, d in frames if cid == defs.frame_id("Status")]
-    assert defs.db().decode_message("Status", status[0])["table_crc_ok"] == 0
+    assert not again.store_ok and again.table() == bytes(216) and not again.paired()
+    # version 2 in a blob of today's length, its CRC right: reported, never used
+    body = bytes([0x51, 2]) + blob[2:-2]
+    again.so.bs_store_clear()
+    assert again.so.bs_store_load(body + crc16(body).to_bytes(2, "big"), STORE_SIZE) == 0
+    third = CBrick(node=1, frame_len=64, keep_store=True)
+    _reported(third)
+    third.now()
+    third.so.bs_poll()
+    third = CBrick(node=1, frame_len=64, keep_store=True)
+    errors = [_decode(ERROR, d) for i, d in raw_frames(third) if i == ERROR]
+    assert [defs.status_name(e["code"]) for e in errors] == ["bad_version"]
 
 
 def test_a_fresh_brick_reports_no_error() -> None:

@@ -1,6 +1,9 @@
 #include "chunks.h"
 
 #include <string.h>
+#include <stddef.h> /* after string.h: brickOS's defines NULL without asking */
+
+typedef char next_lies_just_before_map[(offsetof(chunks, map) == offsetof(chunks, next) + 1) ? 1 : -1];
 
 /* One function for every bit of the map: its address is worked out once in
  * the program rather than in each caller (the H8/300 shifts by one bit an
@@ -38,8 +41,7 @@ int chunks_begin(chunks *c, qu8 seq, qu16 size, qu8 chunk, qu8 sending)
     c->seq = seq;
     c->chunk = chunk;
     c->n = n;
-    c->next = 0;
-    memset(c->map, 0, sizeof c->map);
+    memset(&c->next, 0, 1 + sizeof c->map); /* next = 0 and the map emptied, in one */
     if (sending)
         for (i = 0; i < n; i++)
             bit_op(c, i, CH_SET);
@@ -84,8 +86,10 @@ qu8 chunks_missing(const chunks *c, qu32 *bits)
     qu8 first = 0;
     while (first < c->n && bit_op(c, first, 0))
         first++;
-    /* bit k: chunk first + 1 + k */
-    *bits = missing16(c, (qu16)(first + 1)) | (qu32)missing16(c, (qu16)(first + 17)) << 16;
+    /* bit k: chunk first + 1 + k; the high half first (no shift of the
+     * low one's into place then) */
+    *bits = (qu32)missing16(c, (qu16)(first + 17)) << 16;
+    *bits |= missing16(c, (qu16)(first + 1));
     return first;
 }
 

@@ -25,7 +25,9 @@ static int start_task(tony_app *app, const qc_params *p, qu8 task)
         return err;
     app->task_id = task;
     memset(app->table, 0, sizeof app->table);
-    tony_init(&app->task, app->task.tolerance);
+    /* tony_init on the task; its qc_episode_start repeats what qc_init did
+     * (have_prev = 0), and one call is shorter than tony_init's own */
+    tony_app_new_episode(app);
     return QC_OK;
 }
 
@@ -48,11 +50,11 @@ int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
 
 int tony_app_set(tony_app *app, const qc_params *p, qu8 task)
 {
-    int err = qc_check_params(p);
-    if (err)
-        return err;
+    /* Bad parameters are refused whole below too: qc_init (start_task's
+     * first step) and qc_set_params check p before they change anything,
+     * with qc_check_params's answer. Only an unknown task needs it here. */
     if (task >= TONY_TASK_COUNT)
-        return QC_E_PARAM;
+        return p ? QC_E_PARAM : QC_E_NULL; /* what qc_check_params put first */
     if (task != app->task_id)
         return start_task(app, p, task);
     return qc_set_params(&app->core, p);

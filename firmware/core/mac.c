@@ -117,14 +117,15 @@ void mac_begin(mac_ctx *c, const mac_key *k)
 
 void mac_update(mac_ctx *c, const qu8 *msg, qu16 len)
 {
-    qu16 i;
-    for (i = 0; i < len; i++) {
-        if (c->n == 16) {
+    qu8 n = c->n; /* in a register, not the context, while the bytes go in */
+    for (; len; len--) {
+        if (n == 16) {
             permute(c->s);
-            c->n = 0;
+            n = 0;
         }
-        c->s[c->n++] ^= msg[i];
+        c->s[n++] ^= *msg++;
     }
+    c->n = n;
 }
 
 void mac_final(const mac_ctx *c, qu8 tag[MAC_TAG_BYTES])

@@ -10,8 +10,9 @@ qu16 ram_store_len(const ram_store *s)
 
 void ram_store_set_len(const ram_store *s, qu16 len)
 {
-    s->mem[0] = (qu8)(len >> 8);
-    s->mem[1] = (qu8)len;
+    qu8 *m = s->mem; /* once: the first store could, for all gcc knows, change s->mem */
+    m[0] = (qu8)(len >> 8);
+    m[1] = (qu8)len;
 }
 
 int ram_store_write(const ram_store *s, const qu8 *data, qu16 len)

@@ -19,6 +19,7 @@ from .commands import (
     cmd_flash,
     cmd_inspect,
     cmd_monitor,
+    cmd_pair,
     cmd_plot,
     cmd_run,
     cmd_upload,
@@ -61,6 +62,17 @@ def _link_args(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--node", type=ca.nonneg_int, default=1, help="the brick's node id")
     p.add_argument("--fd", action="store_true", help="64-byte frames (byte links, CAN FD)")
+    _key_arg(p)
+
+
+def _key_arg(p: argparse.ArgumentParser) -> None:
+    from .keys import default_key_file
+
+    p.add_argument(
+        "--key-file",
+        default=str(default_key_file()),
+        help="the brick's pairing key, 32 hex digits ($BRICKRL_KEY_FILE; `brickrl pair` writes it)",
+    )
 
 
 def _pick_args(p: argparse.ArgumentParser) -> None:
@@ -223,6 +235,14 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--realtime", action="store_true", help="the brick's clock is the wall clock")
     p.add_argument("--store", help="keep the brick's persistent memory in this file")
     p.add_argument("--duration", type=ca.positive_float, help="stop after this many seconds")
+    p.add_argument(
+        "--pair-open", action="store_true", help="a hand on the brick: it takes a Pair (`brickrl pair`)"
+    )
+    _key_arg(p)
+    p = _cmd(
+        sub, "pair", "give a brick a new pairing key (hold its pairing buttons) and keep it in --key-file"
+    )
+    _link_args(p)
     add_pour_parser(sub)
     return ap
 
@@ -254,6 +274,7 @@ def main(argv: list[str] | None = None) -> int:
         "evaluate": cmd_evaluate,
         "flash": cmd_flash,
         "emulate": cmd_emulate,
+        "pair": cmd_pair,
         "pour": cmd_pour,
     }
     if args.cmd == "train":

@@ -10,6 +10,7 @@ from pathlib import Path
 from rich.console import Console
 
 from .jsonout import emit
+from .keys import key_for_emulator, load_key
 from .tablelog import read_log
 
 BYTE_LINKS = ("brickrl-stream", "brickrl-lnp")
@@ -123,7 +124,7 @@ def cmd_upload(args: argparse.Namespace, console: Console) -> int:
     task = task_for_shape(snap.n_states, snap.n_actions, snap.label) if args.set_task else None
     bus = _bus(args)
     try:
-        with BrickClient(bus, node=args.node, fd=args.fd) as brick:
+        with BrickClient(bus, node=args.node, fd=args.fd, key=load_key(args.key_file)) as brick:
             pong = brick.ping()
             if (pong["n_states"], pong["n_actions"]) != (snap.n_states, snap.n_actions):
                 if task is None:
@@ -153,7 +154,7 @@ def cmd_monitor(args: argparse.Namespace, console: Console) -> int:
 
     bus = _bus(args)
     try:
-        with BrickClient(bus, node=args.node, fd=args.fd) as brick:
+        with BrickClient(bus, node=args.node, fd=args.fd, key=load_key(args.key_file)) as brick:
             brick.ping()
             heard = run(brick, console, args.duration, args.dump_every, args.plain)
     finally:
@@ -272,6 +273,30 @@ def cmd_flash(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
+def cmd_pair(args: argparse.Namespace, console: Console) -> int:
+    """A new key for the brick, taken only while a hand is on it; the key
+    file changes only once the brick has taken the key (the old one stays
+    until then)."""
+    from .protocol import auth
+    from .protocol.client import BrickClient
+
+    path = Path(args.key_file)
+    old = auth.read_key(path) if path.exists() else None
+    key = auth.new_key()
+    bus = _bus(args)
+    try:
+        with BrickClient(bus, node=args.node, fd=args.fd, key=old) as brick:
+            console.print(
+                f"offering node {args.node} a new key: hold its pairing buttons (RCX: View and Prgm)"
+            )
+            brick.pair(key)
+            auth.write_key(path, key)
+    finally:
+        bus.shutdown()
+    console.print(f"node {args.node} paired; its key is in {path} (readable by you only)", markup=False)
+    return 0
+
+
 def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
     """The emulated brick until Ctrl-C (or --duration): what `run`,
     `monitor` and `upload` talk to with no brick at hand."""
@@ -286,6 +311,7 @@ def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
 
     room = load_room(args.room)
     host_binary("brick_emu")  # before anything starts or prints
+    key = key_for_emulator(args.key_file)
     iface = "brickrl-lnp" if args.lnp else "brickrl-stream"
     forever = 2**62  # control steps: the simulator never ends the run
     emu = Emulator(
@@ -298,6 +324,8 @@ def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
         store=args.store,
         realtime=args.realtime,
         lnp=args.lnp,
+        key=key,
+        pair_open=args.pair_open,
     )
     with emu:
         link = escape(emu.link)
@@ -305,7 +333,8 @@ def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
         console.print(f"channel {link}")
         console.print(
             f"an emulated brick (node {args.node}, seed {args.seed}) in room '{escape(room.name)}', "
-            f"{'LNP' if args.lnp else 'stream'} framing; Ctrl-C stops it. Talk to it with:\n"
+            f"{'LNP' if args.lnp else 'stream'} framing, paired with the key in {escape(args.key_file)}; "
+            "Ctrl-C stops it. Talk to it with:\n"
             f"  brickrl monitor --interface {iface} --channel {link} --fd\n"
             f"  brickrl run --interface {iface} --channel {link} --fd --steps 3000\n"
             f"  brickrl upload TABLE --interface {iface} --channel {link} --fd"

@@ -7,7 +7,9 @@ from __future__ import annotations
 import contextlib
 import os
 import subprocess
+import tempfile
 import threading
+from pathlib import Path
 
 import numpy as np
 
@@ -17,6 +19,7 @@ from lightroom.world1 import OneRobotWorld
 from . import fixedpoint as fp
 from .episodes import Tracker, episode_limit
 from .paths import host_binary
+from .protocol import auth
 from .protocol.client import BrickClient
 
 
@@ -71,7 +74,14 @@ class Emulator:
         quiet_ms: float | None = None,
         telemetry_every: int | None = None,
         lnp: bool = False,
+        key: bytes | None = None,
+        pair_open: bool = False,
+        unpaired: bool = False,
     ) -> None:
+        """key: the pairing key built into the emulated program (a new one
+        when None, unless unpaired); emu.key is the one to give BrickClient.
+        A store that holds a pairing of its own wins over it, as on a brick.
+        pair_open: a hand on the brick for the whole run (Pair is taken)."""
         self.room, self.target = room, steps
         self.world = OneRobotWorld(room, seed)
         self.tracker = Tracker(1, episode_limit(room))
@@ -105,6 +115,15 @@ class Emulator:
             cmd += ["--telemetry-every", str(telemetry_every)]
         if lnp:
             cmd += ["--lnp"]
+        self.key = None if unpaired else key if key is not None else auth.new_key()
+        self._key_dir: tempfile.TemporaryDirectory[str] | None = None
+        if self.key is not None:  # in a file of the owner's, not on the command line
+            self._key_dir = tempfile.TemporaryDirectory(prefix="brickrl-key-")
+            path = Path(self._key_dir.name) / "brick.key"
+            auth.write_key(path, self.key)
+            cmd += ["--key-file", str(path)]
+        if pair_open:
+            cmd += ["--pair-open"]
         self._stats: dict[str, int] | None = None
         self.proc = subprocess.Popen(
             cmd, pass_fds=(req_w, resp_r), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
@@ -170,6 +189,9 @@ class Emulator:
         for f in (self._resp, self._req):
             with contextlib.suppress(OSError):
                 f.close()
+        if self._key_dir is not None:
+            self._key_dir.cleanup()
+            self._key_dir = None
         if self._stats is None and self.proc.stdout is not None:
             with contextlib.suppress(OSError, ValueError):
                 self._stats = parse_stats(self.proc.stdout.read())

@@ -14,6 +14,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from . import fixedpoint as fp
+from .keys import load_key
 from .protocol import defs
 from .protocol.client import BrickClient, ProtocolError
 from .rundir import new_run_dir
@@ -29,7 +30,9 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
     params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
     pdict = params.as_dict()
     source = f"brick:node{args.node}@{args.channel}"
-    with BrickClient(bus, node=args.node, fd=args.fd, timeout=args.timeout) as brick:
+    with BrickClient(
+        bus, node=args.node, fd=args.fd, timeout=args.timeout, key=load_key(args.key_file)
+    ) as brick:
         pong = brick.ping()  # before anything is created: a silent brick leaves no empty run behind
         out = new_run_dir(args.out, "brick")
         log_path = out / "tables.qlog"

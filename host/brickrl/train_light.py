@@ -160,7 +160,7 @@ def _train_emulator(args, room: Room, task: TaskSpec, params: fp.Params, keep, b
     with Emulator(room, args.steps, seed=args.seed) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 brick.ping()
                 start_learning(brick, params, task.id)
                 next_dump = args.dump_every

@@ -146,6 +146,10 @@ class HostAuth:
                 out += reversed(self._asked.get(i, ()))
             return out
 
+    def asked_all(self) -> list[bytes]:
+        with self._lock:
+            return [t for q in self._asked.values() for t in q]
+
     def forget(self) -> None:
         with self._lock:
             self._asked.clear()

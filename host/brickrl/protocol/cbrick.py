@@ -18,6 +18,16 @@ from pathlib import Path
 import can
 
 from ..paths import host_binary
+from . import defs
+from .auth import UNBOUND, HostAuth
+
+
+def _isotp(can_id: int) -> bool:
+    """ISO-TP's own frames, which are not signed (their transfer is)."""
+    return (
+        defs.TO_BRICK_BASE <= can_id < defs.TO_BRICK_BASE + 256
+        or defs.TO_HOST_BASE <= can_id < defs.TO_HOST_BASE + 256
+    )
 
 
 @lru_cache(maxsize=8)
@@ -69,9 +79,17 @@ class CBrick:
         keep_store: bool = False,
         copy: int = 0,
         key: bytes | None = None,
+        host_key: bytes | None = None,
     ) -> None:
         """key: the pairing key built into the program (taken when the store
-        holds no pairing); None: a brick that must be paired first."""
+        holds no pairing); None: a brick that must be paired first.
+        host_key: the test speaks for the brick's paired host (and key
+        defaults to it): rx_frame signs what it is given, tx_frames checks
+        each frame's trailer (bound to what was sent, or unasked) and
+        returns it without; bad_tags counts the frames that failed."""
+        self.host = HostAuth(host_key) if host_key is not None else None
+        self.bad_tags = 0
+        key = host_key if key is None else key
         self.so = lib(copy)
         self.t0 = time.monotonic()
         if not keep_store:  # a new brick, not one restarted with its memory
@@ -108,13 +126,24 @@ class CBrick:
         self.so.bs_set_telemetry_every(steps)
 
     def rx_frame(self, can_id: int, data: bytes) -> None:
+        if self.host is not None and not _isotp(can_id):
+            data = self.host.sign(can_id, data)
         self.so.bs_rx_frame(can_id, data, len(data))
 
     def tx_frames(self) -> list[tuple[int, bytes]]:
         out, cid, buf = [], ctypes.c_uint(), ctypes.create_string_buffer(64)
         while (n := self.so.bs_tx_frame(ctypes.byref(cid), buf)) >= 0:
-            out.append((cid.value, buf.raw[:n]))
+            out.append((cid.value, self._checked(cid.value, buf.raw[:n])))
         return out
+
+    def _checked(self, can_id: int, data: bytes) -> bytes:
+        if self.host is None or _isotp(can_id):
+            return data
+        body = self.host.accept(can_id, data, [UNBOUND, *self.host.asked_all()], ordered=False)
+        if body is None:
+            self.bad_tags += 1
+            return data
+        return body
 
     def feed(self, data: bytes, lnp: bool) -> None:
         (self.so.bs_lnp_feed if lnp else self.so.bs_stream_feed)(data, len(data))
