@@ -123,7 +123,7 @@ RCX_CC := h8300-hms-gcc
 # -fno-loop-optimize: measured 100 B smaller on this compiler. The IR link
 # is a byte link: no CAN FD padding (ISOTP_NO_PAD), and no CAN: no ISO-TP (BRICK_NO_ISOTP).
 RCX_CFLAGS := -Os -fno-loop-optimize -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
-  -DISOTP_NO_PAD -DBRICK_NO_ISOTP -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
+  -DISOTP_NO_PAD -DBRICK_NO_ISOTP -DBRICK_TXQ=4 -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx

@@ -236,6 +236,9 @@ def _forgeries(node: int) -> list[tuple[str, int, bytes]]:
     return out
 
 
+# A Ping replayed within 2 s of the host's own is answered again: the host
+# warns of two answers (two bricks on one node, or a replay), as it should.
+@pytest.mark.filterwarnings("ignore:two bricks answer")
 @pytest.mark.parametrize("medium", list(ROOMS))
 def test_a_brick_obeys_only_its_own_host(medium: str) -> None:
     with ROOMS[medium]() as room:

@@ -315,7 +315,7 @@ void brick_pair(brick_link *b, const qu8 *key)
  * goes, signed and bound to the request's tag; returns the transfer's size. */
 static qu16 snapshot(brick_link *b, qu8 seq)
 {
-    qu8 *p = b->tp.tx_buf;
+    qu8 *p = BRICK_TX_BUF(b);
     qu16 n = cells(b);
     PUT(p, TABLE_HEADER, VERSION, PROTO_PROTOCOL_VERSION);
     PUT(p, TABLE_HEADER, SEQ, seq);
@@ -336,6 +336,8 @@ static qu16 snapshot(brick_link *b, qu8 seq)
 static int start_dump(brick_link *b, qu8 seq)
 {
 #ifdef BRICK_NO_ISOTP
+    if (b->up.active)
+        return ST(BUSY); /* one buffer: the upload's */
     b->down_again = 0;
     return chunks_begin(&b->down, seq, snapshot(b, seq), (qu8)(BODY_MAX(b) - CHUNK_HEAD), 1) ? QC_OK
                                                                                              : ST(BUSY);
@@ -355,7 +357,7 @@ static int start_dump(brick_link *b, qu8 seq)
  * acknowledged, bound to the transfer's tag. */
 static int finish_upload(brick_link *b, qu16 n, qu8 chunked)
 {
-    const qu8 *p = b->tp.rx_buf;
+    const qu8 *p = BRICK_RX_BUF(b);
     qu16 cn = cells(b);
     qu32 ctr = 0;
     int status = auth_open(&b->auth, &b->auth.key, FRAME_ID(TABLE_HEADER), p, n, &n, &ctr);
@@ -404,7 +406,7 @@ static void pump_chunks(brick_link *b)
         PUT(buf, DOWN_CHUNK, NODE, b->node);
         PUT(buf, DOWN_CHUNK, SEQ, b->down.seq);
         PUT(buf, DOWN_CHUNK, INDEX, i);
-        memcpy(buf + CHUNK_HEAD, b->tp.tx_buf + chunks_at(&b->down, i), len);
+        memcpy(buf + CHUNK_HEAD, BRICK_TX_BUF(b) + chunks_at(&b->down, i), len);
         enqueue(b, FRAME_ID(DOWN_CHUNK), buf, (qu8)(CHUNK_HEAD + len), BRICK_TX_SPARE, b->down_bind);
     }
 }
@@ -424,8 +426,8 @@ static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq, qu32 before)
     if (b->tp.pad || chunk > BODY_MAX(b) - CHUNK_HEAD)
         return ST(BAD_LENGTH);
     if (GET8(d, XFER_BEGIN, DIR) == BRICKRL_MSGS_XFER_BEGIN_DIR_DUMP_CHOICE) {
-        if (TX_BUSY(b))
-            return ST(BUSY);
+        if (TX_BUSY(b) || b->up.active)
+            return ST(BUSY); /* an upload under way holds the RCX's one buffer */
         b->down_first = 0xFF;
         b->down_again = again(GET8(d, XFER_BEGIN, COPIES));
         return chunks_begin(&b->down, seq, snapshot(b, seq), chunk, 1) ? QC_OK : ST(BAD_LENGTH);
@@ -434,6 +436,7 @@ static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq, qu32 before)
         return ST(BAD_OP);
     b->up_status = UP_DONE_NOT;
     b->up_floor = before;
+    b->down.active = 0; /* an upload ends a dump: the RCX has one buffer */
     if (size > ISOTP_MAX || !chunks_begin(&b->up, seq, (qu16)size, chunk, 0)) {
         b->up.active = 0;
         return ST(BAD_LENGTH);
@@ -462,7 +465,7 @@ static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
         if (flen < CHUNK_HEAD || seq != b->up.seq || b->up_status != UP_DONE_NOT ||
             !chunks_got(&b->up, i, len))
             return;
-        memcpy(b->tp.rx_buf + chunks_at(&b->up, i), d + CHUNK_HEAD, len);
+        memcpy(BRICK_RX_BUF(b) + chunks_at(&b->up, i), d + CHUNK_HEAD, len);
         if (chunks_missing(&b->up, &bits) == b->up.n) {
             b->up.active = 0;
             b->up_status = (qu8)finish_upload(b, b->up.size, 1);

@@ -25,7 +25,9 @@
  *   reply went out (brick_tx asked again after a reply: the port's
  *   transmitter is free), which leaves the host the line for the next
  *   frame of its exchange. */
-#define BRICK_TXQ 6
+#ifndef BRICK_TXQ
+#define BRICK_TXQ 6 /* the RCX build: 4 (its sender takes one frame at a time) */
+#endif
 #define BRICK_TX_SPARE 2
 #define BRICK_UNSOL 3 /* Telemetry, Status, Sensors: consecutive ids in the DBC */
 #define BRICK_UNSOL_MAX 8
@@ -33,15 +35,21 @@
 
 #ifdef BRICK_NO_ISOTP
 /* A brick without CAN (the RCX, built with BRICK_NO_ISOTP): chunked
- * transfers only, so no ISO-TP code, just its two buffers (the fields
- * named as isotp_link's, so one brick_link.c serves both builds). */
+ * transfers only, so no ISO-TP code, and one buffer for an upload or a
+ * dump (a brick runs one at a time: a dump asked for during an upload is
+ * busy, an upload ends a dump), which leaves 668 bytes of RAM to the
+ * pairing. The fields are named as isotp_link's, so one brick_link.c
+ * serves both builds. */
 typedef struct {
     qu8 frame_len, pad;
-    qu8 rx_buf[ISOTP_MAX];
-    qu8 tx_buf[ISOTP_MAX];
+    qu8 buf[ISOTP_MAX];
 } brick_bufs;
+#define BRICK_RX_BUF(b) ((b)->tp.buf)
+#define BRICK_TX_BUF(b) ((b)->tp.buf)
 #else
 typedef isotp_link brick_bufs;
+#define BRICK_RX_BUF(b) ((b)->tp.rx_buf)
+#define BRICK_TX_BUF(b) ((b)->tp.tx_buf)
 #endif
 
 typedef struct {

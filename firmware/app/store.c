@@ -89,32 +89,37 @@ int store_apply(tony_app *app, const qu8 *blob, qu8 *node, brick_auth *auth)
     return QC_OK;
 }
 
-/* Static, not on the stack: brickOS gives a task a small stack. */
-static qu8 blob[STORE_SIZE];
-
-static int write_blob(void)
-{
-    return hal_store_write(blob, STORE_SIZE) ? (int)BRICKRL_MSGS_ACK_STATUS_STORE_CORRUPT_CHOICE : QC_OK;
-}
+/* The blob is packed where it persists (hal.h): no 689-byte copy in RAM. */
+#define CORRUPT ((int)BRICKRL_MSGS_ACK_STATUS_STORE_CORRUPT_CHOICE)
 
 int store_save(const tony_app *app, qu8 node, const brick_auth *auth)
 {
-    store_pack(app, node, auth, blob);
-    return write_blob();
+    store_pack(app, node, auth, hal_store_begin());
+    return hal_store_end(STORE_SIZE) ? CORRUPT : QC_OK;
+}
+
+/* The stored blob, or 0 unless one of the right size is stored. */
+static const qu8 *stored(void)
+{
+    qu16 n;
+    const qu8 *blob = hal_store_get(&n);
+    return n == STORE_SIZE ? blob : 0;
 }
 
 int store_restore(tony_app *app, qu8 *node, brick_auth *auth)
 {
-    if (hal_store_read(blob, STORE_SIZE))
-        return (int)BRICKRL_MSGS_ACK_STATUS_STORE_CORRUPT_CHOICE;
-    return store_apply(app, blob, node, auth);
+    const qu8 *blob = stored();
+    return blob ? store_apply(app, blob, node, auth) : CORRUPT;
 }
 
 int store_keep_auth(const tony_app *app, qu8 node, const brick_auth *auth)
 {
-    if (hal_store_read(blob, STORE_SIZE) || store_check(blob))
+    const qu8 *old = stored();
+    qu8 *blob;
+    if (!old || store_check(old))
         return store_save(app, node, auth);
+    blob = hal_store_begin(); /* the same bytes: the pairing patched in */
     pack_auth(auth, blob);
     crc16_append(blob, STORE_HEAD + CELLS);
-    return write_blob();
+    return hal_store_end(STORE_SIZE) ? CORRUPT : QC_OK;
 }

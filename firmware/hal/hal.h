@@ -16,11 +16,18 @@ qu32 hal_now_ms(void);
 /* Block until hal_now_ms() >= t; the host's clock jumps there instead. */
 void hal_wait_until(qu32 t);
 /* Persistent memory: one blob of up to HAL_STORE_MAX bytes that survives
- * restarts (and on the RCX, switching off). Both return 0 on success; a
- * read fails unless exactly len bytes were stored. */
+ * restarts (and on the RCX, switching off), read and written where it
+ * lives (the RCX has no RAM for a second copy):
+ * - hal_store_get: the stored bytes and their count (0: nothing stored);
+ * - hal_store_begin: the blob's memory, to write in place; until
+ *   hal_store_end the store holds nothing (a reset halfway leaves nothing
+ *   stored, never a length over half-written bytes);
+ * - hal_store_end(len): the first len bytes are the store now; 0 on
+ *   success, -1 when len is over HAL_STORE_MAX. */
 #define HAL_STORE_MAX 689 /* app/store.h's blob, with the seeker's 72 x 9 table */
-int hal_store_write(const qu8 *data, qu16 len);
-int hal_store_read(qu8 *data, qu16 len);
+const qu8 *hal_store_get(qu16 *len);
+qu8 *hal_store_begin(void);
+int hal_store_end(qu16 len);
 /* Show one control step (LCD on the brick, a trace line on the host). */
 void hal_show(qu32 step, qu8 state, qu8 action, qs8 reward, qu8 explored);
 

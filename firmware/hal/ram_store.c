@@ -27,6 +27,20 @@ int ram_store_write(const ram_store *s, const qu8 *data, qu16 len)
     return 0;
 }
 
+qu8 *ram_store_begin(const ram_store *s)
+{
+    ram_store_set_len(s, 0);
+    return s->mem + RAM_STORE_HEAD;
+}
+
+int ram_store_end(const ram_store *s, qu16 len)
+{
+    if (len > s->cap)
+        return -1;
+    ram_store_set_len(s, len);
+    return 0;
+}
+
 int ram_store_read(const ram_store *s, qu8 *data, qu16 len)
 {
     if (len == 0 || ram_store_len(s) != len)

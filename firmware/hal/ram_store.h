@@ -19,6 +19,10 @@ typedef struct {
 int ram_store_write(const ram_store *s, const qu8 *data, qu16 len);
 /* 0, or -1 unless exactly len bytes are stored (data untouched). */
 int ram_store_read(const ram_store *s, qu8 *data, qu16 len);
+/* In place (hal.h's hal_store_begin / hal_store_end): the bytes to write,
+ * nothing stored meanwhile; then len of them are stored (-1: over cap). */
+qu8 *ram_store_begin(const ram_store *s);
+int ram_store_end(const ram_store *s, qu16 len);
 /* Bytes stored (0: nothing, or a length the memory cannot hold). */
 qu16 ram_store_len(const ram_store *s);
 /* The stored bytes, for a port that saves or loads them elsewhere. */

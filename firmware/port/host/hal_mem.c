@@ -46,6 +46,24 @@ void hal_wait_until(qu32 t)
         clock_ms = t;
 }
 
+const qu8 *hal_store_get(qu16 *len)
+{
+    return hal_mem_store(len);
+}
+
+qu8 *hal_store_begin(void)
+{
+    return ram_store_begin(&ram);
+}
+
+int hal_store_end(qu16 len)
+{
+    int err = ram_store_end(&ram, len);
+    if (!err)
+        store_dirty = 1;
+    return err;
+}
+
 int hal_store_write(const qu8 *data, qu16 len)
 {
     int err = ram_store_write(&ram, data, len);

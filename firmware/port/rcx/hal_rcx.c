@@ -83,14 +83,20 @@ void hal_wait_until(qu32 t)
 static qu8 persist[RAM_STORE_HEAD + HAL_STORE_MAX] __persistent = {0};
 static const ram_store ram = {persist, HAL_STORE_MAX};
 
-int hal_store_write(const qu8 *data, qu16 len)
+const qu8 *hal_store_get(qu16 *len)
 {
-    return ram_store_write(&ram, data, len);
+    *len = ram_store_len(&ram);
+    return ram_store_bytes(&ram);
 }
 
-int hal_store_read(qu8 *data, qu16 len)
+qu8 *hal_store_begin(void)
 {
-    return ram_store_read(&ram, data, len);
+    return ram_store_begin(&ram);
+}
+
+int hal_store_end(qu16 len)
+{
+    return ram_store_end(&ram, len);
 }
 
 qu8 rcx_view;

@@ -159,14 +159,14 @@ class HostAuth:
         its counter is above the brick's last (the first answer bound to a
         fresh request sets that); None for anything else. An unbound frame
         (binds == [UNBOUND]) is taken only once the brick's counter is known.
-        ordered=False: a table transfer, signed before the frames that
-        carried it, fresh by its binding alone."""
+        ordered=False: no counter check (a table transfer, signed before
+        the frames that carried it, is fresh by its binding alone)."""
         got = open_frame(self.key, TO_HOST, frame_id, data, binds)
         if got is None:
             return None
         body, counter, bind = got
-        if not ordered:
-            return body if bind != UNBOUND else None
+        if not ordered:  # fresh by its binding (the caller gives no UNBOUND), or unchecked
+            return body
         with self._lock:
             if self.brick_counter is None:
                 if bind == UNBOUND:

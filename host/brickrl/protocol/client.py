@@ -266,7 +266,11 @@ class BrickClient:
             return
         if now - self._pongs.get(seq, -10.0) < 2.0:
             self.twins = True
-            warnings.warn(f"two bricks answer node {self.node}: give one of them another id", stacklevel=1)
+            warnings.warn(
+                f"two bricks answer node {self.node}: give one of them another id "
+                "(or someone replayed this host's Ping)",
+                stacklevel=1,
+            )
         self._pongs[seq] = now
 
     def _next_seq(self) -> int:
