@@ -38,6 +38,7 @@ bench: firmware
 	$(VENV)/python -m bench.traces_bench
 	$(VENV)/python -m bench.pour_bench
 	$(VENV)/python -m bench.reliability_bench
+	$(VENV)/python -m bench.auth_bench
 
 # brickOS (when missing) and the learner onto the RCX through the tower in
 # $$RCXTTY (or: make flash RCXTTY=/dev/ttyUSB0)

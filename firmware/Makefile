@@ -127,7 +127,12 @@ RCX_CFLAGS := -Os -fno-loop-optimize -fno-builtin -fomit-frame-pointer -Wall -We
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
-RCX_OBJ := $(patsubst %.c,$(R)/%.o,$(RCX_SRC))
+# tonyq signs frames incrementally: its MAC leaves the one-shot mac_tag out
+# (core/mac.o, all of it, is what tests/test_mac.py measures).
+RCX_OBJ := $(patsubst $(R)/core/mac.o,$(R)/core/mac_frames.o,$(patsubst %.c,$(R)/%.o,$(RCX_SRC)))
+$(R)/core/mac_frames.o: core/mac.c $(HDRS)
+	@mkdir -p $(dir $@)
+	$(RCX_CC) $(RCX_CFLAGS) -DMAC_NO_ONE_SHOT -c $< -o $@
 rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/tasks.o $(R)/proto.o $(R)/tools/ram_probe.o \
   $(R)/tonyql.lx $(R)/traces.o $(R)/core/qtrace.o $(R)/app/tony_trace_app.o
 

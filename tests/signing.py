@@ -27,12 +27,15 @@ def raw_frames(brick: CBrick) -> list[tuple[int, bytes]]:
     return out
 
 
-def opened(host: auth.HostAuth, can_id: int, data: bytes) -> bytes | None:
+def opened(host: auth.HostAuth, can_id: int, data: bytes, unbound_replies: bool = False) -> bytes | None:
     """A brick frame's body when its tag is the brick's under host's key,
     bound to nothing (the unasked kinds) or to a frame host sent (the
-    others), and its counter above the brick's last one (which it becomes);
-    None otherwise."""
+    others; or to nothing, with unbound_replies: the answers to frames too
+    short to hold a trailer), and its counter above the brick's last one
+    (which it becomes); None otherwise."""
     binds = [auth.UNBOUND] if can_id in UNASKED else host.asked_all()
+    if unbound_replies:
+        binds = [*binds, auth.UNBOUND]
     got = auth.open_frame(host.key, auth.TO_HOST, can_id, data, binds)
     if got is None:
         return None
@@ -43,7 +46,7 @@ def opened(host: auth.HostAuth, can_id: int, data: bytes) -> bytes | None:
     return body
 
 
-def tx_frames(brick: CBrick) -> list[tuple[int, bytes]]:
+def tx_frames(brick: CBrick, unbound_replies: bool = False) -> list[tuple[int, bytes]]:
     """The brick's frames without their trailers, each one checked as the
     paired host checks it (CBrick(host_key=...)): a frame that fails fails
     the test."""
@@ -53,7 +56,7 @@ def tx_frames(brick: CBrick) -> list[tuple[int, bytes]]:
         if isotp(can_id):
             out.append((can_id, data))
             continue
-        body = opened(brick.host, can_id, data)
+        body = opened(brick.host, can_id, data, unbound_replies)
         assert body is not None, f"frame {can_id:#x} {data.hex()}: not signed by the brick for this host"
         out.append((can_id, body))
     return out

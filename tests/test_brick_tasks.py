@@ -23,6 +23,7 @@ from brickrl.protocol.loopback import KINDS, open_link
 from brickrl.tasks import TASKS
 
 SHAPES = {0: (tony.STATES, tony.ACTIONS), 1: (seek.STATES, seek.ACTIONS)}
+KEY = bytes(range(0x30, 0x40))  # the brick's pairing key: Drive speaks as its host
 PARAMS = fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 128, 38, 77)
 
 
@@ -35,14 +36,26 @@ class Drive:
     simulated clock moved by exactly one control period. Telemetry comes
     every step (not the DBC's one in TelemetryEverySteps), and the clock
     moves on by HostWindowMs after each command, when the brick may send
-    unsolicited frames again: every step's telemetry is seen."""
+    unsolicited frames again: every step's telemetry is seen. The brick is
+    paired with KEY and Drive is its host: every frame is signed, every
+    answer's trailer checked; a Ping first learns the counter the brick
+    took last (a restarted brick keeps it in its store)."""
 
     def __init__(self, keep_store: bool = False) -> None:
-        self.b = CBrick(node=1, frame_len=64, keep_store=keep_store)
+        self.b = CBrick(node=1, frame_len=64, keep_store=keep_store, host_key=KEY)
+        assert self.b.host is not None and self.b.paired()
+        self.host = self.b.host
         self.b.telemetry_every(1)
         self.so, self.t, self.seq = self.b.so, 0, 0
         self.so.bs_set_time(0)
-        self.b.tx_frames()
+        self.frames()
+        self.host.raise_to(self.ping()["counter"])
+
+    def frames(self) -> list[tuple[int, bytes]]:
+        """What the brick sent, each frame signed with KEY (its trailer off)."""
+        out = self.b.tx_frames()
+        assert self.b.bad_tags == 0, "a frame from the brick failed its tag"
+        return out
 
     def _after_host(self) -> None:
         self.t += defs.HOST_WINDOW_MS
@@ -52,7 +65,7 @@ class Drive:
         self.seq = (self.seq + 1) & 0xFF
         data = defs.db().encode_message(name, {"node": 1, "seq": self.seq, **signals})
         self.b.rx_frame(defs.frame_id(name), data)
-        acks = [_decode(i, d) for i, d in self.b.tx_frames() if i == defs.frame_id("Ack")]
+        acks = [_decode(i, d) for i, d in self.frames() if i == defs.frame_id("Ack")]
         assert len(acks) == 1, name
         self._after_host()
         return defs.status_name(acks[0]["status"])
@@ -69,14 +82,16 @@ class Drive:
         )
 
     def upload(self, table: bytes, n_states: int, n_actions: int) -> str:
-        payload = pack_table(table, n_states, n_actions, seq=self.seq)
+        payload = self.host.sign(
+            defs.frame_id("TableHeader"), pack_table(table, n_states, n_actions, seq=self.seq)
+        )
         to_brick = defs.TO_BRICK_BASE + 1
         self.b.rx_frame(to_brick, bytes([0x10 | (len(payload) >> 8), len(payload) & 0xFF]) + payload[:62])
         pos, sn = 62, 1
         while pos < len(payload):
             self.b.rx_frame(to_brick, bytes([0x20 | sn]) + payload[pos : pos + 63])
             pos, sn = pos + 63, (sn + 1) & 0xF
-        acks = [_decode(i, d) for i, d in self.b.tx_frames() if i == defs.frame_id("Ack")]
+        acks = [_decode(i, d) for i, d in self.frames() if i == defs.frame_id("Ack")]
         assert len(acks) == 1
         self._after_host()
         return defs.status_name(acks[0]["status"])
@@ -86,13 +101,13 @@ class Drive:
         self.so.bs_set_time(self.t)
         self.so.bs_poll()
         self.t += 100
-        tele = [_decode(i, d) for i, d in self.b.tx_frames() if i == defs.frame_id("Telemetry")]
+        tele = [_decode(i, d) for i, d in self.frames() if i == defs.frame_id("Telemetry")]
         assert len(tele) == 1
         return tele[0]
 
     def ping(self) -> dict[str, int]:
         self.b.rx_frame(defs.frame_id("Ping"), bytes([1, 9, defs.PROTOCOL_VERSION]))
-        pong = next(_decode(i, d) for i, d in self.b.tx_frames() if i == defs.frame_id("Pong"))
+        pong = next(_decode(i, d) for i, d in self.frames() if i == defs.frame_id("Pong"))
         self._after_host()
         return pong
 
@@ -247,9 +262,11 @@ def test_task_table_and_mode_survive_a_restart() -> None:
     assert d.upload(table, 72, 9) == "ok"
     assert d.send("Control", op=defs.OPS["greedy"]) == "ok"
     assert d.send("Control", op=defs.OPS["save"]) == "ok"
+    taken = d.b.counters()[0]
     again = Drive(keep_store=True)
     assert again.b.store_ok
     assert (again.b.task(), again.b.greedy(), again.b.table()) == (1, True, table)
+    assert again.b.counters()[0] > taken  # the counters it took are never taken again
     pong = again.ping()
     assert (pong["n_states"], pong["n_actions"], pong["mode"]) == (72, 9, 1)
     p = PARAMS
@@ -267,7 +284,7 @@ def test_a_store_of_the_old_version_is_refused() -> None:
     assert d.params(PARAMS, 1) == "ok"
     assert d.send("Control", op=defs.OPS["save"]) == "ok"
     blob = bytearray(d.b.store())
-    assert blob[:2] == bytes([0x51, 2])  # magic, STORE_VERSION 2
+    assert blob[:2] == bytes([0x51, 3])  # magic, STORE_VERSION 3 (2 had no pairing)
     # version 1's layout and length (12 head bytes, a 24 x 9 table, CRC): not read at all
     from brickrl.protocol.framing import crc16
 
@@ -276,15 +293,22 @@ def test_a_store_of_the_old_version_is_refused() -> None:
     assert d.so.bs_store_load(old + crc16(old).to_bytes(2, "big"), len(old) + 2) == 0
     again = Drive(keep_store=True)
     assert not again.b.store_ok and again.b.table() == bytes(216) and again.b.task() == 0
-    # version 1 in a blob of today's length, its CRC right: reported, never used
-    blob[1] = 1
-    body = bytes(blob[:-2])
+    # version 2's layout and length (14 head bytes, a 72 x 9 table, CRC): not read either
+    v2 = bytes([0x51, 2, 1, *blob[3:14]]) + bytes(range(216)) * 3
     again.so.bs_store_clear()
-    assert again.so.bs_store_load(body + crc16(body).to_bytes(2, "big"), len(blob)) == 0
-    third = CBrick(node=1, frame_len=64, keep_store=True)
-    assert not third.store_ok and third.task() == 0
-    errors = [_decode(i, x) for i, x in third.tx_frames() if i == defs.frame_id("Error")]
-    assert [defs.status_name(e["code"]) for e in errors] == ["bad_version"]
+    assert again.so.bs_store_load(v2 + crc16(v2).to_bytes(2, "big"), len(v2) + 2) == 0
+    second = CBrick(node=1, frame_len=64, keep_store=True)
+    assert not second.store_ok and second.table() == bytes(216) and second.task() == 0
+    # versions 1 and 2 in a blob of today's length, its CRC right: reported, never used
+    for version in (1, 2):
+        blob[1] = version
+        body = bytes(blob[:-2])
+        again.so.bs_store_clear()
+        assert again.so.bs_store_load(body + crc16(body).to_bytes(2, "big"), len(blob)) == 0
+        third = CBrick(node=1, frame_len=64, keep_store=True)
+        assert not third.store_ok and third.task() == 0
+        errors = [_decode(i, x) for i, x in third.tx_frames() if i == defs.frame_id("Error")]
+        assert [defs.status_name(e["code"]) for e in errors] == ["bad_version"]
 
 
 def test_the_dbcs_tasks_are_the_host_registrys() -> None:
@@ -311,7 +335,7 @@ def test_the_emulator_in_process_and_mirror_learn_the_same_seeker_bytes() -> Non
     with Emulator(room, steps, seed=PARAMS.seed) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0) as brick:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 start_learning(brick, PARAMS, task=spec.id)
                 assert emu.finished.wait(120), "the emulator did not finish"
                 time.sleep(0.2)

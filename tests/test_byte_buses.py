@@ -42,17 +42,26 @@ def test_a_pty_links_traffic_log_reads_back_in_every_format(tmp_path: Path, kind
     if suffix == ".log":  # .asc and .blf keep times relative to the log's start
         assert all(m.timestamp > 1e9 for m in msgs)
     assert [m.timestamp for m in msgs] == sorted(m.timestamp for m in msgs)
-    decoded = [d.name for d in decode_log(log) if d.name not in ("Status", "Telemetry", "Sensors")]
-    assert decoded == ["Ping", "Pong", "Control", "Ack"]
+    # the frames are signed (the link is paired): each ends in its AuthTrailer
+    trailer = defs.db().get_message_by_name("AuthTrailer").length
+    lengths = {m.frame_id: m.length for m in defs.db().messages}
+    assert all(len(m.data) == lengths[m.arbitration_id] + trailer for m in msgs)
+    decoded = [d for d in decode_log(log) if d.name not in ("Status", "Telemetry", "Sensors")]
+    assert [d.name for d in decoded] == ["Ping", "Pong", "Control", "Ack"]
+    assert all("error" not in d.signals for d in decoded)
+    assert decoded[-1].signals["status"] == "ok" and decoded[1].signals["paired"] == 1
     if suffix == ".log":
+        # cantools reads the DBC's bytes and, not strict, leaves the trailer after them
+        dbc = str(ROOT / "protocol" / "brickrl.dbc")
         out = subprocess.run(
-            [sys.executable, "-m", "cantools", "decode", str(ROOT / "protocol" / "brickrl.dbc")],
+            [sys.executable, "-m", "cantools", "decode", "--no-strict", dbc],
             input=log.read_text(),
             capture_output=True,
             text=True,
             check=True,
         ).stdout
-        assert "Ping(" in out and "Pong(" in out and "Ack(" in out
+        assert "Ping(" in out and "Pong(" in out and "Ack(" in out and "status: ok" in out
+        assert "Wrong data size" not in out
 
 
 def test_byte_buses_say_they_carry_64_byte_frames() -> None:

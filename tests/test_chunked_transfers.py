@@ -7,13 +7,28 @@ from __future__ import annotations
 
 import pytest
 
-from brickrl.protocol import defs
+from brickrl.protocol import auth, defs
 from brickrl.protocol.cbrick import CBrick, Faults
 from brickrl.protocol.chunked import ChunkSizer
 from brickrl.protocol.client import pack_table
 from brickrl.protocol.loopback import open_link
 
 db = defs.db()
+KEY = bytes(range(0x40, 0x50))
+# a chunk fills a 64-byte frame with its header and the frame's trailer
+MAX_CHUNK = 64 - auth.TRAILER - db.get_message_by_name("UpChunk").length
+
+
+def _brick() -> CBrick:
+    """The C brick paired with KEY, this test its host: every frame to it
+    signed, every frame from it checked (brick.bad_tags)."""
+    return CBrick(node=1, frame_len=64, host_key=KEY)
+
+
+def _sealed(brick: CBrick, payload: bytes) -> bytes:
+    """An upload's bytes with their trailer, signed before its XferBegin."""
+    assert brick.host is not None
+    return brick.host.sign(defs.frame_id("TableHeader"), payload)
 
 
 def _frame(name: str, **signals: int) -> tuple[int, bytes]:
@@ -39,10 +54,10 @@ def _check(brick: CBrick, seq: int) -> dict:
 
 
 def test_the_brick_applies_an_upload_only_whole_and_says_what_is_missing() -> None:
-    brick = CBrick(node=1, frame_len=64)
+    brick = _brick()
     old = brick.table()
     table = bytes((i * 11) & 0xFF for i in range(216))
-    payload = pack_table(table, 24, 9, seq=7)
+    payload = _sealed(brick, pack_table(table, 24, 9, seq=7))
     chunk = 20
     parts = [payload[i : i + chunk] for i in range(0, len(payload), chunk)]
     _begin_upload(brick, 7, len(payload), chunk)
@@ -60,23 +75,75 @@ def test_the_brick_applies_an_upload_only_whole_and_says_what_is_missing() -> No
     assert brick.table() == table
     again = _check(brick, 7)  # a lost Ack costs one more check: the same answer
     assert again["id"] == defs.frame_id("Ack") and again["status"] == defs.STATUS["ok"]
+    assert brick.bad_tags == 0
+
+
+def test_an_upload_signed_before_its_xferbegin_only_is_taken() -> None:
+    # the transfer's trailer must be the host's, and newer than every
+    # counter the brick took before the XferBegin
+    brick = _brick()
+    old = brick.table()
+    table = bytes((i * 5 + 1) & 0xFF for i in range(216))
+    assert brick.host is not None
+    brick.rx_frame(*_frame("Control", seq=1, op=defs.OPS["stop"]))
+    assert brick.tx_frames()
+    taken = brick.counters()[0]
+    stale = brick.host.sign(defs.frame_id("TableHeader"), pack_table(table, 24, 9, seq=8), counter=taken)
+    forged = bytearray(_sealed(brick, pack_table(table, 24, 9, seq=9)))
+    forged[-1] ^= 0x01
+    for seq, payload, status in ((8, stale, "stale"), (9, bytes(forged), "bad_tag")):
+        _begin_upload(brick, seq, len(payload), MAX_CHUNK)
+        for i in range(0, len(payload), MAX_CHUNK):
+            _chunk(brick, seq, i // MAX_CHUNK, payload[i : i + MAX_CHUNK])
+        acks = [db.decode_message(i, d) for i, d in brick.tx_frames() if i == defs.frame_id("Ack")]
+        assert [a["status"] for a in acks] == [status]
+        # a refusal is bound to the tag it refuses: a forged one this host never sent
+        assert brick.bad_tags == (status == "bad_tag")
+        assert brick.table() == old
+
+
+def test_an_xferbegin_sent_again_leaves_its_upload_fresh() -> None:
+    # the host sends XferBegin again when its Ack is lost, and in copies on a
+    # bad link (chunked.py), each with a counter of its own: the transfer's
+    # trailer, signed before the first, must still be taken
+    brick = _brick()
+    table = bytes((i * 9 + 2) & 0xFF for i in range(216))
+    payload = _sealed(brick, pack_table(table, 24, 9, seq=6))
+    _begin_upload(brick, 6, len(payload), MAX_CHUNK)
+    _begin_upload(brick, 6, len(payload), MAX_CHUNK)  # the same XferBegin, its Ack lost
+    for i in range(0, len(payload), MAX_CHUNK):
+        _chunk(brick, 6, i // MAX_CHUNK, payload[i : i + MAX_CHUNK])
+    acks = [db.decode_message(i, d) for i, d in brick.tx_frames() if i == defs.frame_id("Ack")]
+    assert [(a["cmd"], a["status"]) for a in acks] == [(defs.UPLOAD_CMD, "ok")]
+    assert brick.table() == table and brick.bad_tags == 0
 
 
 def test_a_whole_upload_that_fails_its_crc_is_refused_and_changes_nothing() -> None:
-    brick = CBrick(node=1, frame_len=64)
+    brick = _brick()
     old = brick.table()
     payload = bytearray(pack_table(bytes(range(216)), 24, 9, seq=3))
     payload[50] ^= 0x10  # every chunk frame is whole, the transfer is not
-    _begin_upload(brick, 3, len(payload), 61)
-    for i in range(0, len(payload), 61):
-        _chunk(brick, 3, i // 61, bytes(payload[i : i + 61]))
+    payload = bytearray(_sealed(brick, bytes(payload)))  # and signed as it is: its tag is good
+    _begin_upload(brick, 3, len(payload), MAX_CHUNK)
+    for i in range(0, len(payload), MAX_CHUNK):
+        _chunk(brick, 3, i // MAX_CHUNK, bytes(payload[i : i + MAX_CHUNK]))
     acks = [db.decode_message(i, d) for i, d in brick.tx_frames() if i == defs.frame_id("Ack")]
     assert acks[-1]["status"] == "bad_crc" and brick.table() == old
+    assert brick.bad_tags == 0
+
+
+def test_a_chunk_longer_than_a_signed_frame_allows_is_refused() -> None:
+    brick = _brick()
+    payload = _sealed(brick, pack_table(bytes(216), 24, 9, seq=5))
+    brick.rx_frame(*_frame("XferBegin", seq=5, dir=0, chunk=MAX_CHUNK + 1, size=len(payload), copies=1))
+    acks = [db.decode_message(i, d) for i, d in brick.tx_frames() if i == defs.frame_id("Ack")]
+    assert [a["status"] for a in acks] == ["bad_length"]
+    _begin_upload(brick, 5, len(payload), MAX_CHUNK)
 
 
 def test_chunks_that_do_not_belong_are_ignored() -> None:
-    brick = CBrick(node=1, frame_len=64)
-    payload = pack_table(bytes(216), 24, 9, seq=4)
+    brick = _brick()
+    payload = _sealed(brick, pack_table(bytes(216), 24, 9, seq=4))
     _begin_upload(brick, 4, len(payload), 30)
     _chunk(brick, 9, 0, payload[:30])  # another transfer's
     _chunk(brick, 4, 0, payload[:29])  # one byte short
@@ -85,6 +152,13 @@ def test_chunks_that_do_not_belong_are_ignored() -> None:
     brick.rx_frame(*_frame("XferCheck", seq=77))
     ack = db.decode_message(defs.frame_id("Ack"), brick.tx_frames()[0][1])
     assert ack["status"] == "no_transfer"
+    # a chunk of this transfer that is not signed by the host: dropped, no answer
+    head = db.encode_message("UpChunk", {"node": 1, "seq": 4, "index": 0})
+    errors = brick.errors()
+    brick.so.bs_rx_frame(defs.frame_id("UpChunk"), head + payload[:30], 3 + 30)
+    assert brick.tx_frames() == [] and brick.errors() == errors + 1
+    assert _check(brick, 4)["first"] == 0
+    assert brick.bad_tags == 0
 
 
 def test_the_chunk_size_and_copies_follow_the_error_rate() -> None:
@@ -104,10 +178,15 @@ def test_the_chunk_size_and_copies_follow_the_error_rate() -> None:
 
 @pytest.mark.parametrize("kind, rate", [("pty-fd", 0.05), ("pty", 0.05), ("lnp-fd", 0.01), ("tcp-fd", 0.05)])
 def test_transfers_complete_on_a_link_that_damages_bytes(kind: str, rate: float) -> None:
-    with open_link(kind, faults=Faults(rate, 5)) as link:
+    faults = Faults(0.0, 5)
+    with open_link(kind, faults=faults) as link:
         c, b = link.client, link.brick
         assert c.chunked
         c.transfer_budget = 30
+        # the host learns the brick's counter (a Ping) while the link is clean:
+        # its retries are a command's, the transfers' damage is what is tested
+        c.ping()
+        faults.rate = rate
         params = b.params()
         for k in range(2):
             table = bytes((i * 3 + k) & 0xFF for i in range(216))
@@ -115,6 +194,7 @@ def test_transfers_complete_on_a_link_that_damages_bytes(kind: str, rate: float)
             assert b.table() == table
             assert c.dump_table().table == table
         assert b.params() == params and b.so.bs_node() == 1 and not b.so.bs_running()
+        assert link.counters["host_bytes"] > 0 and b.paired()
 
 
 def test_can_keeps_isotp() -> None:

@@ -14,19 +14,26 @@ from collections.abc import Callable, Iterator
 import pytest
 
 from brickrl.protocol import defs
+from brickrl.protocol.auth import HostAuth
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.client import pack_table
 from brickrl.protocol.framing import lnp_encode, stream_encode
 
+from .signing import KEY, raw_frames
+
 NODE = 1
 TABLE = 24 * 9
+NEW_KEY = bytes(range(0xA0, 0xB0))  # what a hidden Pair offers
+ACK, PAIR = defs.frame_id("Ack"), defs.frame_id("Pair")
+# the refusals of a frame the brick did not take as its host's: it did not run
+AUTH_REFUSALS = {defs.STATUS[n] for n in ("not_paired", "unsigned", "bad_tag", "stale")}
 
 
 def _hidden() -> Iterator[tuple[str, int, bytes]]:
     """Every command of the DBC the brick answers, for node 1, with values
     that would change something or be answered if run."""
     db = defs.db()
-    ping = {"node": NODE, "seq": 9, "host_version": 1}
+    ping = {"node": NODE, "seq": 9, "host_version": defs.PROTOCOL_VERSION}
     yield "Ping", defs.frame_id("Ping"), db.encode_message("Ping", ping)
     for op, code in defs.OPS.items():
         data = db.encode_message("Control", {"node": NODE, "seq": 9, "op": code})
@@ -41,11 +48,18 @@ def _hidden() -> Iterator[tuple[str, int, bytes]]:
     begin = {"node": NODE, "seq": 9, "dir": dump, "chunk": 8, "size": 0, "copies": 1}
     yield "XferBegin", defs.frame_id("XferBegin"), db.encode_message("XferBegin", begin)
     yield "XferCheck", defs.frame_id("XferCheck"), db.encode_message("XferCheck", {"node": NODE, "seq": 9})
+    yield "Pair", PAIR, db.encode_message("Pair", {"node": NODE, "seq": 9}) + NEW_KEY
     # UpChunk and XferResend act only inside a transfer the host began with
     # XferBegin, which the brick answers: hidden alone they change nothing.
 
 
 HIDDEN = list(_hidden())
+
+
+def _signed(host: HostAuth, can_id: int, data: bytes) -> bytes:
+    """The frame as the brick's host signs it: with the pairing key and
+    host's next counter; a Pair with the key it offers."""
+    return (HostAuth(NEW_KEY) if can_id == PAIR else host).sign(can_id, data)
 
 
 def _segments(payload: bytes) -> list[tuple[int, bytes]]:
@@ -59,20 +73,44 @@ def _segments(payload: bytes) -> list[tuple[int, bytes]]:
     return out
 
 
+def _brick() -> CBrick:
+    """A new brick paired with KEY: it has taken no counter yet."""
+    brick = CBrick(node=NODE, frame_len=64, seed=3, key=KEY)
+    brick.hand_on()  # a hidden Pair would be taken: nothing but framing stands in its way
+    return brick
+
+
 def _snapshot(b: CBrick) -> tuple[object, ...]:
-    return (b.table(), b.params(), b.so.bs_node(), b.so.bs_running(), b.task(), b.greedy(), b.store())
+    store = b.store()  # less the counter floors and the CRC, which a landed upload moves on
+    state = (b.table(), b.params(), b.so.bs_node(), b.so.bs_running(), b.task(), b.greedy(), b.paired())
+    return (*state, store[:31], store[39:-2])
 
 
-def _replies(b: CBrick, lnp: bool) -> list[tuple[int, bytes]]:
-    """What the brick answered, less ISO-TP flow control and the upload's Ack."""
+def _replies(b: CBrick) -> list[tuple[int, bytes]]:
+    """What the brick answered, less ISO-TP flow control and the upload's
+    Ack (trailers and all: any other frame is a reply, signed or not)."""
     out = []
-    for can_id, data in b.tx_frames():
+    for can_id, data in raw_frames(b):
         if can_id == defs.TO_HOST_BASE + NODE and data[:1] == b"\x30":
             continue
-        if can_id == defs.frame_id("Ack") and data[2] == defs.UPLOAD_CMD:
+        if can_id == ACK and data[2] == defs.UPLOAD_CMD:
             continue
         out.append((can_id, data))
     return out
+
+
+def _ran(replies: list[tuple[int, bytes]]) -> bool:
+    """A reply of a command that ran: anything but a refusal of its signature."""
+    length = defs.db().get_message_by_name("Ack").length
+    for can_id, data in replies:
+        if can_id != ACK:
+            return True
+        if (
+            defs.db().decode_message("Ack", data[:length], decode_choices=False)["status"]
+            not in AUTH_REFUSALS
+        ):
+            return True
+    return False
 
 
 Damage = Callable[[bytearray, int], None]
@@ -89,38 +127,46 @@ DAMAGE: dict[str, Damage] = {
 
 @pytest.mark.parametrize("lnp", [False, True], ids=["stream", "lnp"])
 def test_no_hidden_command_runs_whatever_byte_is_damaged(lnp: bool) -> None:
+    """The hidden frames are signed as the host would sign them, with a
+    counter above every one the brick took when they would reach it: were
+    one framed, it would run; only framing stands in the way."""
     enc = lnp_encode if lnp else stream_encode
-    brick = CBrick(node=NODE, frame_len=64, seed=3)
     rng = random.Random(41 + lnp)
     tried = 0
     for what, can_id, data in HIDDEN:
-        hidden = enc(can_id, data)
+        host = HostAuth(KEY)
+        hidden = enc(can_id, _signed(host, can_id, data))
+        # the hidden frame's counter (a Pair's is not checked): fresh to a brick below it
+        fresh_from = host.counter if can_id != PAIR else 1 << 32
         table = (hidden * (TABLE // len(hidden) + 1))[:TABLE]
-        frames = [enc(i, d) for i, d in _segments(pack_table(table, 24, 9, seq=5))]
+        payload = host.sign(defs.frame_id("TableHeader"), pack_table(table, 24, 9, seq=5))
+        frames = [enc(i, d) for i, d in _segments(payload)]
         carriers = b"".join(frames)
         # the hidden frame, sent as itself, does run: the watch can see it
+        brick = _brick()
         before = _snapshot(brick)
         brick.feed(hidden, lnp)
-        assert _replies(brick, lnp) or _snapshot(brick) != before, what
+        assert _ran(_replies(brick)) or _snapshot(brick) != before, what
         # and the carrying upload, undamaged, lands whole
-        brick = CBrick(node=NODE, frame_len=64, seed=3)
+        brick = _brick()
         brick.feed(carriers, lnp)
-        assert not _replies(brick, lnp) and brick.table() == table, what
-        brick = CBrick(node=NODE, frame_len=64, seed=3)
+        assert not _replies(brick) and brick.table() == table, what
+        brick = _brick()
         before = _snapshot(brick)
         cases = [(name, [i]) for i in range(len(carriers)) for name in DAMAGE]
         cases += [("flip low bit", sorted(rng.sample(range(len(carriers)), 2))) for _ in range(150)]
         cases += [("zero", [i, i + 1]) for i in range(len(carriers) - 1)]
         for name, where in cases:
+            assert brick.counters()[0] < fresh_from, "the hidden frame would be stale"
             wire = bytearray(carriers)
             for i in reversed(where):
                 DAMAGE[name](wire, i)
             brick.feed(bytes(wire) + b"\x00" * (not lnp), lnp)
-            replies = _replies(brick, lnp)
+            replies = _replies(brick)
             assert not replies, f"{what} ran from a frame damaged ({name} at {where}): {replies}"
             now = _snapshot(brick)
             if now != before:  # only the carrying upload itself may land, whole
                 assert now[0] == table and now[1:] == before[1:], f"{what}: {name} at {where}"
-                brick = CBrick(node=NODE, frame_len=64, seed=3)
+                brick = _brick()
             tried += 1
     assert tried > 20_000

@@ -241,21 +241,23 @@ def test_telemetry_sensors_and_status_come_at_the_dbcs_rates() -> None:
 
 
 def test_the_unsolicited_air_budget_at_2400_baud() -> None:
-    """protocol/README.md's numbers: LNP frames (data bytes + 8, from the
-    encoder), 11 bits a byte, 10 control steps a second."""
+    """protocol/README.md's numbers: a paired brick's LNP frames (data
+    bytes and the 8-byte trailer, + 8, from the encoder), 11 bits a byte,
+    10 control steps a second."""
     byte_ms = 11 / 2400 * 1000
     names = ("Telemetry", "Status", "Sensors")
-    length = {n: len(lnp_encode(0, bytes(defs.db().get_message_by_name(n).length))) for n in names}
+    signed = {n: defs.db().get_message_by_name(n).length + TRAILER for n in names}
+    length = {n: len(lnp_encode(0, bytes(signed[n]))) for n in names}
     per_s = {
         "Telemetry": length["Telemetry"] * 10 / defs.TELEMETRY_EVERY_STEPS,
         "Status": length["Status"] * 1000 / defs.STATUS_PERIOD_MS,
         "Sensors": length["Sensors"] * 10 / defs.SENSORS_EVERY_STEPS,
     }
     share = sum(per_s.values()) * byte_ms / 1000
-    assert length == {"Telemetry": 16, "Status": 16, "Sensors": 15}
-    assert round(share * 100, 1) == 14.4
+    assert length == {"Telemetry": 24, "Status": 24, "Sensors": 23}
+    assert round(share * 100, 1) == 21.8
     readme = (defs.DBC_PATH.parent / "README.md").read_text()
-    assert "14.4%" in readme and "31.5 B" in readme
+    assert "21.8%" in readme and "47.5 B" in readme
 
 
 # ---- the emulator (build/host/brick_emu) on the wall clock ----

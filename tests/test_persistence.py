@@ -67,31 +67,33 @@ def test_table_params_node_and_pairing_survive_a_restart() -> None:
     assert int.from_bytes(blob[RX_FLOOR:TX_FLOOR], "little") == again.counters()[0]
     # the same host goes on: its Ping learns the brick's counter, its next command is taken
     again.host = b.host
-    again.rx_frame(PING, defs.db().encode_message("Ping", {"node": 1, "seq": 4, "host_version": 2}))
+    ping = {"node": 1, "seq": 4, "host_version": defs.PROTOCOL_VERSION}
+    again.rx_frame(PING, defs.db().encode_message("Ping", ping))
     (pong,) = [_decode(i, d) for i, d in tx_frames(again) if i == defs.frame_id("Pong")]
     assert pong["paired"] == 1 and pong["counter"] == again.counters()[0]
     b.host.raise_to(pong["counter"])
-    again.rx_frame(CONTROL, defs.db().encode_message("Control", {"node": 1, "seq": 5, "op": defs.OPS["learn"]}))
+    learn = defs.db().encode_message("Control", {"node": 1, "seq": 5, "op": defs.OPS["learn"]})
+    again.rx_frame(CONTROL, learn)
     assert _acks(again) == ["ok"]
     # and what was signed before the restart is stale after it
     again.so.bs_rx_frame(CONTROL, recorded, len(recorded))
     assert _acks(again) == ["stale"]
 
 
-def _reported(again: CBrick) -> None:
-    """A brick that found its store bad: reset, unpaired, and says so."""
+def _reported(again: CBrick) -> list[str]:
+    """A brick that found its store bad: reset, unpaired, and says so at
+    start; the codes it reported."""
     assert not again.store_ok
     assert again.table() == bytes(216)  # reset, not the damaged one
     assert not again.paired()  # nor with the key the bad store held
     again.now()
     again.so.bs_poll()  # the first heartbeat
     frames = raw_frames(again)  # unsigned: it has no key
-    errors = [d for cid, d in frames if cid == ERROR]
+    errors = [defs.status_name(_decode(ERROR, d)["code"]) for cid, d in frames if cid == ERROR]
     assert errors, "no error report at start"
-    code = _decode(ERROR, errors[0])["code"]
-    assert defs.status_name(code) in ("bad_crc", "bad_version")
     status = [d for cid, d in frames if cid == STATUS]
     assert _decode(STATUS, status[0])["table_crc_ok"] == 0
+    return errors
 
 
 @pytest.mark.parametrize(
@@ -104,7 +106,7 @@ def test_a_damaged_store_is_reported_and_never_used(where: int) -> None:
     mem = b.so.bs_store(ctypes.byref(n))
     assert n.value == STORE_SIZE
     mem[where] ^= 0x5A
-    _reported(CBrick(node=1, frame_len=64, keep_store=True))
+    assert _reported(CBrick(node=1, frame_len=64, keep_store=True))[0] in ("bad_crc", "bad_version")
 
 
 def test_a_store_of_version_2_is_refused() -> None:
@@ -121,13 +123,7 @@ def test_a_store_of_version_2_is_refused() -> None:
     body = bytes([0x51, 2]) + blob[2:-2]
     again.so.bs_store_clear()
     assert again.so.bs_store_load(body + crc16(body).to_bytes(2, "big"), STORE_SIZE) == 0
-    third = CBrick(node=1, frame_len=64, keep_store=True)
-    _reported(third)
-    third.now()
-    third.so.bs_poll()
-    third = CBrick(node=1, frame_len=64, keep_store=True)
-    errors = [_decode(ERROR, d) for i, d in raw_frames(third) if i == ERROR]
-    assert [defs.status_name(e["code"]) for e in errors] == ["bad_version"]
+    assert _reported(CBrick(node=1, frame_len=64, keep_store=True)) == ["bad_version"]
 
 
 def test_a_fresh_brick_reports_no_error() -> None:

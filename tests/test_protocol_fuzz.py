@@ -1,7 +1,9 @@
 """Random and mutated input into the brick's C parsers (stream and LNP
-framing, ISO-TP, message decode), all in the ASan+UBSan protovec build:
-no crash, no sanitizer report, nothing but whole valid frames accepted,
-and no state change from input that is not a valid command."""
+framing, ISO-TP, message decode), in the ASan+UBSan protovec build (an
+unpaired brick): no crash, no sanitizer report, nothing but whole valid
+frames accepted, and no state change from input that is not a valid
+command; and the same malformed commands, properly signed, into a paired
+brick (libbrick.so), whose decoder then sees them."""
 
 from __future__ import annotations
 
@@ -12,8 +14,11 @@ from hypothesis import strategies as st
 
 from brickrl.paths import BUILD
 from brickrl.protocol import defs
+from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.framing import lnp_encode, stream_encode
 from brickrl.vectors import run_binary
+
+from .signing import KEY, tx_frames
 
 PROTOVEC = BUILD / "host" / "protovec"
 frames_st = st.lists(st.tuples(st.integers(0, 0x7FF), st.binary(max_size=64)), min_size=1, max_size=6)
@@ -73,6 +78,7 @@ def test_isotp_receiver_survives_any_frames(frames: list[bytes]) -> None:
             assert event in {"0", "1", "2", "3", "4"} and 0 <= int(length) <= largest
 
 
+ACK, PING, CONTROL = (defs.frame_id(n) for n in ("Ack", "Ping", "Control"))
 COMMAND_IDS = [defs.frame_id(n) for n in ("Ping", "Control", "SetParams", "SetSeed", "SetNode")]
 # beside the commands: an unused command id, the top of the command range, a reply id,
 # node 1's ISO-TP channel and the TableHeader pseudo-message
@@ -83,6 +89,23 @@ OTHER_IDS = [
     defs.TO_BRICK_BASE + 1,
     defs.frame_id("TableHeader"),
 ]
+
+
+def _malformed(cmds: list[tuple[int, bytes]]) -> list[tuple[int, bytes]]:
+    """Each command addressed to node 1 (or to all) cut short of its length."""
+    out = []
+    for can_id, data in cmds:
+        msg = next((m for m in defs.db().messages if m.frame_id == can_id), None)
+        if msg is not None and len(data) >= msg.length and data[:1] in (b"\x01", b"\xff"):
+            data = data[: msg.length - 1]  # addressed to us, but cut short
+        out.append((can_id, data))
+    return out
+
+
+def _refusals(acks: list[bytes]) -> None:
+    for data in acks:  # acks to such input are refusals
+        ack = defs.db().decode_message("Ack", data, decode_choices=False)
+        assert ack["status"] != defs.STATUS["ok"]
 
 
 @settings(max_examples=150, deadline=None)
@@ -96,27 +119,63 @@ OTHER_IDS = [
 def test_brick_is_unmoved_by_malformed_commands(cmds: list[tuple[int, bytes]]) -> None:
     """Commands of the wrong length, for other nodes, or unknown: refused or
     ignored, and the brick's state stays as it was."""
-    lines = ["state"]
-    for can_id, data in cmds:
-        msg = next((m for m in defs.db().messages if m.frame_id == can_id), None)
-        if msg is not None and len(data) >= msg.length and data[:1] in (b"\x01", b"\xff"):
-            data = data[: msg.length - 1]  # addressed to us, but cut short
-        lines.append(f"brick {can_id} {data.hex()}")
-    lines.append("state")
+    lines = ["state", *(f"brick {can_id} {data.hex()}" for can_id, data in _malformed(cmds)), "state"]
     out = run_binary([PROTOVEC], "\n".join(lines) + "\n").splitlines()
     states = [line for line in out if line.startswith("state")]
     assert states[0] == states[-1]
-    acks = [line for line in out if line.startswith(f"out {defs.frame_id('Ack')} ")]
-    for line in acks:  # acks to such input are refusals
-        ack = defs.db().decode_message("Ack", bytes.fromhex(line.split()[2]), decode_choices=False)
-        assert ack["status"] != defs.STATUS["ok"]
+    _refusals([bytes.fromhex(line.split()[2]) for line in out if line.startswith(f"out {ACK} ")])
+
+
+def _state(b: CBrick) -> tuple[object, ...]:
+    return (b.table(), b.params(), b.so.bs_node(), b.so.bs_running(), b.task(), b.greedy())
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    cmds=st.lists(
+        # bodies that leave room for the trailer in a 64-byte frame
+        st.tuples(st.sampled_from([*COMMAND_IDS, *OTHER_IDS]), st.binary(max_size=56)),
+        min_size=1,
+        max_size=20,
+    )
+)
+def test_a_paired_brick_is_unmoved_by_malformed_signed_commands(cmds: list[tuple[int, bytes]]) -> None:
+    """The same, each frame signed by the brick's host with a fresh counter:
+    only the command's own decode stands in the way."""
+    b = CBrick(node=1, frame_len=64, host_key=KEY)
+    before = _state(b)
+    frames = []
+    for can_id, data in _malformed(cmds):
+        b.rx_frame(can_id, data)
+        # every answer signed by the brick for this host (to a frame too short
+        # for a trailer, bound to nothing)
+        frames += tx_frames(b, unbound_replies=True)
+    assert _state(b) == before
+    _refusals([data for can_id, data in frames if can_id == ACK])
 
 
 def test_the_fuzz_check_sees_the_bricks_acks() -> None:
     """The Ack id and layout above come from the DBC: a command cut short
-    is answered by an Ack that says so."""
-    cut = defs.db().encode_message("Control", {"node": 1, "seq": 4, "op": 0})[:-1]
-    out = run_binary([PROTOVEC], f"brick {defs.frame_id('Control')} {cut.hex()}\n").splitlines()
-    acks = [line for line in out if line.startswith(f"out {defs.frame_id('Ack')} ")]
-    ack = defs.db().decode_message("Ack", bytes.fromhex(acks[0].split()[2]), decode_choices=False)
-    assert ack["status"] == defs.STATUS["bad_length"] and ack["seq"] == 4
+    is answered by an Ack that says so (protovec's brick is not paired: it
+    decodes Ping alone, and refuses the rest unread)."""
+    ping = defs.db().encode_message("Ping", {"node": 1, "seq": 4, "host_version": defs.PROTOCOL_VERSION})
+    control = defs.db().encode_message("Control", {"node": 1, "seq": 5, "op": 0})
+    script = f"brick {PING} {ping[:-1].hex()}\nbrick {CONTROL} {control.hex()}\n"
+    out = run_binary([PROTOVEC], script).splitlines()
+    acks = [line for line in out if line.startswith(f"out {ACK} ")]
+    got = [defs.db().decode_message("Ack", bytes.fromhex(a.split()[2]), decode_choices=False) for a in acks]
+    assert [(a["seq"], a["cmd"], a["status"]) for a in got] == [
+        (4, PING & 0xFF, defs.STATUS["bad_length"]),
+        (5, CONTROL & 0xFF, defs.STATUS["not_paired"]),
+    ]
+
+
+def test_the_signed_fuzz_check_sees_the_bricks_acks() -> None:
+    """And a paired brick that decodes a signed command cut short says so;
+    whole, the same command runs: the refusals above are the decoder's."""
+    b = CBrick(node=1, frame_len=64, host_key=KEY)
+    b.rx_frame(CONTROL, defs.db().encode_message("Control", {"node": 1, "seq": 4, "op": 0})[:-1])
+    b.rx_frame(CONTROL, defs.db().encode_message("Control", {"node": 1, "seq": 5, "op": 0}))
+    got = [defs.db().decode_message("Ack", d, decode_choices=False) for i, d in tx_frames(b) if i == ACK]
+    assert [(a["seq"], a["status"]) for a in got] == [(4, defs.STATUS["bad_length"]), (5, defs.STATUS["ok"])]
+    assert b.so.bs_running() == 1

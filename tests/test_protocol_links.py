@@ -11,11 +11,13 @@ import can
 import isotp
 import pytest
 
-from brickrl.protocol import defs
+from brickrl.protocol import auth, defs
 from brickrl.protocol.client import ProtocolError, pack_table
 from brickrl.protocol.loopback import KINDS, open_link
+from brickrl.protocol.mac import MacKey
 
 TABLE = bytes((i * 37 + 5) & 0xFF for i in range(216))
+KEY = bytes(range(0xA0, 0xB0))
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -64,7 +66,14 @@ def test_bad_uploads_are_refused_and_the_live_table_is_kept(kind: str) -> None:
         crc_broken = bytearray(pack_table(bytes(216), 24, 9, seq=204))
         crc_broken[50] ^= 0x40
         cases["bad_crc"] = bytes(crc_broken)
-        for status, payload in cases.items():
+        assert c.auth is not None
+        # signed as the client signs a transfer (its tag remembered: the Ack is bound to it)
+        signed = {status: c.auth.sign(defs.frame_id("TableHeader"), p) for status, p in cases.items()}
+        # a whole, good table whose trailer carries a counter the brick has taken
+        taken = b.counters()[0]
+        stale = pack_table(bytes(216), 24, 9, seq=205)
+        signed["stale"] = c.auth.sign(defs.frame_id("TableHeader"), stale, counter=taken)
+        for status, payload in signed.items():
             seq = payload[1]
             for _ in range(2):  # as the client does: a transfer lost on the way is sent again
                 c.stack.send(payload, send_timeout=3)
@@ -80,19 +89,23 @@ def test_bad_uploads_are_refused_and_the_live_table_is_kept(kind: str) -> None:
 
 def test_bricks_act_only_on_their_own_node() -> None:
     with open_link("vcan", node=5, client_node=6, timeout=0.2, retries=1) as link:
+        c, b = link.client, link.brick
         with pytest.raises(ProtocolError, match="node 6 did not answer Ping"):
-            link.client.ping()
-        with pytest.raises(ProtocolError, match="did not answer Control"):
-            link.client.control("start")
+            c.ping()
+        with pytest.raises(ProtocolError, match="node 6 did not answer"):
+            c.control("start")
+        # a Control for node 6, signed with the brick's key and a counter it never took
+        seq = c._send("Control", op=defs.OPS["start"])
         time.sleep(0.2)
-        assert link.brick.so.bs_running() == 0
+        assert b.so.bs_running() == 0 and b.counters()[0] == 0 and seq
+        assert c._wait("Ack", seq, None, 0.1) is None
         # broadcast reaches every brick
-        link.client.node = defs.BROADCAST
-        seq = link.client._send("Control", op=defs.OPS["start"])
+        c.node = defs.BROADCAST
+        seq = c._send("Control", op=defs.OPS["start"])
         deadline = time.monotonic() + 2
-        while link.brick.so.bs_running() == 0 and time.monotonic() < deadline:
+        while b.so.bs_running() == 0 and time.monotonic() < deadline:
             time.sleep(0.01)
-        assert link.brick.so.bs_running() == 1 and seq
+        assert b.so.bs_running() == 1 and b.counters()[0] > 0 and seq
 
 
 def test_node_id_can_be_changed_and_is_kept() -> None:
@@ -112,8 +125,13 @@ def test_refusals_name_the_reason() -> None:
             link.client.set_params(algo=7, rounding=0, alpha=1, gamma=1, epsilon=1)
         with pytest.raises(ProtocolError, match="unknown control operation"):
             link.client.command("Control", op=99)
+        # pairing the new brick kept its key in its store, with the default table:
+        # a store that holds nothing valid
+        with link.brick.lock:
+            link.brick.so.bs_store_clear()
         with pytest.raises(ProtocolError, match="no valid table"):
             link.client.control("restore")
+        assert link.brick.paired()
 
 
 def test_missing_device_is_a_clear_error() -> None:
@@ -122,9 +140,26 @@ def test_missing_device_is_a_clear_error() -> None:
 
 
 def test_isotp_overflow_is_refused_by_the_brick() -> None:
-    with open_link("vcan") as link:
-        with pytest.raises(isotp.BlockingSendFailure):
-            # over the largest transfer the brick takes (a 72 x 9 table with header and CRC)
-            link.client.stack.send(bytes(defs.HEADER_LEN + defs.MAX_TABLE_CELLS + 3), send_timeout=2)
-        ack = link.client._wait("Ack", 0, defs.UPLOAD_CMD, 1.0)
-        assert ack is not None and defs.status_name(ack["status"]) == "bad_length"
+    with open_link("vcan", key=KEY) as link:
+        # the brick's answer is bound to no request (the transfer never came whole):
+        # the client does not take it, a listener on the bus sees it
+        channel = link.bus.inner.channel_id  # type: ignore[attr-defined]
+        sniffer = can.Bus(interface="virtual", channel=channel, protocol=can.CanProtocol.CAN_FD)
+        try:
+            with pytest.raises(isotp.BlockingSendFailure):
+                # over the largest transfer the brick takes (a 72 x 9 table with header, CRC, trailer)
+                biggest = defs.HEADER_LEN + defs.MAX_TABLE_CELLS + 2 + auth.TRAILER
+                link.client.stack.send(bytes(biggest + 1), send_timeout=2)
+            acks = []
+            deadline = time.monotonic() + 1
+            while not acks and time.monotonic() < deadline:
+                msg = sniffer.recv(0.1)
+                if msg is not None and msg.arbitration_id == defs.frame_id("Ack"):
+                    acks.append(bytes(msg.data))
+        finally:
+            sniffer.shutdown()
+        assert acks
+        got = auth.open_frame(MacKey(KEY), auth.TO_HOST, defs.frame_id("Ack"), acks[0], [auth.UNBOUND])
+        assert got is not None, "the brick's refusal is not signed with its key"
+        ack = defs.db().decode_message(defs.frame_id("Ack"), got[0], decode_choices=False)
+        assert ack["cmd"] == defs.UPLOAD_CMD and defs.status_name(ack["status"]) == "bad_length"

@@ -11,22 +11,29 @@ from cantools.database.can.c_source import camel_to_snake_case
 
 from brickrl import fixedpoint as fp
 from brickrl.paths import BUILD, ROOT
-from brickrl.protocol import defs
+from brickrl.protocol import auth, defs
 from brickrl.protocol.buses import LnpBus
+from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.framing import Deframer, lnp_checksum, lnp_encode, stream_encode
+from brickrl.protocol.mac import MacKey
 from brickrl.vectors import run_binary
 
 ALL = json.loads((ROOT / "protocol" / "vectors.json").read_text())
-VECTORS, LNP = ALL["messages"], ALL["lnp"]
+VECTORS, LNP, SIGNED = ALL["messages"], ALL["lnp"], ALL["signed"]
 BRICK_RECEIVES = {"Ping", "Control", "SetParams", "SetSeed", "SetNode", "TableHeader"}
-BRICK_RECEIVES |= {"XferBegin", "UpChunk", "XferCheck", "XferResend"}
+BRICK_RECEIVES |= {"XferBegin", "UpChunk", "XferCheck", "XferResend", "Pair", "AuthTrailer"}
 BRICK_SENDS = {"Ack", "Pong", "Telemetry", "Status", "Sensors", "Error", "TableHeader"}
-BRICK_SENDS |= {"XferState", "DownChunk"}
+BRICK_SENDS |= {"XferState", "DownChunk", "AuthTrailer"}
 
 
 def test_every_message_has_vectors() -> None:
     assert {v["name"] for v in VECTORS} == {m.name for m in defs.db().messages}
     assert {m.name for m in defs.db().messages} == BRICK_RECEIVES | BRICK_SENDS
+    assert ALL["protocol_version"] == defs.PROTOCOL_VERSION == 2
+    # signed vectors both ways, bound and unbound, and a signed table transfer
+    assert {v["direction"] for v in SIGNED} == {auth.TO_BRICK, auth.TO_HOST}
+    assert {v["bind"] != auth.UNBOUND.hex() for v in SIGNED} == {True, False}
+    assert defs.frame_id("TableHeader") in {v["id"] for v in SIGNED}
 
 
 @pytest.mark.parametrize("v", VECTORS, ids=lambda v: f"{v['name']}-{v['data'][:6]}")
@@ -39,6 +46,117 @@ def test_python_codecs_match_vectors(v: dict) -> None:
     assert lnp_encode(v["id"], data).hex() == v["lnp"]
     assert Deframer().feed(bytes.fromhex(v["stream"])) == [(v["id"], data)]
     assert Deframer(lnp=True).feed(bytes.fromhex(v["lnp"])) == [(v["id"], data)]
+
+
+@pytest.mark.parametrize("v", SIGNED, ids=lambda v: v["what"])
+def test_python_seals_every_signed_vector(v: dict) -> None:
+    key, body, bind = MacKey(bytes.fromhex(v["key"])), bytes.fromhex(v["body"]), bytes.fromhex(v["bind"])
+    frame = bytes.fromhex(v["frame"])
+    assert auth.seal(key, v["direction"], v["id"], body, v["counter"], bind) == frame
+    trailer = defs.db().decode_message("AuthTrailer", frame[len(body) :])
+    assert trailer["counter"] == v["counter"] and len(frame) == len(body) + auth.TRAILER
+    assert auth.open_frame(key, v["direction"], v["id"], frame, [bind]) == (body, v["counter"], bind)
+    # the tag covers direction, id, body, counter and bind: any other opens nothing
+    other = bytes(b ^ 1 for b in bind)
+    assert auth.open_frame(key, v["direction"], v["id"], frame, [other]) is None
+    assert auth.open_frame(key, 1 - v["direction"], v["id"], frame, [bind]) is None
+    assert auth.open_frame(key, v["direction"], v["id"] ^ 1, frame, [bind]) is None
+    for at in (0, len(body) - 1, len(body), len(frame) - 1):  # a body byte, the counter, the tag
+        damaged = bytearray(frame)
+        damaged[at] ^= 0x20
+        assert auth.open_frame(key, v["direction"], v["id"], bytes(damaged), [bind]) is None
+    wrong_key = MacKey(bytes(b ^ 0x80 for b in bytes.fromhex(v["key"])))
+    assert auth.open_frame(wrong_key, v["direction"], v["id"], frame, [bind]) is None
+
+
+def _signed(what: str) -> dict:
+    return next(v for v in SIGNED if v["what"] == what)
+
+
+def _brick_frames(brick: CBrick) -> list[tuple[int, bytes]]:
+    """What the brick sent, without ISO-TP's own (unsigned) frames."""
+    isotp = range(defs.TO_HOST_BASE, defs.TO_HOST_BASE + defs.MAX_NODE + 1)
+    return [(i, d) for i, d in brick.tx_frames() if i not in isotp]
+
+
+def _opened(key: MacKey, can_id: int, data: bytes, bind: bytes) -> dict[str, int]:
+    got = auth.open_frame(key, auth.TO_HOST, can_id, data, [bind])
+    assert got is not None, f"frame {can_id:#x} not signed by the brick under the key, bound to {bind.hex()}"
+    return {k: int(v) for k, v in defs.db().decode_message(can_id, got[0], decode_choices=False).items()}
+
+
+def _isotp_to_brick(brick: CBrick, node: int, payload: bytes) -> None:
+    """A transfer as 64-byte ISO-TP frames (first, then consecutive)."""
+    to_brick = defs.TO_BRICK_BASE + node
+    brick.rx_frame(to_brick, bytes([0x10 | (len(payload) >> 8), len(payload) & 0xFF]) + payload[:62])
+    pos, sn = 62, 1
+    while pos < len(payload):
+        brick.rx_frame(to_brick, bytes([0x20 | sn]) + payload[pos : pos + 63])
+        pos, sn = pos + 63, (sn + 1) & 0xF
+
+
+def test_the_c_brick_takes_the_signed_vectors_and_signs_as_python_does() -> None:
+    pair_v = _signed("Pair, signed with the key it offers")
+    params_v, ack_v = _signed("SetParams from the host"), _signed("its Ack, bound to its tag")
+    ping_v, upload_v = _signed("a Ping, its counter a nonce"), _signed("a table upload, signed whole")
+    key = MacKey(bytes.fromhex(pair_v["key"]))
+    tag = {v["what"]: bytes.fromhex(v["frame"])[-auth.TAG :] for v in SIGNED}
+    fid, status = defs.frame_id, defs.STATUS
+    b = CBrick(node=1, frame_len=64)  # not paired: the Pair vector pairs it
+    b.so.bs_set_time(0)
+    b.tx_frames()
+    assert not b.paired()
+    b.rx_frame(params_v["id"], bytes.fromhex(params_v["frame"]))
+    [(i, d)] = _brick_frames(b)
+    assert i == fid("Ack") and defs.db().decode_message(i, d)["status"] == "not_paired"
+
+    b.hand_on()
+    b.rx_frame(pair_v["id"], bytes.fromhex(pair_v["frame"]))
+    [(i, d)] = _brick_frames(b)
+    assert i == fid("Ack") and _opened(key, i, d, tag[pair_v["what"]])["status"] == status["ok"]
+    assert b.paired()
+    b.hand_on(False)
+
+    # the host's SetParams: the brick's tag over it is Python's, so it is applied
+    before = b.params()
+    damaged = bytearray.fromhex(params_v["frame"])
+    damaged[-1] ^= 1
+    b.rx_frame(params_v["id"], bytes(damaged))
+    [(i, d)] = _brick_frames(b)
+    assert _opened(key, i, d, bytes(damaged[-auth.TAG :]))["status"] == status["bad_tag"]
+    assert b.params() == before
+    b.rx_frame(params_v["id"], bytes.fromhex(params_v["frame"]))
+    [(i, d)] = _brick_frames(b)
+    assert b.params() == bytes([0, 0, 32, 115, 25])
+    # its Ack is the vector's body, signed as the vector is (its counter the brick's own)
+    body, counter = d[: -auth.TRAILER], int.from_bytes(d[-auth.TRAILER : -auth.TAG], "little")
+    assert (i, body.hex()) == (ack_v["id"], ack_v["body"])
+    bind = bytes.fromhex(ack_v["bind"])
+    assert bind == tag[params_v["what"]]
+    assert d == auth.seal(key, ack_v["direction"], ack_v["id"], body, counter, bind)
+    assert b.counters()[0] == params_v["counter"]
+    b.rx_frame(params_v["id"], bytes.fromhex(params_v["frame"]))  # a replay: its counter is used
+    [(i, d)] = _brick_frames(b)
+    assert _opened(key, i, d, bind)["status"] == status["stale"]
+
+    # the Ping: its counter a nonce, below the last taken, and answered
+    b.rx_frame(ping_v["id"], bytes.fromhex(ping_v["frame"]))
+    [(i, d)] = _brick_frames(b)
+    pong = _opened(key, i, d, tag[ping_v["what"]])
+    assert i == fid("Pong") and (pong["seq"], pong["paired"]) == (4, 1)
+    assert pong["counter"] == params_v["counter"]
+
+    # the table upload, signed whole, by ISO-TP
+    _isotp_to_brick(b, 1, bytes.fromhex(upload_v["frame"]))
+    acks = [(i, d) for i, d in _brick_frames(b) if i == fid("Ack")]
+    assert [_opened(key, i, d, tag[upload_v["what"]])["status"] for i, d in acks] == [status["ok"]]
+    assert b.counters()[0] == upload_v["counter"]
+
+    # the brick's unasked frames (Status, as the Telemetry vector) are bound to nothing
+    b.so.bs_set_time(10 * defs.STATUS_PERIOD_MS)
+    b.so.bs_poll()
+    unasked = [(i, d) for i, d in _brick_frames(b) if i == fid("Status")]
+    assert unasked and all(_opened(key, i, d, auth.UNBOUND)["node"] == 1 for i, d in unasked)
 
 
 def _protovec(lines: list[str]) -> list[str]:

@@ -24,9 +24,10 @@ typedef struct {
     qu8 bind[AUTH_TAG]; /* the tag of the host frame being answered (0: unasked) */
 } brick_auth;
 
-/* The tag over direction, id, body, counter and bind (AUTH_TAG bytes). */
-void auth_tag(const mac_key *k, qu8 dir, qu16 id, const qu8 *body, qu16 len, qu32 ctr, const qu8 *bind,
-              qu8 *tag);
+/* The tag over direction, id, body, counter and bind (AUTH_TAG bytes);
+ * the counter's 4 bytes (little-endian) are those just after the body of
+ * len bytes, where the trailer has them. */
+void auth_tag(const mac_key *k, qu8 dir, qu16 id, const qu8 *body, qu16 len, const qu8 *bind, qu8 *tag);
 /* A frame from the host: QC_OK when its trailer holds a tag that matches
  * (key is the one to check with), the body's length in *body and the
  * counter in *ctr; the protocol's unsigned or bad_tag otherwise. The

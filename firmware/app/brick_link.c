@@ -1,4 +1,5 @@
 #include <string.h>
+#include <stddef.h> /* after string.h: brickOS's mem.h defines NULL unguarded */
 
 #include "brick_link.h"
 #include "crc16.h"
@@ -93,38 +94,39 @@ static void keep_auth(brick_link *b)
     store_keep_auth(b->app, b->node, &b->auth);
 }
 
-/* The next counter for a frame this brick signs. */
-static qu32 next_tx(brick_link *b)
+/* Each counter's floor lies two counters after it (rx, tx, rx_floor, tx_floor). */
+typedef char floors_follow_counters[(offsetof(brick_auth, rx_floor) == offsetof(brick_auth, rx) + 2 * sizeof(qu32) &&
+                                     offsetof(brick_auth, tx_floor) == offsetof(brick_auth, tx) + 2 * sizeof(qu32)) ? 1 : -1];
+
+/* Counter *c (rx or tx) set to v, its floor moved on and kept (before the
+ * counter is used) when v reached it. */
+static void count_to(brick_link *b, qu32 *c, qu32 v)
 {
-    brick_auth *a = &b->auth;
-    if (++a->tx >= a->tx_floor) { /* kept before it is used */
-        a->tx_floor = a->tx + PROTO_COUNTER_FLOOR_STEP;
+    *c = v;
+    if (v >= c[2]) {
+        c[2] = v + PROTO_COUNTER_FLOOR_STEP;
         keep_auth(b);
     }
-    return a->tx;
 }
 
-/* The body of len bytes at data signed in place (paired only), bound to
- * bind; returns the frame's length. */
-static qu8 seal(brick_link *b, qu16 id, qu8 *data, qu8 len, const qu8 *bind)
+/* The body of len bytes at data signed in place (paired only) with the
+ * next counter, bound to bind; returns the frame's length. */
+static qu16 seal(brick_link *b, qu16 id, qu8 *data, qu16 len, const qu8 *bind)
 {
-    if (!b->auth.paired)
+    brick_auth *a = &b->auth;
+    if (!a->paired)
         return len;
-    return (qu8)auth_seal(&b->auth.key, id, data, len, next_tx(b), bind);
+    count_to(b, &a->tx, a->tx + 1);
+    return auth_seal(&a->key, id, data, len, a->tx, bind);
 }
 
 /* A host counter above the last one taken: taken (replays, stale frames
  * and counters about to wrap refused). */
 static int fresh(brick_link *b, qu32 ctr)
 {
-    brick_auth *a = &b->auth;
-    if (ctr <= a->rx || ctr > 0xFFFFFFFFul - PROTO_COUNTER_FLOOR_STEP)
+    if (ctr <= b->auth.rx || ctr > 0xFFFFFFFFul - PROTO_COUNTER_FLOOR_STEP)
         return ST(STALE);
-    a->rx = ctr;
-    if (ctr >= a->rx_floor) {
-        a->rx_floor = ctr + PROTO_COUNTER_FLOOR_STEP;
-        keep_auth(b);
-    }
+    count_to(b, &b->auth.rx, ctr);
     return QC_OK;
 }
 
@@ -134,20 +136,38 @@ static const qu8 unasked[AUTH_TAG] = {0, 0, 0, 0};
  * it must leave free. 0 when it does not fit (it is dropped). bind: the
  * tag of the request it answers, signed with it; 0: not signed (ISO-TP's
  * own frames, whose transfer is signed whole). */
-static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve, const qu8 *bind)
+static proto_frame *ring(brick_link *b, qu8 i)
 {
-    proto_frame *f;
+    return &b->txq[i]; /* the one multiply (the H8/300's 8-bit one) */
+}
+
+/* The ring's next free slot, with reserve slots left after it; 0: full. */
+static proto_frame *tail(brick_link *b, qu8 reserve)
+{
     qu8 i;
     if (b->tx_count + reserve >= BRICK_TXQ)
         return 0;
     i = (qu8)(b->tx_head + b->tx_count);
     if (i >= BRICK_TXQ)
         i -= BRICK_TXQ; /* no divide on the H8/300 */
-    f = &b->txq[i];
+    return ring(b, i);
+}
+
+/* The frame written into tail's slot: queued, len bytes, signed if bind. */
+static void push(brick_link *b, proto_frame *f, qu16 id, qu8 len, const qu8 *bind)
+{
     f->id = id;
-    memcpy(f->data, data, len);
-    f->len = bind ? seal(b, id, f->data, len, bind) : len;
+    f->len = bind ? (qu8)seal(b, id, f->data, len, bind) : len;
     b->tx_count++;
+}
+
+static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve, const qu8 *bind)
+{
+    proto_frame *f = tail(b, reserve);
+    if (!f)
+        return 0;
+    memcpy(f->data, data, len);
+    push(b, f, id, len, bind);
     return 1;
 }
 
@@ -182,12 +202,9 @@ static void overhear(brick_link *b, const proto_frame *f)
         b->heard[0][n >> 3] |= (qu8)(1u << (n & 7));
 }
 
-/* An unsolicited frame of kind k: replaces the one of its kind not yet sent. */
-static void hold(brick_link *b, qu8 k, const qu8 *data)
-{
-    memcpy(b->unsol_data[k], data, unsol_len[k]);
-    b->unsol |= (qu8)(1 << k);
-}
+/* An unsolicited frame of kind k is written straight into its slot,
+ * replacing the one of its kind not yet sent, and marked to go. */
+#define HOLD(b, k) ((b)->unsol |= (qu8)(1u << (k)))
 
 /* Within HostWindowMs of the host's last frame; the flag, cleared once the
  * window is seen over, keeps the 16-bit deadline from wrapping round. */
@@ -207,10 +224,10 @@ static void host_turn(brick_link *b)
 
 int brick_tx(brick_link *b, proto_frame *out)
 {
-    qu8 k = 0;
+    qu8 k = 0, m = 1;
     pump_chunks(b);
     if (b->tx_count) {
-        *out = b->txq[b->tx_head];
+        memcpy(out, ring(b, b->tx_head), sizeof *out);
         if (++b->tx_head == BRICK_TXQ)
             b->tx_head = 0;
         b->tx_count--;
@@ -227,23 +244,29 @@ int brick_tx(brick_link *b, proto_frame *out)
     /* a transfer going out is owed to the host whole: its frames first */
     if (!b->unsol || hushed(b) || TX_BUSY(b))
         return 0;
-    while (!(b->unsol & (1 << k)))
+    for (; !(b->unsol & m); m = (qu8)(m << 1))
         k++;
-    b->unsol &= (qu8)~(1 << k);
+    b->unsol ^= m; /* that bit was set */
     out->id = (qu16)(FRAME_ID(TELEMETRY) + k);
     memcpy(out->data, b->unsol_data[k], unsol_len[k]);
-    out->len = seal(b, out->id, out->data, unsol_len[k], unasked);
+    out->len = (qu8)seal(b, out->id, out->data, unsol_len[k], unasked);
     return 1;
 }
 
-static void ack(brick_link *b, qu8 seq, qu8 cmd, int status, qu8 detail)
+/* The command an Ack answers, its seq and cmd in one argument (the H8/300
+ * passes three in registers); status and detail likewise. */
+#define SEQ_CMD(seq, cmd) ((qu16)((qu8)(seq) | ((qu16)(qu8)(cmd) << 8)))
+#define DETAIL(d) ((qu16)(d) << 8)
+
+static void ack(brick_link *b, qu16 seq_cmd, qu16 status_detail)
 {
     qu8 buf[LENGTH(ACK)];
+    qu8 status = (qu8)status_detail;
     PUT(buf, ACK, NODE, b->node);
-    PUT(buf, ACK, SEQ, seq);
-    PUT(buf, ACK, CMD, cmd);
-    PUT(buf, ACK, STATUS, (qu8)status);
-    PUT(buf, ACK, DETAIL, detail);
+    PUT(buf, ACK, SEQ, (qu8)seq_cmd);
+    PUT(buf, ACK, CMD, (qu8)(seq_cmd >> 8));
+    PUT(buf, ACK, STATUS, status);
+    PUT(buf, ACK, DETAIL, (qu8)(status_detail >> 8));
     enqueue(b, FRAME_ID(ACK), buf, sizeof buf, 0, b->auth.bind);
     if (status)
         b->errors++;
@@ -272,24 +295,14 @@ static void set_isotp(brick_link *b, qu8 frame_len, qu8 pad)
 void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
 {
     int st;
+    memset(b, 0, sizeof *b); /* stopped, nothing queued, heard or paired */
     b->app = app;
     b->node = node; /* checked below, after the store had its say */
-    b->running = 0;
-    b->errors = 0;
-    b->tx_head = 0;
-    b->tx_count = 0;
     b->next_status = (qu16)hal_now_ms();
     b->tele_every = PROTO_TELEMETRY_EVERY_STEPS;
     b->tele_in = 1; /* Telemetry and Sensors from the first step */
     b->sensors_in = 1;
-    b->unsol = 0;
-    b->hush = 0;
-    b->replied = 0;
-    b->up.active = b->down.active = 0;
     b->up_status = UP_DONE_NOT;
-    memset(b->heard, 0, sizeof b->heard);
-    memset(&b->auth, 0, sizeof b->auth);
-    b->pair_open = 0;
     st = store_restore(app, &b->node, &b->auth);
     b->store_ok = (qu8)(st == QC_OK);
     if (b->node > PROTO_MAX_NODE)
@@ -328,7 +341,7 @@ static qu16 snapshot(brick_link *b, qu8 seq)
     crc16_append(p, (qu16)(BRICK_XFER_HEAD + n));
     memcpy(b->down_bind, b->auth.bind, AUTH_TAG);
     n = (qu16)(BRICK_XFER_HEAD + n + 2);
-    return b->auth.paired ? auth_seal(&b->auth.key, FRAME_ID(TABLE_HEADER), p, n, next_tx(b), b->down_bind) : n;
+    return seal(b, FRAME_ID(TABLE_HEADER), p, n, b->down_bind);
 }
 
 /* Control dump: by ISO-TP; a brick without it sends chunks as full as its
@@ -383,15 +396,16 @@ static int finish_upload(brick_link *b, qu16 n, qu8 chunked)
         memcpy(b->app->table, p + BRICK_XFER_HEAD, cn);
         qc_episode_start(&b->app->core); /* the old transition is not in this table */
     }
-    ack(b, seq, PROTO_UPLOAD_CMD, status, 0);
+    ack(b, SEQ_CMD(seq, PROTO_UPLOAD_CMD), (qu16)status);
     return status;
 }
 
 /* Dump chunks into the reply ring, leaving room for acks. */
 static void pump_chunks(brick_link *b)
 {
-    qu8 i, buf[CHUNK_HEAD + FRAME_MAX_DATA], len;
-    while (b->down.active && b->tx_count + BRICK_TX_SPARE < BRICK_TXQ) {
+    qu8 i, *buf, len;
+    proto_frame *f;
+    while (b->down.active && (f = tail(b, BRICK_TX_SPARE)) != 0) {
         if (!chunks_take(&b->down, &i)) {
             if (!b->down_again)
                 break;
@@ -403,11 +417,12 @@ static void pump_chunks(brick_link *b)
             continue;
         }
         len = chunks_len(&b->down, i);
+        buf = f->data;
         PUT(buf, DOWN_CHUNK, NODE, b->node);
         PUT(buf, DOWN_CHUNK, SEQ, b->down.seq);
         PUT(buf, DOWN_CHUNK, INDEX, i);
         memcpy(buf + CHUNK_HEAD, BRICK_TX_BUF(b) + chunks_at(&b->down, i), len);
-        enqueue(b, FRAME_ID(DOWN_CHUNK), buf, (qu8)(CHUNK_HEAD + len), BRICK_TX_SPARE, b->down_bind);
+        push(b, f, FRAME_ID(DOWN_CHUNK), (qu8)(CHUNK_HEAD + len), b->down_bind);
     }
 }
 
@@ -471,12 +486,16 @@ static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
             b->up_status = (qu8)finish_upload(b, b->up.size, 1);
         }
     } else if (f->id == FRAME_ID(XFER_CHECK)) {
-        if (seq != b->up.seq || (!b->up.active && b->up_status == UP_DONE_NOT))
-            ack(b, seq, (qu8)f->id, ST(NO_TRANSFER), 0);
-        else if (b->up_status != UP_DONE_NOT)
-            ack(b, seq, PROTO_UPLOAD_CMD, b->up_status, 0); /* the answer, again */
-        else
-            xfer_state(b);
+        qu16 sc = SEQ_CMD(seq, f->id), st = ST(NO_TRANSFER);
+        if (seq == b->up.seq && (b->up.active || b->up_status != UP_DONE_NOT)) {
+            if (b->up_status == UP_DONE_NOT) {
+                xfer_state(b);
+                return;
+            }
+            sc = SEQ_CMD(seq, PROTO_UPLOAD_CMD); /* the answer, again */
+            st = b->up_status;
+        }
+        ack(b, sc, st);
     } else if (flen >= LENGTH(XFER_RESEND) && b->down.active && seq == b->down.seq) {
         memcpy(b->down_bind, b->auth.bind, AUTH_TAG);
         b->down_first = GET8(d, XFER_RESEND, FIRST);
@@ -563,107 +582,123 @@ static int authentic(brick_link *b, const proto_frame *f, qu8 *len)
         *len = (qu8)body;
     if (st || f->id == FRAME_ID(PING))
         return st;
-    if (f->id == FRAME_ID(XFER_BEGIN))
-        b->up_floor = b->auth.rx; /* the upload's own trailer, made before, is above this */
+    /* The upload's own trailer, made before its XferBegin, is above this;
+     * a copy of the XferBegin of the upload under way keeps it. */
+    if (f->id == FRAME_ID(XFER_BEGIN) && !(b->up.active && b->up.seq == f->data[1]))
+        b->up_floor = b->auth.rx;
     return fresh(b, ctr);
+}
+
+/* SetParams' five parameter bytes are qc_params' first five, in order. */
+#define PARAM_AT(S, k) (AT(SET_PARAMS, S) == AT(SET_PARAMS, ALGO) + (k) + BYTE_WIDE(SET_PARAMS, S))
+typedef char set_params_block[(PARAM_AT(ALGO, 0) && PARAM_AT(ROUNDING, 1) && PARAM_AT(ALPHA, 2) &&
+                               PARAM_AT(GAMMA, 3) && PARAM_AT(EPSILON, 4) && offsetof(qc_params, algo) == 0 &&
+                               offsetof(qc_params, rounding) == 1 && offsetof(qc_params, alpha) == 2 &&
+                               offsetof(qc_params, gamma) == 3 && offsetof(qc_params, epsilon) == 4) ? 1 : -1];
+
+static void pong(brick_link *b, const qu8 *d)
+{
+    qu8 buf[LENGTH(PONG)];
+    PUT(buf, PONG, NODE, b->node);
+    PUT(buf, PONG, SEQ, GET8(d, PING, SEQ));
+    PUT(buf, PONG, PROTOCOL_VERSION, PROTO_PROTOCOL_VERSION);
+    PUT(buf, PONG, FIRMWARE_VERSION, PROTO_FIRMWARE_VERSION);
+    PUT(buf, PONG, N_STATES, b->app->core.n_states);
+    PUT(buf, PONG, N_ACTIONS, b->app->core.n_actions);
+    PUT(buf, PONG, RUNNING, (qu8)(mode_byte(b) | BITS(PONG, PAIRED, b->auth.paired))); /* and MODE */
+    PUT(buf, PONG, HOST_VERSION_SEEN, GET8(d, PING, HOST_VERSION));
+    PUT(buf, PONG, COUNTER, b->auth.rx);
+    enqueue(b, FRAME_ID(PONG), buf, sizeof buf, 0, b->auth.bind);
 }
 
 static void command(brick_link *b, const proto_frame *f)
 {
     const qu8 *d = f->data;
-    qu8 cmd = (qu8)f->id, seq = f->len >= 2 ? d[1] : 0, len;
-    int st = QC_OK;
-    qc_params p = b->app->core.p;
+    qu8 seq = f->len >= 2 ? d[1] : 0, len, need = 0;
+    qu16 sc = SEQ_CMD(seq, f->id);
+    int st;
+    qc_params p;
     if (f->id == FRAME_ID(PAIR)) {
         memset(b->auth.bind, 0, AUTH_TAG);
         if (f->len >= AUTH_TRAILER)
             memcpy(b->auth.bind, d + f->len - AUTH_TAG, AUTH_TAG);
         st = pair(b, f);
-        ack(b, seq, cmd, st, 0);
-        return;
+        goto answer;
     }
     st = authentic(b, f, &len);
     if (st) {
         /* Refused and said why, unless no one could take the answer: a
          * broadcast (another host's, for its own bricks) or a chunk. */
         if (d[0] != PROTO_BROADCAST_NODE && f->id != FRAME_ID(UP_CHUNK))
-            ack(b, seq, cmd, st, 0);
-        else
-            b->errors++;
-        return;
-    }
-    if (f->id == FRAME_ID(UP_CHUNK) || f->id == FRAME_ID(XFER_CHECK) || f->id == FRAME_ID(XFER_RESEND)) {
-        if (len >= 2)
-            xfer_frame(b, f, len, seq);
+            goto answer;
+        b->errors++;
         return;
     }
     switch (f->id) {
-    case FRAME_ID(PING): {
-        qu8 buf[LENGTH(PONG)];
-        if (len < LENGTH(PING)) {
-            st = ST(BAD_LENGTH);
-            break;
-        }
-        PUT(buf, PONG, NODE, b->node);
-        PUT(buf, PONG, SEQ, GET8(d, PING, SEQ));
-        PUT(buf, PONG, PROTOCOL_VERSION, PROTO_PROTOCOL_VERSION);
-        PUT(buf, PONG, FIRMWARE_VERSION, PROTO_FIRMWARE_VERSION);
-        PUT(buf, PONG, N_STATES, b->app->core.n_states);
-        PUT(buf, PONG, N_ACTIONS, b->app->core.n_actions);
-        PUT(buf, PONG, RUNNING, (qu8)(mode_byte(b) | BITS(PONG, PAIRED, b->auth.paired))); /* and MODE */
-        PUT(buf, PONG, HOST_VERSION_SEEN, GET8(d, PING, HOST_VERSION));
-        PUT(buf, PONG, COUNTER, b->auth.rx);
-        enqueue(b, FRAME_ID(PONG), buf, sizeof buf, 0, b->auth.bind);
+    case FRAME_ID(UP_CHUNK):
+    case FRAME_ID(XFER_CHECK):
+    case FRAME_ID(XFER_RESEND):
+        if (len >= 2)
+            xfer_frame(b, f, len, seq);
         return;
-    }
+    case FRAME_ID(PING):
+        need = LENGTH(PING);
+        break;
     case FRAME_ID(CONTROL):
-        if (len < LENGTH(CONTROL)) {
-            st = ST(BAD_LENGTH);
-            break;
-        }
+        need = LENGTH(CONTROL);
+        break;
+    case FRAME_ID(XFER_BEGIN):
+        need = LENGTH(XFER_BEGIN);
+        break;
+    case FRAME_ID(SET_PARAMS):
+        need = LENGTH(SET_PARAMS);
+        break;
+    case FRAME_ID(SET_SEED):
+        need = LENGTH(SET_SEED);
+        break;
+    case FRAME_ID(SET_NODE):
+        need = LENGTH(SET_NODE);
+        break;
+    }
+    if (len < need) {
+        st = ST(BAD_LENGTH);
+        goto answer;
+    }
+    p = b->app->core.p;
+    switch (f->id) {
+    case FRAME_ID(PING):
+        pong(b, d);
+        return;
+    case FRAME_ID(CONTROL):
         st = brick_control(b, GET8(d, CONTROL, OP), seq);
         /* a dump under way is its own answer: no ack spends the link's time */
         if (st == QC_OK && GET8(d, CONTROL, OP) == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
             return;
         break;
     case FRAME_ID(XFER_BEGIN):
-        st = len < LENGTH(XFER_BEGIN) ? ST(BAD_LENGTH) : xfer_begin(b, d, seq, b->up_floor);
-        ack(b, seq, cmd, st, 0);
-        pump_chunks(b); /* a dump's chunks follow its Ack */
-        return;
+        st = xfer_begin(b, d, seq, b->up_floor);
+        break;
     case FRAME_ID(SET_PARAMS):
-        if (len < LENGTH(SET_PARAMS)) {
-            st = ST(BAD_LENGTH);
-            break;
-        }
-        p.algo = GET8(d, SET_PARAMS, ALGO);
-        p.rounding = GET8(d, SET_PARAMS, ROUNDING);
-        p.alpha = GET8(d, SET_PARAMS, ALPHA);
-        p.gamma = GET8(d, SET_PARAMS, GAMMA);
-        p.epsilon = GET8(d, SET_PARAMS, EPSILON);
+        memcpy(&p, d + AT(SET_PARAMS, ALGO), 5); /* algo, rounding, alpha, gamma, epsilon */
         st = tony_app_set(b->app, &p, GET8(d, SET_PARAMS, TASK));
         break;
     case FRAME_ID(SET_SEED):
-        if (len < LENGTH(SET_SEED)) {
-            st = ST(BAD_LENGTH);
-            break;
-        }
         p.seed = GET(d, SET_SEED, SEED);
         st = qc_set_params(&b->app->core, &p);
         break;
     case FRAME_ID(SET_NODE): {
         qu8 to = (qu8)GET(d, SET_NODE, NEW_NODE);
-        if (len < LENGTH(SET_NODE)) {
-            st = ST(BAD_LENGTH);
-        } else if (GET(d, SET_NODE, NEW_NODE) > PROTO_MAX_NODE) {
+        if (GET(d, SET_NODE, NEW_NODE) > PROTO_MAX_NODE) {
             st = ST(BAD_NODE);
         } else if (to != b->node && heard(b, to)) {
             st = ST(NODE_TAKEN);
         } else {
             /* answered from the id the host addressed, then renamed */
-            ack(b, seq, cmd, store_save(b->app, to, &b->auth), 0);
+            ack(b, sc, (qu16)store_save(b->app, to, &b->auth));
             b->node = to;
+#ifndef BRICK_NO_ISOTP
             set_isotp(b, b->tp.frame_len, b->tp.pad);
+#endif
             return;
         }
         break;
@@ -671,7 +706,10 @@ static void command(brick_link *b, const proto_frame *f)
     default:
         st = ST(UNKNOWN_COMMAND);
     }
-    ack(b, seq, cmd, st, 0);
+answer:
+    ack(b, sc, (qu16)st);
+    if (f->id == FRAME_ID(XFER_BEGIN) && need) /* taken, if too short */
+        pump_chunks(b); /* a dump's chunks follow its Ack */
 }
 
 void brick_rx(brick_link *b, const proto_frame *f)
@@ -685,10 +723,10 @@ void brick_rx(brick_link *b, const proto_frame *f)
             if (b->auth.paired)
                 finish_upload(b, b->tp.rx_len, 0);
             else
-                ack(b, 0, PROTO_UPLOAD_CMD, ST(NOT_PAIRED), 0);
+                ack(b, SEQ_CMD(0, PROTO_UPLOAD_CMD), ST(NOT_PAIRED));
         } else if (ev == ISOTP_RX_ERROR) {
             memset(b->auth.bind, 0, AUTH_TAG);
-            ack(b, 0, PROTO_UPLOAD_CMD, ST(BAD_LENGTH), 1);
+            ack(b, SEQ_CMD(0, PROTO_UPLOAD_CMD), ST(BAD_LENGTH) | DETAIL(1));
         }
         return;
     }
@@ -711,7 +749,7 @@ void brick_rx(brick_link *b, const proto_frame *f)
 static void telemetry(brick_link *b)
 {
     const tony_app *a = b->app;
-    qu8 buf[BRICK_UNSOL_MAX];
+    qu8 *buf = b->unsol_data[UN_TELEMETRY];
     if (b->tele_every && --b->tele_in == 0) {
         b->tele_in = b->tele_every;
         PUT(buf, TELEMETRY, NODE, b->node);
@@ -720,11 +758,12 @@ static void telemetry(brick_link *b)
         PUT(buf, TELEMETRY, ACTION, a->last_action);
         PUT(buf, TELEMETRY, REWARD, (qu8)a->last_reward);
         PUT(buf, TELEMETRY, EXPLORED, (qu8)(a->last_explored & BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK));
-        hold(b, UN_TELEMETRY, buf);
+        HOLD(b, UN_TELEMETRY);
     }
 #if PROTO_SENSORS_EVERY_STEPS
     if (--b->sensors_in == 0) {
         b->sensors_in = PROTO_SENSORS_EVERY_STEPS;
+        buf = b->unsol_data[UN_SENSORS];
         PUT(buf, SENSORS, NODE, b->node);
         PUT(buf, SENSORS, LIGHT_LEFT, a->last_sense.light_left);
         PUT(buf, SENSORS, LIGHT_RIGHT, a->last_sense.light_right);
@@ -732,7 +771,7 @@ static void telemetry(brick_link *b)
         PUT(buf, SENSORS, REAR, a->last_sense.rear);
         PUT(buf, SENSORS, MOTOR_A, a->motor_a);
         PUT(buf, SENSORS, MOTOR_C, a->motor_c);
-        hold(b, UN_SENSORS, buf);
+        HOLD(b, UN_SENSORS);
     }
 #endif
 }
@@ -747,13 +786,13 @@ void brick_poll(brick_link *b)
 #endif
     hushed(b); /* seen every pass: the window's 16-bit deadline never wraps */
     if (MS16_REACHED(now, b->next_status)) {
-        qu8 buf[LENGTH(STATUS)];
+        qu8 *buf = b->unsol_data[UN_STATUS];
         PUT(buf, STATUS, NODE, b->node);
         PUT(buf, STATUS, RUNNING, mode_byte(b)); /* and MODE */
         PUT(buf, STATUS, STEPS, b->app->steps);
         PUT(buf, STATUS, ERRORS, b->errors);
         PUT(buf, STATUS, TABLE_CRC_OK, b->store_ok);
-        hold(b, UN_STATUS, buf);
+        HOLD(b, UN_STATUS);
         b->next_status = (qu16)(now + PROTO_STATUS_PERIOD_MS);
         memcpy(b->heard[1], b->heard[0], sizeof b->heard[0]);
         memset(b->heard[0], 0, sizeof b->heard[0]);

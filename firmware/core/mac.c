@@ -140,6 +140,7 @@ void mac_final(const mac_ctx *c, qu8 tag[MAC_TAG_BYTES])
     xor16(tag, tag, l);
 }
 
+#ifndef MAC_NO_ONE_SHOT /* a program that only signs frames (tonyq) leaves it out */
 void mac_tag(const mac_key *k, const qu8 *msg, qu16 len, qu8 tag[MAC_TAG_BYTES])
 {
     mac_ctx c;
@@ -147,6 +148,7 @@ void mac_tag(const mac_key *k, const qu8 *msg, qu16 len, qu8 tag[MAC_TAG_BYTES])
     mac_update(&c, msg, len);
     mac_final(&c, tag);
 }
+#endif
 
 int mac_equal(const qu8 *a, const qu8 *b, qu8 n)
 {

@@ -44,7 +44,8 @@ void mac_begin(mac_ctx *c, const mac_key *k);
 void mac_update(mac_ctx *c, const qu8 *msg, qu16 len);
 void mac_final(const mac_ctx *c, qu8 tag[MAC_TAG_BYTES]);
 
-/* One shot: the same as begin, update, final. */
+/* One shot: the same as begin, update, final (not in a build with
+ * MAC_NO_ONE_SHOT: the RCX's tonyq, whose frames are signed incrementally). */
 void mac_tag(const mac_key *k, const qu8 *msg, qu16 len, qu8 tag[MAC_TAG_BYTES]);
 
 /* 1 when a[0..n) == b[0..n), in a time that depends on n only, so that a

@@ -68,12 +68,8 @@ qu32 hal_now_ms(void)
     return (qu32)get_system_up_time();
 }
 
-void hal_wait_until(qu32 t)
-{
-    qu32 now = hal_now_ms();
-    if (t > now)
-        msleep((unsigned int)(t - now));
-}
+/* hal_wait_until: in main_qlambda.c, the one RCX program that waits (tonyq's
+ * loop steps when brick_poll finds the time has come). */
 
 /* brickOS keeps a program's memory while the brick is off and between runs,
  * but each run starts with .data copied afresh from the download and .bss

@@ -19,6 +19,15 @@ qu8 rcx_greedy(void)
     return 0; /* always learning */
 }
 
+/* The HAL's wait, here rather than in hal_rcx.c: tonyq, which links that
+ * too, never waits (brick_poll steps when the time has come). */
+void hal_wait_until(qu32 t)
+{
+    qu32 now = (qu32)get_system_up_time();
+    if (t > now)
+        msleep((unsigned int)(t - now));
+}
+
 int main(int argc, char **argv)
 {
     qt_params p;

@@ -295,13 +295,17 @@ class BrickClient:
             can.Message(arbitration_id=can_id, data=data, is_extended_id=False, is_fd=len(data) > 8)
         )
 
-    def _sync(self) -> None:
+    def _sync(self, budget: float | None = None) -> None:
         """Before the first signed command: a Ping, whose Pong tells the
-        highest counter the brick took; this host goes on above it."""
+        highest counter the brick took; this host goes on above it.
+        budget: keep asking this many seconds (a transfer's), not retries."""
         if self.auth is not None and not self.auth.synced:
-            self.ping()
+            self.ping(budget)
 
-    def _wait(self, reply: str, seq: int, cmd: int | None, timeout: float) -> dict[str, int] | None:
+    def _wait(
+        self, reply: str, seq: int | set[int], cmd: int | None, timeout: float
+    ) -> dict[str, int] | None:
+        seqs = seq if isinstance(seq, set) else {seq}
         deadline = time.monotonic() + timeout
         want = defs.frame_id(reply)
         while (left := deadline - time.monotonic()) > 0:
@@ -312,7 +316,7 @@ class BrickClient:
             if msg.arbitration_id != want:
                 continue
             sig = defs.db().decode_message(msg.arbitration_id, msg.data, decode_choices=False)
-            if sig["seq"] == seq and (cmd is None or sig["cmd"] == cmd):
+            if sig["seq"] in seqs and (cmd is None or sig["cmd"] == cmd):
                 return {k: int(v) for k, v in sig.items()}
         return None
 
@@ -393,25 +397,42 @@ class BrickClient:
     def _trailer(self) -> int:
         return auth.TRAILER if self.auth is not None else 0
 
-    def ping(self) -> dict[str, int]:
+    def ping(self, budget: float | None = None) -> dict[str, int]:
         """The brick's versions and state. With a key, the Ping carries a
         fresh nonce and only a Pong signed with the key and bound to it is
-        taken; it tells the brick's counters (the next command goes above)."""
-        wait = self._reply_wait(
-            defs.db().get_message_by_name("Ping").length + self._trailer, self._pong_len + self._trailer
+        taken; it tells the brick's counters (the next command goes above).
+        budget: try for this many seconds instead of retries + 1 times, and
+        on a byte link send as many copies (each its own seq and nonce) as
+        its measured error rate asks for, as a transfer's frames are."""
+        request = defs.db().get_message_by_name("Ping").length + self._trailer
+        wait = self._reply_wait(request, self._pong_len + self._trailer)
+        trip = (
+            request + self._pong_len + self._trailer + 2 * (self.timing.frame_bytes(0) if self.timing else 0)
         )
+        deadline = None if budget is None else time.monotonic() + budget
         while not self._unsigned_pongs.empty():
             self._unsigned_pongs.get_nowait()
-        for attempt in range(self.retries + 1):
-            self._pause(attempt)
-            head = {"node": self.node, "seq": (self._seq + 1) & 0xFF, "host_version": defs.PROTOCOL_VERSION}
-            data = defs.db().encode_message("Ping", head)
-            seq = self._next_seq()
-            self._pinged[seq] = time.monotonic()
-            self.send_frame(defs.frame_id("Ping"), data, auth.nonce() if self.auth is not None else None)
-            pong = self._wait("Pong", seq, None, wait)
+        attempt = 0
+        while attempt <= self.retries if deadline is None else time.monotonic() < deadline:
+            self._pause(min(attempt, 3))
+            attempt += 1
+            copies = self.chunk_sizer.copies(trip) if self.timing else 1
+            seqs = set()
+            for _ in range(copies):
+                head = {
+                    "node": self.node,
+                    "seq": (self._seq + 1) & 0xFF,
+                    "host_version": defs.PROTOCOL_VERSION,
+                }
+                data = defs.db().encode_message("Ping", head)
+                seq = self._next_seq()
+                seqs.add(seq)
+                self._pinged[seq] = time.monotonic()
+                self.send_frame(defs.frame_id("Ping"), data, auth.nonce() if self.auth is not None else None)
+            pong = self._wait("Pong", seqs, None, wait)
+            self.chunk_sizer.observe_frames(1, pong is None, trip, copies)
             if pong is not None:
-                self._count("Ping", attempt + 1)
+                self._count("Ping", attempt)
                 if pong["protocol_version"] != defs.PROTOCOL_VERSION:
                     raise ProtocolError(
                         f"node {self.node} speaks protocol {pong['protocol_version']}, "
@@ -554,7 +575,7 @@ class BrickClient:
     def _dump_chunked(self) -> TableDump:
         deadline = time.monotonic() + self.transfer_budget
         problems = []
-        self._sync()
+        self._sync(self.transfer_budget)
         while (left := deadline - time.monotonic()) > 0:
             data = chunked.dump(self, left)
             try:
@@ -587,7 +608,7 @@ class BrickClient:
     def _upload_chunked(self, table: bytes, n_states: int, n_actions: int) -> None:
         deadline = time.monotonic() + self.transfer_budget
         tries = 0
-        self._sync()
+        self._sync(self.transfer_budget)
         while (left := deadline - time.monotonic()) > 0:
             tries += 1
             ack = chunked.upload(
@@ -599,7 +620,7 @@ class BrickClient:
                 return
             if name == "stale" and self.auth is not None:
                 self.auth.synced = False
-                self._sync()
+                self._sync(max(deadline - time.monotonic(), 0.0))
                 continue
             if name not in ("bad_crc", "bad_length", "busy"):
                 raise ProtocolError(self._refusal("the table upload", ack["status"]))

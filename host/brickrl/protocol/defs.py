@@ -89,4 +89,9 @@ STATUS_TEXT = {
     "bad_node": "node id out of range",
     "bad_op": "unknown control operation",
     "node_taken": "another brick answers on that node id",
+    "not_paired": "the brick is not paired: pair it first (`brickrl pair`, a hand on the brick)",
+    "unsigned": "the frame carried no signature, and the brick is paired",
+    "bad_tag": "the frame's signature is not of the brick's key (another host's, or damaged)",
+    "stale": "the frame's counter is not above the last the brick took (a replay, or an old frame)",
+    "pair_closed": "the brick takes a new key only while a hand is on it (its pairing buttons held)",
 }
