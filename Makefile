@@ -41,8 +41,11 @@ bench: firmware
 	$(VENV)/python -m bench.auth_bench
 
 # brickOS (when missing) and the learner onto the RCX through the tower in
-# $$RCXTTY (or: make flash RCXTTY=/dev/ttyUSB0)
-flash: rcx
+# $$RCXTTY (or: make flash RCXTTY=/dev/ttyUSB0), with the host's pairing key
+# built in ($$BRICKRL_KEY_FILE, else ~/.config/brickrl/brick.key, made when
+# there is none): the host tools read the same file.
+flash: deps
+	@$(MAKE) -s -C firmware rcx BUILD=$(BUILD) RCX_KEY_FILE="$$($(VENV)/python -m brickrl.keys)"
 	$(VENV)/brickrl flash
 
 clean:

@@ -68,8 +68,9 @@ $(H)/tony_trace: $(CORE_SRC) $(APP_SRC) port/host/hal_stdio.c port/host/trace_ma
 $(H)/bench_core: $(CORE_SRC) tools/bench_core.c $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(CORE_SRC) tools/bench_core.c -o $@
 
-# The Chaskey-12 MAC (core/mac.c, core/MAC.md): its own unit, which no
-# program links yet; macvec runs it on the tests' lines.
+# The Chaskey-12 MAC (core/mac.c, core/MAC.md): its own unit, linked by the
+# brick's link code (LINK_SRC), not the learner; macvec runs it on the
+# tests' lines.
 MAC_SRC := core/mac.c
 host: $(H)/macvec
 $(H)/macvec: $(MAC_SRC) tools/macvec.c $(HDRS) | $(H)
@@ -122,8 +123,14 @@ BRICKOS ?= /usr/lib/brickos
 RCX_CC := h8300-hms-gcc
 # -fno-loop-optimize: measured 100 B smaller on this compiler. The IR link
 # is a byte link: no CAN FD padding (ISOTP_NO_PAD), and no CAN: no ISO-TP (BRICK_NO_ISOTP).
+# The pairing key is built in (BRICK_NO_PAIR: the RCX takes no key over the
+# air): RCX_KEY_FILE, 32 hex digits (`make flash` passes the host's key
+# file, making one when there is none). Without it the program starts
+# unpaired and answers Ping only. The key is compiled into main.o alone.
+RCX_KEY_FILE ?=
+RCX_KEY := $(if $(RCX_KEY_FILE),$(shell sed -n 's/^ *\([0-9a-fA-F]\{32\}\) *$$/\1/p' $(RCX_KEY_FILE) | sed 's/../0x&,/g; s/,$$//'))
 RCX_CFLAGS := -Os -fno-loop-optimize -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
-  -DISOTP_NO_PAD -DBRICK_NO_ISOTP -DBRICK_TXQ=4 -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
+  -DISOTP_NO_PAD -DBRICK_NO_ISOTP -DBRICK_TXQ=4 -DBRICK_NO_PAIR -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
@@ -139,6 +146,14 @@ rcx: $(R)/tonyq.lx $(R)/learner.o $(R)/core.o $(R)/tasks.o $(R)/proto.o $(R)/too
 $(R)/%.o: %.c $(HDRS)
 	@mkdir -p $(dir $@)
 	$(RCX_CC) $(RCX_CFLAGS) -c $< -o $@
+
+# main.o carries the key (or none): built every time, so a changed key file
+# (or none given now) never leaves an old key in the program.
+$(R)/port/rcx/main.o: port/rcx/main.c $(HDRS) FORCE
+	@mkdir -p $(dir $@)
+	$(if $(RCX_KEY_FILE),$(if $(RCX_KEY),,$(error RCX_KEY_FILE=$(RCX_KEY_FILE): not a file of 32 hex digits)))
+	@$(RCX_CC) $(RCX_CFLAGS) $(if $(RCX_KEY),-DBRICK_KEY='$(RCX_KEY)') -c $< -o $@
+FORCE:
 
 $(R)/proto.o: $(patsubst %.c,$(R)/%.o,$(filter proto/%,$(RCX_PROTO_SRC)) $(LINK_SRC))
 	h8300-hms-ld -r $^ -o $@

@@ -7,12 +7,18 @@
 typedef char trailer_matches_dbc[(AUTH_TRAILER == LENGTH(AUTH_TRAILER) && AT(AUTH_TRAILER, COUNTER) == 0 &&
                                   AT(AUTH_TRAILER, TAG) == 4 && AUTH_TAG == PROTO_AUTH_TAG_BYTES) ? 1 : -1];
 
+const qu8 auth_unbound[AUTH_TAG] = {0, 0, 0, 0};
+
 /* The counter's 4 bytes lie right after the body (the trailer's first
- * field): body and counter go into the MAC in one piece. */
-void auth_tag(const mac_key *k, qu8 dir, qu16 id, const qu8 *body, qu16 len, const qu8 *bind, qu8 *tag)
+ * field): body and counter go into the MAC in one piece. The tag is the
+ * trailer's, just after the counter: written there (sealing, to the
+ * host) or compared with what is there (a frame from the host, which is
+ * not written to); returns 1 when it matches. */
+static int trailer_tag(const mac_key *k, qu8 dir, qu16 id, qu8 *body, qu16 len, const qu8 *bind)
 {
     mac_ctx c;
     qu8 buf[MAC_TAG_BYTES];
+    qu8 *tag = body + len + 4;
     buf[0] = dir;
     buf[1] = (qu8)id;
     buf[2] = (qu8)(id >> 8);
@@ -21,29 +27,38 @@ void auth_tag(const mac_key *k, qu8 dir, qu16 id, const qu8 *body, qu16 len, con
     mac_update(&c, body, (qu16)(len + 4));
     mac_update(&c, bind, AUTH_TAG);
     mac_final(&c, buf);
+    if (dir == AUTH_TO_BRICK)
+        return mac_equal(buf, tag, AUTH_TAG);
     memcpy(tag, buf, AUTH_TAG);
+    return 1;
 }
 
-static const qu8 unbound[AUTH_TAG] = {0, 0, 0, 0};
-
-int auth_open(brick_auth *a, const mac_key *key, qu16 id, const qu8 *data, qu16 len, qu16 *body, qu32 *ctr)
+#ifndef BRICK_NO_PAIR /* Pair's check, which a brick without Pair (the RCX) leaves out */
+int auth_check(const mac_key *key, qu16 id, const qu8 *data, qu16 len)
 {
-    qu8 tag[AUTH_TAG];
-    if (len < AUTH_TRAILER + 1) { /* a command has its node byte at least */
+    return trailer_tag(key, AUTH_TO_BRICK, id, (qu8 *)data, (qu16)(len - AUTH_TRAILER), auth_unbound);
+}
+#endif
+
+int auth_open(brick_auth *a, qu16 id, const qu8 *data, qu16 *len, qu32 *ctr)
+{
+    qu16 n = *len;
+    if (n < AUTH_TRAILER + 1) { /* a command has its node byte at least */
         memset(a->bind, 0, AUTH_TAG);
         return (int)BRICKRL_MSGS_ACK_STATUS_UNSIGNED_CHOICE;
     }
-    len -= AUTH_TRAILER;
-    memcpy(a->bind, data + len + 4, AUTH_TAG);
-    *ctr = msg_get(data + len, 4);
-    *body = len;
-    auth_tag(key, AUTH_TO_BRICK, id, data, len, unbound, tag);
-    return mac_equal(tag, a->bind, AUTH_TAG) ? QC_OK : (int)BRICKRL_MSGS_ACK_STATUS_BAD_TAG_CHOICE;
+    n -= AUTH_TRAILER;
+    *len = n;
+    memcpy(a->bind, data + n + 4, AUTH_TAG);
+    *ctr = msg_get(data + n, 4);
+    return trailer_tag(&a->key, AUTH_TO_BRICK, id, (qu8 *)data, n, auth_unbound)
+               ? QC_OK
+               : (int)BRICKRL_MSGS_ACK_STATUS_BAD_TAG_CHOICE;
 }
 
-qu16 auth_seal(const mac_key *key, qu16 id, qu8 *data, qu16 len, qu32 ctr, const qu8 *bind)
+qu16 auth_seal(const brick_auth *a, qu16 id, qu8 *data, qu16 len, const qu8 *bind)
 {
-    msg_put(data + len, ctr, 4);
-    auth_tag(key, AUTH_TO_HOST, id, data, len, bind, data + len + 4);
+    msg_put(data + len, a->tx, 4);
+    trailer_tag(&a->key, AUTH_TO_HOST, id, data, len, bind);
     return (qu16)(len + AUTH_TRAILER);
 }

@@ -24,17 +24,23 @@ typedef struct {
     qu8 bind[AUTH_TAG]; /* the tag of the host frame being answered (0: unasked) */
 } brick_auth;
 
-/* The tag over direction, id, body, counter and bind (AUTH_TAG bytes);
- * the counter's 4 bytes (little-endian) are those just after the body of
- * len bytes, where the trailer has them. */
-void auth_tag(const mac_key *k, qu8 dir, qu16 id, const qu8 *body, qu16 len, const qu8 *bind, qu8 *tag);
-/* A frame from the host: QC_OK when its trailer holds a tag that matches
- * (key is the one to check with), the body's length in *body and the
- * counter in *ctr; the protocol's unsigned or bad_tag otherwise. The
- * received tag becomes a->bind either way, so a refusal is bound to what
- * it refuses. Freshness is the caller's (brick_link.c). */
-int auth_open(brick_auth *a, const mac_key *key, qu16 id, const qu8 *data, qu16 len, qu16 *body, qu32 *ctr);
-/* Append counter ctr and the tag to the body of len bytes at data. */
-qu16 auth_seal(const mac_key *key, qu16 id, qu8 *data, qu16 len, qu32 ctr, const qu8 *bind);
+/* Four zero bytes: the bind of a frame that answers nothing. */
+extern const qu8 auth_unbound[AUTH_TAG];
+
+/* 1 when the len-byte frame at data (its trailer included, len at least
+ * AUTH_TRAILER + 1) carries the tag key gives it: the tag over direction
+ * (to the brick), id, body and counter (the trailer's first 4 bytes,
+ * little-endian, just after the body) and 4 zero bytes of bind. */
+int auth_check(const mac_key *key, qu16 id, const qu8 *data, qu16 len);
+/* A frame from the host of *len bytes: QC_OK when its trailer holds a tag
+ * that matches a's key, the body's length in *len and the counter in
+ * *ctr; the protocol's unsigned (*len left as it is) or bad_tag (*len
+ * and *ctr set) otherwise. The received tag becomes a->bind either way,
+ * so a refusal is bound to what it refuses. Freshness is the caller's
+ * (brick_link.c). */
+int auth_open(brick_auth *a, qu16 id, const qu8 *data, qu16 *len, qu32 *ctr);
+/* Append counter a->tx and the tag (a's key, bound to bind) to the body
+ * of len bytes at data; returns the frame's length. */
+qu16 auth_seal(const brick_auth *a, qu16 id, qu8 *data, qu16 len, const qu8 *bind);
 
 #endif

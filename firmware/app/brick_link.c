@@ -117,7 +117,7 @@ static qu16 seal(brick_link *b, qu16 id, qu8 *data, qu16 len, const qu8 *bind)
     if (!a->paired)
         return len;
     count_to(b, &a->tx, a->tx + 1);
-    return auth_seal(&a->key, id, data, len, a->tx, bind);
+    return auth_seal(a, id, data, len, bind);
 }
 
 /* A host counter above the last one taken: taken (replays, stale frames
@@ -130,7 +130,7 @@ static int fresh(brick_link *b, qu32 ctr)
     return QC_OK;
 }
 
-static const qu8 unasked[AUTH_TAG] = {0, 0, 0, 0};
+#define unasked auth_unbound
 
 /* A reply into the ring, after the replies already there; reserve: slots
  * it must leave free. 0 when it does not fit (it is dropped). bind: the
@@ -161,6 +161,28 @@ static void push(brick_link *b, proto_frame *f, qu16 id, qu8 len, const qu8 *bin
     b->tx_count++;
 }
 
+/* The brick's own replies are written straight into the ring's next
+ * free slot (reserve slots left after it), which reply gives with the
+ * node and seq in place (every reply but Error, which writes its code
+ * over the seq, has them first); 0: the ring is full and the reply lost. */
+#define NODE_SEQ_AT(M) (AT(M, NODE) == 0 && AT(M, SEQ) == 1 && BYTE_WIDE(M, NODE) + BYTE_WIDE(M, SEQ) == 0)
+typedef char replies_start_with_node_and_seq[(NODE_SEQ_AT(ACK) && NODE_SEQ_AT(PONG) && NODE_SEQ_AT(XFER_STATE) &&
+                                              NODE_SEQ_AT(DOWN_CHUNK) && AT(ERROR, NODE) == 0) ? 1 : -1];
+
+static proto_frame *reply(brick_link *b, qu8 reserve, qu8 seq)
+{
+    proto_frame *f = tail(b, reserve);
+    if (f) {
+        f->data[0] = b->node;
+        f->data[1] = seq;
+    }
+    return f;
+}
+
+#ifdef BRICK_NO_ISOTP
+#define TX_BUSY(b) 0
+#else
+#define TX_BUSY(b) isotp_tx_busy(&(b)->tp)
 static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve, const qu8 *bind)
 {
     proto_frame *f = tail(b, reserve);
@@ -170,11 +192,6 @@ static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve
     push(b, f, id, len, bind);
     return 1;
 }
-
-#ifdef BRICK_NO_ISOTP
-#define TX_BUSY(b) 0
-#else
-#define TX_BUSY(b) isotp_tx_busy(&(b)->tp)
 /* A transfer's data frames (single, first, consecutive) leave room for
  * acks and flow control; ISO-TP sends a refused one again on its next
  * poll. Flow control frames take any slot. */
@@ -260,26 +277,29 @@ int brick_tx(brick_link *b, proto_frame *out)
 
 static void ack(brick_link *b, qu16 seq_cmd, qu16 status_detail)
 {
-    qu8 buf[LENGTH(ACK)];
+    proto_frame *f = reply(b, 0, (qu8)seq_cmd);
     qu8 status = (qu8)status_detail;
-    PUT(buf, ACK, NODE, b->node);
-    PUT(buf, ACK, SEQ, (qu8)seq_cmd);
-    PUT(buf, ACK, CMD, (qu8)(seq_cmd >> 8));
-    PUT(buf, ACK, STATUS, status);
-    PUT(buf, ACK, DETAIL, (qu8)(status_detail >> 8));
-    enqueue(b, FRAME_ID(ACK), buf, sizeof buf, 0, b->auth.bind);
     if (status)
         b->errors++;
+    if (!f)
+        return;
+    PUT(f->data, ACK, CMD, (qu8)(seq_cmd >> 8));
+    PUT(f->data, ACK, STATUS, status);
+    PUT(f->data, ACK, DETAIL, status_detail >> 8);
+    push(b, f, FRAME_ID(ACK), LENGTH(ACK), b->auth.bind);
 }
 
+#ifndef BRICK_NO_ISOTP
 static void error(brick_link *b, qu8 code, qu8 detail)
 {
-    qu8 buf[LENGTH(ERROR)];
-    PUT(buf, ERROR, NODE, b->node);
-    PUT(buf, ERROR, CODE, code);
-    PUT(buf, ERROR, DETAIL, detail);
-    enqueue(b, FRAME_ID(ERROR), buf, sizeof buf, 0, unasked);
+    proto_frame *f = reply(b, 0, 0);
+    if (!f)
+        return;
+    PUT(f->data, ERROR, CODE, code);
+    PUT(f->data, ERROR, DETAIL, detail);
+    push(b, f, FRAME_ID(ERROR), LENGTH(ERROR), unasked);
 }
+#endif
 
 static void set_isotp(brick_link *b, qu8 frame_len, qu8 pad)
 {
@@ -309,9 +329,13 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
         b->node = 1;
     set_isotp(b, frame_len, pad);
     /* A store that is there but fails its check is reported, and the brick
-     * starts from the empty table tony_app_init gave it: never a bad one. */
+     * starts from the empty table tony_app_init gave it: never a bad one.
+     * (The RCX says so in every Status, table_crc_ok 0: it has no room
+     * for the Error frame's code.) */
+#ifndef BRICK_NO_ISOTP
     if (st == ST(BAD_CRC) || st == ST(BAD_VERSION))
         error(b, (qu8)st, 0);
+#endif
 }
 
 void brick_pair(brick_link *b, const qu8 *key)
@@ -344,16 +368,14 @@ static qu16 snapshot(brick_link *b, qu8 seq)
     return seal(b, FRAME_ID(TABLE_HEADER), p, n, b->down_bind);
 }
 
-/* Control dump: by ISO-TP; a brick without it sends chunks as full as its
- * frames allow (what XferBegin asks for, with the host's chunk size). */
+/* Control dump: by ISO-TP; a brick without it (the RCX) dumps only in
+ * chunks, begun by XferBegin, and refuses this (bad_op). */
 static int start_dump(brick_link *b, qu8 seq)
 {
 #ifdef BRICK_NO_ISOTP
-    if (b->up.active)
-        return ST(BUSY); /* one buffer: the upload's */
-    b->down_again = 0;
-    return chunks_begin(&b->down, seq, snapshot(b, seq), (qu8)(BODY_MAX(b) - CHUNK_HEAD), 1) ? QC_OK
-                                                                                             : ST(BUSY);
+    (void)b;
+    (void)seq;
+    return ST(BAD_OP); /* no ISO-TP: a dump begins with XferBegin (its chunk size the host's) */
 #else
     if (isotp_tx_busy(&b->tp))
         return ST(BUSY);
@@ -373,7 +395,7 @@ static int finish_upload(brick_link *b, qu16 n, qu8 chunked)
     const qu8 *p = BRICK_RX_BUF(b);
     qu16 cn = cells(b);
     qu32 ctr = 0;
-    int status = auth_open(&b->auth, &b->auth.key, FRAME_ID(TABLE_HEADER), p, n, &n, &ctr);
+    int status = auth_open(&b->auth, FRAME_ID(TABLE_HEADER), p, &n, &ctr);
     qu8 seq = n >= BRICK_XFER_HEAD + 2 ? GET8(p, TABLE_HEADER, SEQ) : 0;
     if (status == QC_OK)
         status = chunked ? (ctr > b->up_floor ? QC_OK : ST(STALE)) : fresh(b, ctr);
@@ -461,13 +483,13 @@ static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq, qu32 before)
 
 static void xfer_state(brick_link *b)
 {
-    qu8 buf[LENGTH(XFER_STATE)];
+    proto_frame *f = reply(b, 0, b->up.seq);
     qu32 bits;
-    PUT(buf, XFER_STATE, NODE, b->node);
-    PUT(buf, XFER_STATE, SEQ, b->up.seq);
-    PUT(buf, XFER_STATE, FIRST, chunks_missing(&b->up, &bits));
-    PUT(buf, XFER_STATE, BITS, bits);
-    enqueue(b, FRAME_ID(XFER_STATE), buf, sizeof buf, 0, b->auth.bind);
+    if (!f)
+        return;
+    PUT(f->data, XFER_STATE, FIRST, chunks_missing(&b->up, &bits));
+    PUT(f->data, XFER_STATE, BITS, bits);
+    push(b, f, FRAME_ID(XFER_STATE), LENGTH(XFER_STATE), b->auth.bind);
 }
 
 /* The chunk frames and the checks on them, which no Ack answers. */
@@ -542,24 +564,27 @@ static int for_me(const brick_link *b, const proto_frame *f)
     return f->len >= 1 && (f->data[0] == b->node || f->data[0] == PROTO_BROADCAST_NODE);
 }
 
+#ifndef BRICK_NO_PAIR
 /* Pair: node, seq, the key, signed with that key. Taken only with a hand
- * on the brick; the Ack is signed with the new key. */
+ * on the brick; the Ack is signed with the new key. (The RCX, built with
+ * BRICK_NO_PAIR, has its key built in at flash time: no key on the air.) */
 static int pair(brick_link *b, const proto_frame *f)
 {
     mac_key k;
-    qu16 body;
-    qu32 ctr;
     const qu8 *key = f->data + LENGTH(PAIR);
     if (f->len != LENGTH(PAIR) + MAC_KEY_BYTES + AUTH_TRAILER)
         return ST(BAD_LENGTH);
     if (!b->pair_open)
         return ST(PAIR_CLOSED);
     mac_key_setup(&k, key);
-    if (auth_open(&b->auth, &k, f->id, f->data, f->len, &body, &ctr))
+    if (!auth_check(&k, f->id, f->data, f->len)) /* command() has made its tag the bind */
         return ST(BAD_TAG); /* damaged on the way: the key is not taken */
     brick_pair(b, key);
     return QC_OK;
 }
+#else
+#define pair(b, f) ST(PAIR_CLOSED)
+#endif
 
 /* The frame's trailer checked: QC_OK and the body's length in *len, or
  * why it is refused. An unpaired brick takes Ping alone (and Pair); a
@@ -568,14 +593,14 @@ static int pair(brick_link *b, const proto_frame *f)
  * counter is a nonce, not checked. */
 static int authentic(brick_link *b, const proto_frame *f, qu8 *len)
 {
-    qu16 body;
+    qu16 body = f->len;
     qu32 ctr;
     int st;
     *len = f->len;
     memset(b->auth.bind, 0, AUTH_TAG);
     if (!b->auth.paired)
         return f->id == FRAME_ID(PING) ? QC_OK : ST(NOT_PAIRED);
-    st = auth_open(&b->auth, &b->auth.key, f->id, f->data, f->len, &body, &ctr);
+    st = auth_open(&b->auth, f->id, f->data, &body, &ctr);
     if (f->id == FRAME_ID(PING) && st == ST(UNSIGNED))
         return QC_OK;
     if (st == QC_OK)
@@ -598,9 +623,11 @@ typedef char set_params_block[(PARAM_AT(ALGO, 0) && PARAM_AT(ROUNDING, 1) && PAR
 
 static void pong(brick_link *b, const qu8 *d)
 {
-    qu8 buf[LENGTH(PONG)];
-    PUT(buf, PONG, NODE, b->node);
-    PUT(buf, PONG, SEQ, GET8(d, PING, SEQ));
+    proto_frame *f = reply(b, 0, GET8(d, PING, SEQ));
+    qu8 *buf;
+    if (!f)
+        return;
+    buf = f->data;
     PUT(buf, PONG, PROTOCOL_VERSION, PROTO_PROTOCOL_VERSION);
     PUT(buf, PONG, FIRMWARE_VERSION, PROTO_FIRMWARE_VERSION);
     PUT(buf, PONG, N_STATES, b->app->core.n_states);
@@ -608,13 +635,18 @@ static void pong(brick_link *b, const qu8 *d)
     PUT(buf, PONG, RUNNING, (qu8)(mode_byte(b) | BITS(PONG, PAIRED, b->auth.paired))); /* and MODE */
     PUT(buf, PONG, HOST_VERSION_SEEN, GET8(d, PING, HOST_VERSION));
     PUT(buf, PONG, COUNTER, b->auth.rx);
-    enqueue(b, FRAME_ID(PONG), buf, sizeof buf, 0, b->auth.bind);
+    push(b, f, FRAME_ID(PONG), LENGTH(PONG), b->auth.bind);
 }
+
+/* A command shorter than its message: refused (bad_length). */
+#define NEED(M)                 \
+    if (len < LENGTH(M))        \
+        goto short_frame
 
 static void command(brick_link *b, const proto_frame *f)
 {
     const qu8 *d = f->data;
-    qu8 seq = f->len >= 2 ? d[1] : 0, len, need = 0;
+    qu8 seq = f->len >= 2 ? d[1] : 0, len;
     qu16 sc = SEQ_CMD(seq, f->id);
     int st;
     qc_params p;
@@ -634,6 +666,7 @@ static void command(brick_link *b, const proto_frame *f)
         b->errors++;
         return;
     }
+    p = b->app->core.p;
     switch (f->id) {
     case FRAME_ID(UP_CHUNK):
     case FRAME_ID(XFER_CHECK):
@@ -642,52 +675,36 @@ static void command(brick_link *b, const proto_frame *f)
             xfer_frame(b, f, len, seq);
         return;
     case FRAME_ID(PING):
-        need = LENGTH(PING);
-        break;
-    case FRAME_ID(CONTROL):
-        need = LENGTH(CONTROL);
-        break;
-    case FRAME_ID(XFER_BEGIN):
-        need = LENGTH(XFER_BEGIN);
-        break;
-    case FRAME_ID(SET_PARAMS):
-        need = LENGTH(SET_PARAMS);
-        break;
-    case FRAME_ID(SET_SEED):
-        need = LENGTH(SET_SEED);
-        break;
-    case FRAME_ID(SET_NODE):
-        need = LENGTH(SET_NODE);
-        break;
-    }
-    if (len < need) {
-        st = ST(BAD_LENGTH);
-        goto answer;
-    }
-    p = b->app->core.p;
-    switch (f->id) {
-    case FRAME_ID(PING):
+        NEED(PING);
         pong(b, d);
         return;
     case FRAME_ID(CONTROL):
+        NEED(CONTROL);
         st = brick_control(b, GET8(d, CONTROL, OP), seq);
         /* a dump under way is its own answer: no ack spends the link's time */
         if (st == QC_OK && GET8(d, CONTROL, OP) == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
             return;
         break;
     case FRAME_ID(XFER_BEGIN):
-        st = xfer_begin(b, d, seq, b->up_floor);
-        break;
+        /* taken, if too short: a dump's chunks follow its Ack */
+        st = len < LENGTH(XFER_BEGIN) ? ST(BAD_LENGTH) : xfer_begin(b, d, seq, b->up_floor);
+        ack(b, sc, (qu16)st);
+        pump_chunks(b);
+        return;
     case FRAME_ID(SET_PARAMS):
+        NEED(SET_PARAMS);
         memcpy(&p, d + AT(SET_PARAMS, ALGO), 5); /* algo, rounding, alpha, gamma, epsilon */
         st = tony_app_set(b->app, &p, GET8(d, SET_PARAMS, TASK));
         break;
     case FRAME_ID(SET_SEED):
+        NEED(SET_SEED);
         p.seed = GET(d, SET_SEED, SEED);
         st = qc_set_params(&b->app->core, &p);
         break;
     case FRAME_ID(SET_NODE): {
-        qu8 to = (qu8)GET(d, SET_NODE, NEW_NODE);
+        qu8 to;
+        NEED(SET_NODE);
+        to = (qu8)GET(d, SET_NODE, NEW_NODE);
         if (GET(d, SET_NODE, NEW_NODE) > PROTO_MAX_NODE) {
             st = ST(BAD_NODE);
         } else if (to != b->node && heard(b, to)) {
@@ -705,11 +722,12 @@ static void command(brick_link *b, const proto_frame *f)
     }
     default:
         st = ST(UNKNOWN_COMMAND);
+        break;
+    short_frame:
+        st = ST(BAD_LENGTH);
     }
 answer:
     ack(b, sc, (qu16)st);
-    if (f->id == FRAME_ID(XFER_BEGIN) && need) /* taken, if too short */
-        pump_chunks(b); /* a dump's chunks follow its Ack */
 }
 
 void brick_rx(brick_link *b, const proto_frame *f)
@@ -746,6 +764,21 @@ void brick_rx(brick_link *b, const proto_frame *f)
 /* After a step: Telemetry every tele_every steps, Sensors every
  * SensorsEverySteps, each from the first step; counted down, as the H8/300
  * has no 32-bit divide of its own. */
+/* Telemetry's state, action, reward and explored, and Sensors' six bytes
+ * after its node, lie in tony_app in the same order: one copy each. */
+#define TELE_AT(S, k) (AT(TELEMETRY, S) == AT(TELEMETRY, STATE) + (k) + BYTE_WIDE(TELEMETRY, S))
+#define APP_AT(f, k) (offsetof(tony_app, f) == offsetof(tony_app, last_state) + (k))
+typedef char telemetry_block[(TELE_AT(STATE, 0) && TELE_AT(ACTION, 1) && TELE_AT(REWARD, 2) && TELE_AT(EXPLORED, 3) &&
+                              APP_AT(last_action, 1) && APP_AT(last_reward, 2) && APP_AT(last_explored, 3) &&
+                              BRICKRL_MSGS_TELEMETRY_EXPLORED_SHIFT == 0) ? 1 : -1];
+#define SENS_AT(S, k) (AT(SENSORS, S) == 1 + (k) + BYTE_WIDE(SENSORS, S))
+#define SENSE_AT(f, k) (offsetof(tony_app, f) == offsetof(tony_app, last_sense) + (k))
+typedef char sensors_block[(SENS_AT(LIGHT_LEFT, 0) && SENS_AT(LIGHT_RIGHT, 1) && SENS_AT(FRONT, 2) && SENS_AT(REAR, 3) &&
+                            SENS_AT(MOTOR_A, 4) && SENS_AT(MOTOR_C, 5) && LENGTH(SENSORS) == 7 &&
+                            SENSE_AT(last_sense.light_left, 0) && SENSE_AT(last_sense.light_right, 1) &&
+                            SENSE_AT(last_sense.front, 2) && SENSE_AT(last_sense.rear, 3) &&
+                            SENSE_AT(motor_a, 4) && SENSE_AT(motor_c, 5)) ? 1 : -1];
+
 static void telemetry(brick_link *b)
 {
     const tony_app *a = b->app;
@@ -754,10 +787,8 @@ static void telemetry(brick_link *b)
         b->tele_in = b->tele_every;
         PUT(buf, TELEMETRY, NODE, b->node);
         PUT(buf, TELEMETRY, STEP, a->steps - 1);
-        PUT(buf, TELEMETRY, STATE, a->last_state);
-        PUT(buf, TELEMETRY, ACTION, a->last_action);
-        PUT(buf, TELEMETRY, REWARD, (qu8)a->last_reward);
-        PUT(buf, TELEMETRY, EXPLORED, (qu8)(a->last_explored & BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK));
+        memcpy(buf + AT(TELEMETRY, STATE), &a->last_state, 4); /* state, action, reward, explored */
+        buf[AT(TELEMETRY, EXPLORED)] &= BRICKRL_MSGS_TELEMETRY_EXPLORED_MASK;
         HOLD(b, UN_TELEMETRY);
     }
 #if PROTO_SENSORS_EVERY_STEPS
@@ -765,12 +796,7 @@ static void telemetry(brick_link *b)
         b->sensors_in = PROTO_SENSORS_EVERY_STEPS;
         buf = b->unsol_data[UN_SENSORS];
         PUT(buf, SENSORS, NODE, b->node);
-        PUT(buf, SENSORS, LIGHT_LEFT, a->last_sense.light_left);
-        PUT(buf, SENSORS, LIGHT_RIGHT, a->last_sense.light_right);
-        PUT(buf, SENSORS, FRONT, a->last_sense.front);
-        PUT(buf, SENSORS, REAR, a->last_sense.rear);
-        PUT(buf, SENSORS, MOTOR_A, a->motor_a);
-        PUT(buf, SENSORS, MOTOR_C, a->motor_c);
+        memcpy(buf + AT(SENSORS, LIGHT_LEFT), &a->last_sense, 6); /* the lights, the bumpers, the motors */
         HOLD(b, UN_SENSORS);
     }
 #endif

@@ -87,7 +87,7 @@ typedef struct {
      * only frames signed with the key, each with a counter above the last
      * it took (a Ping's is a nonce: Ping changes nothing), and signs
      * everything it sends. pair_open: a hand is on the brick (the port
-     * sets it: the RCX's pairing buttons held), so Pair may set a key. */
+     * sets it: the emulator's --pair-open; the RCX takes no Pair), so Pair may set a key. */
     brick_auth auth;
     qu8 pair_open;
     qu8 down_bind[AUTH_TAG]; /* the tag of the request the dump's chunks answer */

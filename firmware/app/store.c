@@ -27,13 +27,10 @@ typedef char store_fits_every_port[(STORE_SIZE <= HAL_STORE_MAX) ? 1 : -1];
 typedef char params_are_a_block[(offsetof(qc_params, algo) == 0 &&
                                  offsetof(qc_params, epsilon) == PARAMS - 1) ? 1 : -1];
 
+/* An unpaired brick's auth is all zeros (brick_init): packed as it is. */
 static void pack_auth(const brick_auth *a, qu8 *blob)
 {
-    blob[AT_PAIRED] = (qu8)(a && a->paired);
-    if (!blob[AT_PAIRED]) {
-        memset(blob + AT_KEY, 0, STORE_HEAD - AT_KEY);
-        return;
-    }
+    blob[AT_PAIRED] = a->paired;
     memcpy(blob + AT_KEY, a->key.k, MAC_KEY_BYTES);
     msg_put(blob + AT_RX_FLOOR, a->rx_floor, 4);
     msg_put(blob + AT_TX_FLOOR, a->tx_floor, 4);

@@ -14,7 +14,7 @@
 /* Always the whole table buffer: the current task's table, then zeros. */
 #define STORE_SIZE (STORE_HEAD + TONY_APP_CELLS + 2)
 
-/* Serialise into blob (STORE_SIZE bytes); auth may be 0 (not paired). */
+/* Serialise into blob (STORE_SIZE bytes). */
 void store_pack(const tony_app *app, qu8 node, const brick_auth *auth, qu8 *blob);
 /* Check a blob: QC_OK, or the protocol's bad_crc / bad_version code. */
 int store_check(const qu8 *blob);

@@ -18,8 +18,9 @@ typedef struct {
     qu8 task_id; /* TONY_TASK_TONY or TONY_TASK_SEEK */
     qu8 greedy;  /* 1: act on the table, neither exploring nor learning */
     /* the last step, for telemetry */
-    qu8 last_state, last_action, last_explored;
+    qu8 last_state, last_action; /* these four in Telemetry's order (brick_link.c) */
     qs8 last_reward;
+    qu8 last_explored;
     tony_sense last_sense;
     qu8 motor_a, motor_c;
 } tony_app;

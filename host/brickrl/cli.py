@@ -66,12 +66,10 @@ def _link_args(p: argparse.ArgumentParser) -> None:
 
 
 def _key_arg(p: argparse.ArgumentParser) -> None:
-    from .keys import default_key_file
-
     p.add_argument(
         "--key-file",
-        default=str(default_key_file()),
-        help="the brick's pairing key, 32 hex digits ($BRICKRL_KEY_FILE; `brickrl pair` writes it)",
+        help="the brick's pairing key, 32 hex digits (default: $BRICKRL_KEY_FILE, "
+        "else ~/.config/brickrl/brick.key; `brickrl pair` and `make flash` write it)",
     )
 
 
@@ -239,9 +237,7 @@ def _parser() -> argparse.ArgumentParser:
         "--pair-open", action="store_true", help="a hand on the brick: it takes a Pair (`brickrl pair`)"
     )
     _key_arg(p)
-    p = _cmd(
-        sub, "pair", "give a brick a new pairing key (hold its pairing buttons) and keep it in --key-file"
-    )
+    p = _cmd(sub, "pair", "give an emulated brick (--pair-open) a new pairing key and keep it in --key-file")
     _link_args(p)
     add_pour_parser(sub)
     return ap

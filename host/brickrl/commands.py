@@ -10,7 +10,7 @@ from pathlib import Path
 from rich.console import Console
 
 from .jsonout import emit
-from .keys import key_for_emulator, load_key
+from .keys import default_key_file, key_for_emulator, load_key
 from .tablelog import read_log
 
 BYTE_LINKS = ("brickrl-stream", "brickrl-lnp")
@@ -280,14 +280,14 @@ def cmd_pair(args: argparse.Namespace, console: Console) -> int:
     from .protocol import auth
     from .protocol.client import BrickClient
 
-    path = Path(args.key_file)
+    path = Path(args.key_file) if args.key_file else default_key_file()
     old = auth.read_key(path) if path.exists() else None
     key = auth.new_key()
     bus = _bus(args)
     try:
         with BrickClient(bus, node=args.node, fd=args.fd, key=old) as brick:
             console.print(
-                f"offering node {args.node} a new key: hold its pairing buttons (RCX: View and Prgm)"
+                f"offering node {args.node} a new key (an emulator started with --pair-open takes it)"
             )
             brick.pair(key)
             auth.write_key(path, key)
@@ -311,7 +311,8 @@ def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
 
     room = load_room(args.room)
     host_binary("brick_emu")  # before anything starts or prints
-    key = key_for_emulator(args.key_file)
+    key_path = args.key_file or default_key_file()
+    key = key_for_emulator(key_path)
     iface = "brickrl-lnp" if args.lnp else "brickrl-stream"
     forever = 2**62  # control steps: the simulator never ends the run
     emu = Emulator(
@@ -333,7 +334,7 @@ def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
         console.print(f"channel {link}")
         console.print(
             f"an emulated brick (node {args.node}, seed {args.seed}) in room '{escape(room.name)}', "
-            f"{'LNP' if args.lnp else 'stream'} framing, paired with the key in {escape(args.key_file)}; "
+            f"{'LNP' if args.lnp else 'stream'} framing, paired with the key in {escape(str(key_path))}; "
             "Ctrl-C stops it. Talk to it with:\n"
             f"  brickrl monitor --interface {iface} --channel {link} --fd\n"
             f"  brickrl run --interface {iface} --channel {link} --fd --steps 3000\n"

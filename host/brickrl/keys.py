@@ -18,9 +18,10 @@ def default_key_file() -> Path:
     return base / "brickrl" / "brick.key"
 
 
-def load_key(path: str | Path) -> bytes:
-    """The key in path; ValueError saying how to get one when there is none."""
-    p = Path(path)
+def load_key(path: str | Path | None = None) -> bytes:
+    """The key in path (None: the default file); ValueError saying how to
+    get one when there is none."""
+    p = Path(path) if path is not None else default_key_file()
     if not p.exists():
         raise ValueError(
             f"no pairing key in {p}: `brickrl pair` pairs a brick and writes it there; "
@@ -29,12 +30,25 @@ def load_key(path: str | Path) -> bytes:
     return auth.read_key(p)
 
 
-def key_for_emulator(path: str | Path) -> bytes:
-    """The key in path, or a new one written there: the emulated brick and
-    the tools that talk to it (run, monitor, upload) share it."""
-    p = Path(path)
+def key_for_emulator(path: str | Path | None = None) -> bytes:
+    """The key in path (None: the default file), or a new one written
+    there: the emulated brick and the tools that talk to it (run, monitor,
+    upload) share it."""
+    p = Path(path) if path is not None else default_key_file()
     if p.exists():
         return auth.read_key(p)
     key = auth.new_key()
     auth.write_key(p, key)
     return key
+
+
+def main() -> None:
+    """`python -m brickrl.keys`: the host's key file, made when there is
+    none, and its path printed (what `make flash` builds into the RCX)."""
+    path = default_key_file()
+    key_for_emulator(path)
+    print(path)
+
+
+if __name__ == "__main__":
+    main()

@@ -71,6 +71,15 @@ int main(int argc, char **argv)
         return 1;
     /* 64-byte frames: fewer LNP packets, so fewer echo turnarounds on IR. */
     brick_init(&link, &app, 1, 64, 0);
+#ifdef BRICK_KEY
+    {
+        /* the pairing key, built in at flash time (firmware/Makefile
+         * RCX_KEY_FILE): the store's own pairing, when it has one, wins */
+        static const qu8 key[MAC_KEY_BYTES] = {BRICK_KEY};
+        if (!link.auth.paired)
+            brick_pair(&link, key);
+    }
+#endif
     if (link_rcx_init())
         return 1;
     rcx_buttons_init(&buttons, (qu8)dkey);

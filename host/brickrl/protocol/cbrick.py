@@ -102,7 +102,7 @@ class CBrick:
         self.lock = threading.Lock()
 
     def hand_on(self, held: bool = True) -> None:
-        """A hand on the brick (its pairing buttons held): Pair is taken."""
+        """A hand on the brick (the emulator's --pair-open): Pair is taken."""
         with self.lock:
             self.so.bs_set_pair_open(int(held))
 

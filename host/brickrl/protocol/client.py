@@ -443,14 +443,14 @@ class BrickClient:
                 return pong
             if not self._unsigned_pongs.empty():
                 raise ProtocolError(
-                    f"node {self.node} answered unsigned: it is not paired with this key "
-                    "(pair it: `brickrl pair`, with a hand on the brick)"
+                    f"node {self.node} answered unsigned: it is not paired (an RCX: `make flash` "
+                    "builds the key in; an emulator: --key-file, or `brickrl pair` with --pair-open)"
                 )
         raise ProtocolError(f"node {self.node} did not answer Ping: no brick, wrong node id or a dead link")
 
     def pair(self, key: bytes) -> None:
         """Offer the brick a new key (16 bytes): it takes it only while a
-        hand is on it (its pairing buttons held). Once it has, this host
+        hand is on it (the emulator's --pair-open). Once it has, this host
         signs with the key; the brick's Ack is signed with it too."""
         if len(key) != auth.KEY_BYTES:
             raise ValueError(f"a pairing key is {auth.KEY_BYTES} bytes, not {len(key)}")
@@ -485,7 +485,7 @@ class BrickClient:
         finally:
             self._pairing = None
         raise ProtocolError(
-            f"node {self.node} did not take the key: is a hand on the brick (its pairing buttons held), "
+            f"node {self.node} did not take the key: is a hand on the brick (the emulator's --pair-open), "
             "or is it paired with another key? (its refusal is signed with that key)"
         )
 

@@ -89,9 +89,11 @@ STATUS_TEXT = {
     "bad_node": "node id out of range",
     "bad_op": "unknown control operation",
     "node_taken": "another brick answers on that node id",
-    "not_paired": "the brick is not paired: pair it first (`brickrl pair`, a hand on the brick)",
+    "not_paired": "the brick is not paired: an RCX gets its key when `make flash` builds it in; "
+    "an emulator takes --key-file, or `brickrl pair` while it runs with --pair-open",
     "unsigned": "the frame carried no signature, and the brick is paired",
     "bad_tag": "the frame's signature is not of the brick's key (another host's, or damaged)",
     "stale": "the frame's counter is not above the last the brick took (a replay, or an old frame)",
-    "pair_closed": "the brick takes a new key only while a hand is on it (its pairing buttons held)",
+    "pair_closed": "the brick takes a new key only while a hand is on it (the emulator's --pair-open; "
+    "an RCX takes none over the air: `make flash` builds the key in)",
 }
