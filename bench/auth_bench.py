@@ -5,8 +5,8 @@
   signed, from the encoder.
 - A 216-byte table dump over IR at 2400 baud: the frames of one dump
   worked out from the protocol's rules for both (unsigned: 61-byte chunks,
-  no trailers; signed: 53-byte chunks, a trailer on every frame and on the
-  transfer), and the signed one measured on the real C brick over the
+  no trailers; signed: the request and its Ack signed, the dump signed
+  whole, its 61-byte chunk frames not one by one), and the signed one measured on the real C brick over the
   LNP loopback (bench.protocol_bench), which must agree.
 - The MAC on the RCX build: code size of core/mac.o and app/auth.o
   (h8300-hms-gcc 3.4.6 -Os) and the time a tag takes, from core/MAC.md's
@@ -49,14 +49,14 @@ def dump_bytes(signed: bool) -> tuple[int, int]:
     """(frames, LNP wire bytes) of one chunked dump of a 24 x 9 table on
     64-byte frames: XferBegin, its Ack, the DownChunks."""
     t = auth.TRAILER if signed else 0
-    blob = defs.HEADER_LEN + 216 + 2 + t
-    chunk = min(64, 64 - auth.TRAILER) - HEAD if signed else 64 - HEAD
+    blob = defs.HEADER_LEN + 216 + 2 + t  # the dump signed whole
+    chunk = 64 - HEAD  # its chunk frames are not signed one by one
     wire = lnp("XferBegin", length("XferBegin") + t) + lnp("Ack", length("Ack") + t)
     frames = 2
     left = blob
     while left:
         n = min(chunk, left)
-        wire += lnp("DownChunk", HEAD + n + t)
+        wire += lnp("DownChunk", HEAD + n)
         frames += 1
         left -= n
     return frames, wire
@@ -131,7 +131,8 @@ def main() -> None:
     lines += [
         "",
         "- A frame's tag takes about as long as one to three bytes on the air (4.6 ms each).",
-        "- unsigned: the same frames without their trailers (and, for the dump, 61-byte chunks).",
+        "- unsigned: the same frames without their trailers. A dump's chunk frames are not signed one by one"
+        " (the dump is, whole, bound to its request); an upload's are, so its chunks are 53 bytes, not 61.",
         f"- Made in {time.monotonic() - t0:.0f} s.",
         "",
     ]

@@ -53,8 +53,8 @@ def tx_frames(brick: CBrick, unbound_replies: bool = False) -> list[tuple[int, b
     assert brick.host is not None, "a brick of the test's host: CBrick(..., host_key=KEY)"
     out = []
     for can_id, data in raw_frames(brick):
-        if isotp(can_id):
-            out.append((can_id, data))
+        if isotp(can_id) or can_id == defs.frame_id("DownChunk"):
+            out.append((can_id, data))  # not signed one by one: their transfer is
             continue
         body = opened(brick.host, can_id, data, unbound_replies)
         assert body is not None, f"frame {can_id:#x} {data.hex()}: not signed by the brick for this host"

@@ -44,6 +44,7 @@ typedef char chunk_heads_match[(LENGTH(UP_CHUNK) == LENGTH(DOWN_CHUNK) && AT(UP_
  * body of a frame_len link's frame is what is left. */
 #define BODY_MAX(b) ((qu8)((b)->tp.frame_len < FRAME_MAX_DATA - AUTH_TRAILER ? (b)->tp.frame_len \
                                                                         : FRAME_MAX_DATA - AUTH_TRAILER))
+#define FRAME_MAX(b) ((qu8)((b)->tp.frame_len < FRAME_MAX_DATA ? (b)->tp.frame_len : FRAME_MAX_DATA))
 #define UP_DONE_NOT 0xFF
 /* Commands carry node and seq in bytes 0 and 1, which for_me and command
  * read before they know which command it is. */
@@ -66,13 +67,21 @@ typedef char mode_shares_running_byte[(AT(PONG, MODE) == AT(PONG, RUNNING) && AT
                                        SAME_BITS(RUNNING) && SAME_BITS(MODE) &&
                                        BRICKRL_MSGS_STATUS_RUNNING_SHIFT == 0 && BRICKRL_MSGS_STATUS_MODE_SHIFT == 1) ? 1 : -1];
 
+/* A wide signal from a 32-bit variable: PUT, with the value read in one place. */
+static void put_from(qu8 *p, const qu32 *v, qu8 n)
+{
+    msg_put(p, *v, n);
+}
+#define PUT_AT(buf, M, S, v) put_from((buf) + AT(M, S), (v), SIZE(M, S))
+
 static qu8 mode_byte(const brick_link *b)
 {
     return (qu8)(BITS(STATUS, RUNNING, b->running) | BITS(STATUS, MODE, b->app->greedy));
 }
 
 /* The current task's table: n_states x n_actions of the core. */
-static qu16 cells(const brick_link *b)
+static inline qu16 cells(const brick_link *b) __attribute__((always_inline));
+static inline qu16 cells(const brick_link *b)
 {
     return (qu16)((qu16)b->app->core.n_states * b->app->core.n_actions);
 }
@@ -98,13 +107,12 @@ static void keep_auth(brick_link *b)
 typedef char floors_follow_counters[(offsetof(brick_auth, rx_floor) == offsetof(brick_auth, rx) + 2 * sizeof(qu32) &&
                                      offsetof(brick_auth, tx_floor) == offsetof(brick_auth, tx) + 2 * sizeof(qu32)) ? 1 : -1];
 
-/* Counter *c (rx or tx) set to v, its floor moved on and kept (before the
- * counter is used) when v reached it. */
-static void count_to(brick_link *b, qu32 *c, qu32 v)
+/* Counter *c (rx or tx) just moved on: its floor moved on and kept
+ * (before the counter is used) when the counter reached it. */
+static void counted(brick_link *b, qu32 *c)
 {
-    *c = v;
-    if (v >= c[2]) {
-        c[2] = v + PROTO_COUNTER_FLOOR_STEP;
+    if (*c >= c[2]) {
+        c[2] = *c + PROTO_COUNTER_FLOOR_STEP;
         keep_auth(b);
     }
 }
@@ -116,7 +124,8 @@ static qu16 seal(brick_link *b, qu16 id, qu8 *data, qu16 len, const qu8 *bind)
     brick_auth *a = &b->auth;
     if (!a->paired)
         return len;
-    count_to(b, &a->tx, a->tx + 1);
+    a->tx++;
+    counted(b, &a->tx);
     return auth_seal(a, id, data, len, bind);
 }
 
@@ -126,11 +135,10 @@ static int fresh(brick_link *b, qu32 ctr)
 {
     if (ctr <= b->auth.rx || ctr > 0xFFFFFFFFul - PROTO_COUNTER_FLOOR_STEP)
         return ST(STALE);
-    count_to(b, &b->auth.rx, ctr);
+    b->auth.rx = ctr;
+    counted(b, &b->auth.rx);
     return QC_OK;
 }
-
-#define unasked auth_unbound
 
 /* A reply into the ring, after the replies already there; reserve: slots
  * it must leave free. 0 when it does not fit (it is dropped). bind: the
@@ -169,6 +177,12 @@ static void push(brick_link *b, proto_frame *f, qu16 id, qu8 len, const qu8 *bin
 typedef char replies_start_with_node_and_seq[(NODE_SEQ_AT(ACK) && NODE_SEQ_AT(PONG) && NODE_SEQ_AT(XFER_STATE) &&
                                               NODE_SEQ_AT(DOWN_CHUNK) && AT(ERROR, NODE) == 0) ? 1 : -1];
 
+/* A reply pushed, signed and bound to the request it answers. */
+static void answer(brick_link *b, proto_frame *f, qu16 id, qu8 len)
+{
+    push(b, f, id, len, b->auth.bind);
+}
+
 static proto_frame *reply(brick_link *b, qu8 reserve, qu8 seq)
 {
     proto_frame *f = tail(b, reserve);
@@ -181,7 +195,9 @@ static proto_frame *reply(brick_link *b, qu8 reserve, qu8 seq)
 
 #ifdef BRICK_NO_ISOTP
 #define TX_BUSY(b) 0
+#define PADDED(b) 0 /* no CAN FD bus (no ISO-TP) to keep: a byte link (ISOTP_NO_PAD) */
 #else
+#define PADDED(b) ((b)->tp.pad)
 #define TX_BUSY(b) isotp_tx_busy(&(b)->tp)
 static int enqueue(brick_link *b, qu16 id, const qu8 *data, qu8 len, qu8 reserve, const qu8 *bind)
 {
@@ -204,11 +220,17 @@ static int isotp_out(void *ctx, const proto_frame *f)
 
 static void pump_chunks(brick_link *b);
 
+/* Node n's bit in a heard map: bit n & 7 of byte n / 8. */
+static inline qu8 node_bit(qu8 n) __attribute__((always_inline));
+static inline qu8 node_bit(qu8 n)
+{
+    return (qu8)(1u << (n & 7));
+}
+
 /* Another brick was heard on node n lately. */
 static int heard(const brick_link *b, qu8 n)
 {
-    qu8 bit = (qu8)(1u << (n & 7));
-    return ((b->heard[0][n >> 3] | b->heard[1][n >> 3]) & bit) != 0;
+    return ((b->heard[0][n >> 3] | b->heard[1][n >> 3]) & node_bit(n)) != 0;
 }
 
 /* Other bricks' Status heartbeats and Pongs: which ids answer on the bus. */
@@ -216,7 +238,7 @@ static void overhear(brick_link *b, const proto_frame *f)
 {
     qu8 n = f->data[0];
     if ((f->id == FRAME_ID(STATUS) || f->id == FRAME_ID(PONG)) && f->len >= 1 && n <= PROTO_MAX_NODE)
-        b->heard[0][n >> 3] |= (qu8)(1u << (n & 7));
+        b->heard[0][n >> 3] |= node_bit(n);
 }
 
 /* An unsolicited frame of kind k is written straight into its slot,
@@ -233,7 +255,8 @@ static qu8 hushed(brick_link *b)
 }
 
 /* The host's turn: for HostWindowMs the brick sends only replies. */
-static void host_turn(brick_link *b)
+static inline void host_turn(brick_link *b) __attribute__((always_inline));
+static inline void host_turn(brick_link *b)
 {
     b->hush = 1;
     b->hush_end = (qu16)(hal_now_ms() + PROTO_HOST_WINDOW_MS);
@@ -248,7 +271,9 @@ int brick_tx(brick_link *b, proto_frame *out)
         if (++b->tx_head == BRICK_TXQ)
             b->tx_head = 0;
         b->tx_count--;
+#ifndef BRICK_NO_ISOTP /* the only Error frames are ISO-TP's and the store's (ISO-TP builds) */
         if (out->id != FRAME_ID(ERROR))
+#endif
             b->replied = 1; /* an answer the host waits for (an Error is not) */
         return 1;
     }
@@ -266,7 +291,7 @@ int brick_tx(brick_link *b, proto_frame *out)
     b->unsol ^= m; /* that bit was set */
     out->id = (qu16)(FRAME_ID(TELEMETRY) + k);
     memcpy(out->data, b->unsol_data[k], unsol_len[k]);
-    out->len = (qu8)seal(b, out->id, out->data, unsol_len[k], unasked);
+    out->len = (qu8)seal(b, out->id, out->data, unsol_len[k], auth_unbound);
     return 1;
 }
 
@@ -285,8 +310,8 @@ static void ack(brick_link *b, qu16 seq_cmd, qu16 status_detail)
         return;
     PUT(f->data, ACK, CMD, (qu8)(seq_cmd >> 8));
     PUT(f->data, ACK, STATUS, status);
-    PUT(f->data, ACK, DETAIL, status_detail >> 8);
-    push(b, f, FRAME_ID(ACK), LENGTH(ACK), b->auth.bind);
+    PUT(f->data, ACK, DETAIL, (qu8)(status_detail >> 8));
+    answer(b, f, FRAME_ID(ACK), LENGTH(ACK));
 }
 
 #ifndef BRICK_NO_ISOTP
@@ -297,7 +322,7 @@ static void error(brick_link *b, qu8 code, qu8 detail)
         return;
     PUT(f->data, ERROR, CODE, code);
     PUT(f->data, ERROR, DETAIL, detail);
-    push(b, f, FRAME_ID(ERROR), LENGTH(ERROR), unasked);
+    push(b, f, FRAME_ID(ERROR), LENGTH(ERROR), auth_unbound);
 }
 #endif
 
@@ -341,15 +366,20 @@ void brick_init(brick_link *b, tony_app *app, qu8 node, qu8 frame_len, qu8 pad)
 void brick_pair(brick_link *b, const qu8 *key)
 {
     brick_auth *a = &b->auth;
+#ifndef BRICK_NO_PAIR /* without Pair, only the boot's built-in key, and only unpaired (port/rcx/main.c) */
     if (a->paired && mac_equal(a->key.k, key, MAC_KEY_BYTES))
         return;
+#endif
     mac_key_setup(&a->key, key);
     a->paired = 1;
     keep_auth(b);
 }
 
+/* The dump's chunks answer the request being answered now. */
+
 /* A consistent snapshot in tx_buf, the table copied before the first frame
  * goes, signed and bound to the request's tag; returns the transfer's size. */
+static qu16 snapshot(brick_link *b, qu8 seq) __attribute__((noinline));
 static qu16 snapshot(brick_link *b, qu8 seq)
 {
     qu8 *p = BRICK_TX_BUF(b);
@@ -359,30 +389,26 @@ static qu16 snapshot(brick_link *b, qu8 seq)
     PUT(p, TABLE_HEADER, FORMAT, PROTO_TABLE_FORMAT_INT8);
     PUT(p, TABLE_HEADER, N_STATES, b->app->core.n_states);
     PUT(p, TABLE_HEADER, N_ACTIONS, b->app->core.n_actions);
-    PUT(p, TABLE_HEADER, STEPS, b->app->steps);
+    PUT_AT(p, TABLE_HEADER, STEPS, &b->app->steps);
     PUT(p, TABLE_HEADER, FLAGS, mode_byte(b));
     memcpy(p + BRICK_XFER_HEAD, b->app->table, n);
     crc16_append(p, (qu16)(BRICK_XFER_HEAD + n));
-    memcpy(b->down_bind, b->auth.bind, AUTH_TAG);
     n = (qu16)(BRICK_XFER_HEAD + n + 2);
-    return seal(b, FRAME_ID(TABLE_HEADER), p, n, b->down_bind);
+    return seal(b, FRAME_ID(TABLE_HEADER), p, n, b->auth.bind);
 }
 
+#ifndef BRICK_NO_ISOTP
 /* Control dump: by ISO-TP; a brick without it (the RCX) dumps only in
- * chunks, begun by XferBegin, and refuses this (bad_op). */
+ * chunks, begun by XferBegin (its chunk size the host's), and refuses
+ * this (bad_op: brick_control has no dump then). */
 static int start_dump(brick_link *b, qu8 seq)
 {
-#ifdef BRICK_NO_ISOTP
-    (void)b;
-    (void)seq;
-    return ST(BAD_OP); /* no ISO-TP: a dump begins with XferBegin (its chunk size the host's) */
-#else
     if (isotp_tx_busy(&b->tp))
         return ST(BUSY);
     b->down.active = 0; /* its buffer is about to change */
     return isotp_start(&b->tp, snapshot(b, seq), (qu16)hal_now_ms()) ? QC_OK : ST(BUSY);
-#endif
 }
+#endif
 
 /* An upload lands in the ISO-TP buffer (by ISO-TP or in chunks); the live
  * table changes only after every check has passed, in one copy between
@@ -394,11 +420,15 @@ static int finish_upload(brick_link *b, qu16 n, qu8 chunked)
 {
     const qu8 *p = BRICK_RX_BUF(b);
     qu16 cn = cells(b);
-    qu32 ctr = 0;
+    qu32 ctr;
     int status = auth_open(&b->auth, FRAME_ID(TABLE_HEADER), p, &n, &ctr);
     qu8 seq = n >= BRICK_XFER_HEAD + 2 ? GET8(p, TABLE_HEADER, SEQ) : 0;
     if (status == QC_OK)
+#ifdef BRICK_NO_ISOTP /* every upload comes in chunks */
+        status = chunked && ctr > b->up_floor ? QC_OK : ST(STALE);
+#else
         status = chunked ? (ctr > b->up_floor ? QC_OK : ST(STALE)) : fresh(b, ctr);
+#endif
     if (status != QC_OK)
         ;
     else if (n < BRICK_XFER_HEAD + 2)
@@ -426,10 +456,11 @@ static int finish_upload(brick_link *b, qu16 n, qu8 chunked)
 static void pump_chunks(brick_link *b)
 {
     qu8 i, *buf, len;
+    qu16 at;
     proto_frame *f;
-    while (b->down.active && (f = tail(b, BRICK_TX_SPARE)) != 0) {
+    while (b->down.active && (f = reply(b, BRICK_TX_SPARE, b->down.seq)) != 0) {
         if (!chunks_take(&b->down, &i)) {
-            if (!b->down_again)
+            if (b->down_again <= 1)
                 break;
             b->down_again--; /* the same request once more: another copy of each */
             if (b->down_first == 0xFF)
@@ -438,31 +469,35 @@ static void pump_chunks(brick_link *b)
                 chunks_resend(&b->down, b->down_first, b->down_bits);
             continue;
         }
-        len = chunks_len(&b->down, i);
+        at = chunks_at(&b->down, i);
+        len = (qu8)(b->down.size - at < b->down.chunk ? b->down.size - at : b->down.chunk); /* chunks_len's */
         buf = f->data;
-        PUT(buf, DOWN_CHUNK, NODE, b->node);
-        PUT(buf, DOWN_CHUNK, SEQ, b->down.seq);
         PUT(buf, DOWN_CHUNK, INDEX, i);
-        memcpy(buf + CHUNK_HEAD, BRICK_TX_BUF(b) + chunks_at(&b->down, i), len);
-        push(b, f, FRAME_ID(DOWN_CHUNK), (qu8)(CHUNK_HEAD + len), b->down_bind);
+        memcpy(buf + CHUNK_HEAD, BRICK_TX_BUF(b) + at, len);
+        /* not signed one by one: the dump is, whole, bound to its request
+         * (a forged chunk can only make the host ask again) */
+        push(b, f, FRAME_ID(DOWN_CHUNK), (qu8)(CHUNK_HEAD + len), 0);
     }
 }
 
-/* How many more times to send a request's chunks (copies 1..4). */
+/* How many rounds of a request's chunks to send: its copies, at most 4
+ * (0 and 1 alike: one round). */
 static qu8 again(qu8 copies)
 {
-    return (qu8)(copies > 4 ? 3 : copies ? copies - 1 : 0);
+    return (qu8)(copies > 4 ? 4 : copies);
 }
 
 /* XferBegin: an upload into rx_buf, or a dump from a new snapshot. Chunks
  * fill frames of the link's length; a padded CAN FD bus keeps ISO-TP. */
-static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq, qu32 before)
+static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq)
 {
     qu8 chunk = GET8(d, XFER_BEGIN, CHUNK);
     qu32 size = GET(d, XFER_BEGIN, SIZE);
-    if (b->tp.pad || chunk > BODY_MAX(b) - CHUNK_HEAD)
+    qu8 dump = GET8(d, XFER_BEGIN, DIR) == BRICKRL_MSGS_XFER_BEGIN_DIR_DUMP_CHOICE;
+    /* an upload's chunk frames carry a trailer, a dump's do not */
+    if (PADDED(b) || chunk > (dump ? FRAME_MAX(b) : BODY_MAX(b)) - CHUNK_HEAD)
         return ST(BAD_LENGTH);
-    if (GET8(d, XFER_BEGIN, DIR) == BRICKRL_MSGS_XFER_BEGIN_DIR_DUMP_CHOICE) {
+    if (dump) {
         if (TX_BUSY(b) || b->up.active)
             return ST(BUSY); /* an upload under way holds the RCX's one buffer */
         b->down_first = 0xFF;
@@ -472,7 +507,6 @@ static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq, qu32 before)
     if (GET8(d, XFER_BEGIN, DIR) != BRICKRL_MSGS_XFER_BEGIN_DIR_UPLOAD_CHOICE)
         return ST(BAD_OP);
     b->up_status = UP_DONE_NOT;
-    b->up_floor = before;
     b->down.active = 0; /* an upload ends a dump: the RCX has one buffer */
     if (size > ISOTP_MAX || !chunks_begin(&b->up, seq, (qu16)size, chunk, 0)) {
         b->up.active = 0;
@@ -489,7 +523,7 @@ static void xfer_state(brick_link *b)
         return;
     PUT(f->data, XFER_STATE, FIRST, chunks_missing(&b->up, &bits));
     PUT(f->data, XFER_STATE, BITS, bits);
-    push(b, f, FRAME_ID(XFER_STATE), LENGTH(XFER_STATE), b->auth.bind);
+    answer(b, f, FRAME_ID(XFER_STATE), LENGTH(XFER_STATE));
 }
 
 /* The chunk frames and the checks on them, which no Ack answers. */
@@ -499,8 +533,8 @@ static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
     if (f->id == FRAME_ID(UP_CHUNK)) {
         qu8 i = GET8(d, UP_CHUNK, INDEX), len = (qu8)(flen - CHUNK_HEAD);
         qu32 bits;
-        if (flen < CHUNK_HEAD || seq != b->up.seq || b->up_status != UP_DONE_NOT ||
-            !chunks_got(&b->up, i, len))
+        /* (a finished upload's chunks find up inactive: chunks_got refuses them) */
+        if (flen < CHUNK_HEAD || seq != b->up.seq || !chunks_got(&b->up, i, len))
             return;
         memcpy(BRICK_RX_BUF(b) + chunks_at(&b->up, i), d + CHUNK_HEAD, len);
         if (chunks_missing(&b->up, &bits) == b->up.n) {
@@ -509,17 +543,17 @@ static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
         }
     } else if (f->id == FRAME_ID(XFER_CHECK)) {
         qu16 sc = SEQ_CMD(seq, f->id), st = ST(NO_TRANSFER);
-        if (seq == b->up.seq && (b->up.active || b->up_status != UP_DONE_NOT)) {
-            if (b->up_status == UP_DONE_NOT) {
+        if (seq == b->up.seq) {
+            if (b->up_status != UP_DONE_NOT) {
+                sc = SEQ_CMD(seq, PROTO_UPLOAD_CMD); /* the answer, again */
+                st = b->up_status;
+            } else if (b->up.active) {
                 xfer_state(b);
                 return;
             }
-            sc = SEQ_CMD(seq, PROTO_UPLOAD_CMD); /* the answer, again */
-            st = b->up_status;
         }
         ack(b, sc, st);
     } else if (flen >= LENGTH(XFER_RESEND) && b->down.active && seq == b->down.seq) {
-        memcpy(b->down_bind, b->auth.bind, AUTH_TAG);
         b->down_first = GET8(d, XFER_RESEND, FIRST);
         b->down_bits = GET(d, XFER_RESEND, BITS);
         b->down_again = again(GET8(d, XFER_RESEND, COPIES));
@@ -530,6 +564,9 @@ static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
 
 int brick_control(brick_link *b, qu8 op, qu8 seq)
 {
+#ifdef BRICK_NO_ISOTP
+    (void)seq; /* a dump's: none here */
+#endif
     switch (op) {
     case BRICKRL_MSGS_CONTROL_OP_START_CHOICE:
         if (!b->running) /* a repeated start keeps the loop's period */
@@ -548,8 +585,10 @@ int brick_control(brick_link *b, qu8 op, qu8 seq)
         return store_save(b->app, b->node, &b->auth);
     case BRICKRL_MSGS_CONTROL_OP_RESTORE_CHOICE:
         return store_restore(b->app, &b->node, 0);
+#ifndef BRICK_NO_ISOTP /* without ISO-TP a dump begins with XferBegin: Control's dump is bad_op */
     case BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE:
         return start_dump(b, seq);
+#endif
     case BRICKRL_MSGS_CONTROL_OP_GREEDY_CHOICE:
     case BRICKRL_MSGS_CONTROL_OP_LEARN_CHOICE:
         tony_app_set_greedy(b->app, (qu8)(op == BRICKRL_MSGS_CONTROL_OP_GREEDY_CHOICE));
@@ -634,8 +673,8 @@ static void pong(brick_link *b, const qu8 *d)
     PUT(buf, PONG, N_ACTIONS, b->app->core.n_actions);
     PUT(buf, PONG, RUNNING, (qu8)(mode_byte(b) | BITS(PONG, PAIRED, b->auth.paired))); /* and MODE */
     PUT(buf, PONG, HOST_VERSION_SEEN, GET8(d, PING, HOST_VERSION));
-    PUT(buf, PONG, COUNTER, b->auth.rx);
-    push(b, f, FRAME_ID(PONG), LENGTH(PONG), b->auth.bind);
+    PUT_AT(buf, PONG, COUNTER, &b->auth.rx);
+    answer(b, f, FRAME_ID(PONG), LENGTH(PONG));
 }
 
 /* A command shorter than its message: refused (bad_length). */
@@ -651,9 +690,7 @@ static void command(brick_link *b, const proto_frame *f)
     int st;
     qc_params p;
     if (f->id == FRAME_ID(PAIR)) {
-        memset(b->auth.bind, 0, AUTH_TAG);
-        if (f->len >= AUTH_TRAILER)
-            memcpy(b->auth.bind, d + f->len - AUTH_TAG, AUTH_TAG);
+        memcpy(b->auth.bind, f->len >= AUTH_TRAILER ? d + f->len - AUTH_TAG : auth_unbound, AUTH_TAG);
         st = pair(b, f);
         goto answer;
     }
@@ -681,13 +718,15 @@ static void command(brick_link *b, const proto_frame *f)
     case FRAME_ID(CONTROL):
         NEED(CONTROL);
         st = brick_control(b, GET8(d, CONTROL, OP), seq);
+#ifndef BRICK_NO_ISOTP /* without ISO-TP, Control's dump is refused */
         /* a dump under way is its own answer: no ack spends the link's time */
         if (st == QC_OK && GET8(d, CONTROL, OP) == BRICKRL_MSGS_CONTROL_OP_DUMP_CHOICE)
             return;
+#endif
         break;
     case FRAME_ID(XFER_BEGIN):
         /* taken, if too short: a dump's chunks follow its Ack */
-        st = len < LENGTH(XFER_BEGIN) ? ST(BAD_LENGTH) : xfer_begin(b, d, seq, b->up_floor);
+        st = len < LENGTH(XFER_BEGIN) ? ST(BAD_LENGTH) : xfer_begin(b, d, seq);
         ack(b, sc, (qu16)st);
         pump_chunks(b);
         return;
@@ -761,9 +800,6 @@ void brick_rx(brick_link *b, const proto_frame *f)
     command(b, f);
 }
 
-/* After a step: Telemetry every tele_every steps, Sensors every
- * SensorsEverySteps, each from the first step; counted down, as the H8/300
- * has no 32-bit divide of its own. */
 /* Telemetry's state, action, reward and explored, and Sensors' six bytes
  * after its node, lie in tony_app in the same order: one copy each. */
 #define TELE_AT(S, k) (AT(TELEMETRY, S) == AT(TELEMETRY, STATE) + (k) + BYTE_WIDE(TELEMETRY, S))
@@ -779,6 +815,9 @@ typedef char sensors_block[(SENS_AT(LIGHT_LEFT, 0) && SENS_AT(LIGHT_RIGHT, 1) &&
                             SENSE_AT(last_sense.front, 2) && SENSE_AT(last_sense.rear, 3) &&
                             SENSE_AT(motor_a, 4) && SENSE_AT(motor_c, 5)) ? 1 : -1];
 
+/* After a step: Telemetry every tele_every steps, Sensors every
+ * SensorsEverySteps, each from the first step; counted down, as the H8/300
+ * has no 32-bit divide of its own. */
 static void telemetry(brick_link *b)
 {
     const tony_app *a = b->app;
@@ -812,16 +851,18 @@ void brick_poll(brick_link *b)
 #endif
     hushed(b); /* seen every pass: the window's 16-bit deadline never wraps */
     if (MS16_REACHED(now, b->next_status)) {
-        qu8 *buf = b->unsol_data[UN_STATUS];
+        qu8 *buf = b->unsol_data[UN_STATUS], i;
         PUT(buf, STATUS, NODE, b->node);
         PUT(buf, STATUS, RUNNING, mode_byte(b)); /* and MODE */
-        PUT(buf, STATUS, STEPS, b->app->steps);
+        PUT_AT(buf, STATUS, STEPS, &b->app->steps);
         PUT(buf, STATUS, ERRORS, b->errors);
         PUT(buf, STATUS, TABLE_CRC_OK, b->store_ok);
         HOLD(b, UN_STATUS);
         b->next_status = (qu16)(now + PROTO_STATUS_PERIOD_MS);
-        memcpy(b->heard[1], b->heard[0], sizeof b->heard[0]);
-        memset(b->heard[0], 0, sizeof b->heard[0]);
+        for (i = 0; i < sizeof b->heard[0]; i++) { /* the period over: [0] to [1], [0] emptied */
+            b->heard[1][i] = b->heard[0][i];
+            b->heard[0][i] = 0;
+        }
     }
     if (b->running && (qs32)(now - b->app->next_ms) >= 0) {
         if (tony_app_step(b->app) == QC_OK)

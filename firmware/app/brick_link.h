@@ -76,7 +76,7 @@ typedef struct {
      * given again to every XferCheck of its seq (0xFF: not finished). */
     chunks up, down;
     qu8 up_status;
-    qu8 down_again;  /* rounds of the dump's last request still to send */
+    qu8 down_again;  /* rounds of the dump's last request to send, counting the one going out (0 or 1: no more) */
     qu8 down_first;  /* that request: first, bits (first 0xFF: every chunk) */
     qu32 down_bits;
     /* Node ids other bricks were heard on (their Status or Pong), bit n of
@@ -90,7 +90,6 @@ typedef struct {
      * sets it: the emulator's --pair-open; the RCX takes no Pair), so Pair may set a key. */
     brick_auth auth;
     qu8 pair_open;
-    qu8 down_bind[AUTH_TAG]; /* the tag of the request the dump's chunks answer */
     qu32 up_floor;           /* the host counter before the upload's XferBegin */
     proto_frame txq[BRICK_TXQ];
     qu8 tx_head, tx_count;

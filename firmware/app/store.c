@@ -27,13 +27,22 @@ typedef char store_fits_every_port[(STORE_SIZE <= HAL_STORE_MAX) ? 1 : -1];
 typedef char params_are_a_block[(offsetof(qc_params, algo) == 0 &&
                                  offsetof(qc_params, epsilon) == PARAMS - 1) ? 1 : -1];
 
+/* The counters, then their floors, in the blob's order (rx, tx): the two
+ * floors go in and out in one loop. */
+typedef char counters_then_floors[(offsetof(brick_auth, tx) == offsetof(brick_auth, rx) + 4 &&
+                                   offsetof(brick_auth, rx_floor) == offsetof(brick_auth, rx) + 8 &&
+                                   offsetof(brick_auth, tx_floor) == offsetof(brick_auth, rx) + 12 &&
+                                   AT_TX_FLOOR == AT_RX_FLOOR + 4) ? 1 : -1];
+
 /* An unpaired brick's auth is all zeros (brick_init): packed as it is. */
 static void pack_auth(const brick_auth *a, qu8 *blob)
 {
+    const qu32 *floors = &a->rx_floor; /* rx_floor, then tx_floor */
+    qu8 *q = blob + AT_RX_FLOOR, i;
     blob[AT_PAIRED] = a->paired;
     memcpy(blob + AT_KEY, a->key.k, MAC_KEY_BYTES);
-    msg_put(blob + AT_RX_FLOOR, a->rx_floor, 4);
-    msg_put(blob + AT_TX_FLOOR, a->tx_floor, 4);
+    for (i = 2; i; i--, q += 4)
+        msg_put(q, *floors++, 4);
 }
 
 void store_pack(const tony_app *app, qu8 node, const brick_auth *auth, qu8 *blob)
@@ -68,7 +77,7 @@ int store_apply(tony_app *app, const qu8 *blob, qu8 *node, brick_auth *auth)
         return err;
     memcpy(&p, blob + 3, PARAMS);
     p.seed = msg_get(blob + AT_SEED, 4);
-    if (blob[AT_MODE] > 1 || blob[AT_PAIRED] > 1)
+    if ((blob[AT_MODE] | blob[AT_PAIRED]) > 1) /* either over 1 */
         return QC_E_PARAM;
     err = tony_app_set(app, &p, blob[AT_TASK]); /* checks all before it changes any */
     if (err)
@@ -78,9 +87,12 @@ int store_apply(tony_app *app, const qu8 *blob, qu8 *node, brick_auth *auth)
     app->greedy = blob[AT_MODE];
     *node = blob[2];
     if (auth && blob[AT_PAIRED]) { /* counters start where no used one reaches */
+        qu32 *c = &auth->rx; /* rx, then tx; each one's floor two after it */
+        const qu8 *q = blob + AT_RX_FLOOR;
+        qu8 i;
         mac_key_setup(&auth->key, blob + AT_KEY);
-        auth->rx = auth->rx_floor = msg_get(blob + AT_RX_FLOOR, 4);
-        auth->tx = auth->tx_floor = msg_get(blob + AT_TX_FLOOR, 4);
+        for (i = 2; i; i--, c++, q += 4)
+            c[0] = c[2] = msg_get(q, 4);
         auth->paired = 1;
     }
     return QC_OK;

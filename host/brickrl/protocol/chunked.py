@@ -82,18 +82,22 @@ class ChunkSizer:
             return 4
         return min(4, max(1, math.ceil(math.log(1 - target) / math.log(1 - ok))))
 
-    def chunk(self) -> int:
+    def chunk(self, spare: int = 0, room: int = 0) -> int:
         """argmax over c of c (1 - e)^(c + h) / (c + h + 2): data delivered
-        per byte sent, with two bytes of line time between frames."""
-        e, h = self.byte_error, self.overhead
+        per byte sent, with two bytes of line time between frames. spare:
+        bytes a frame of this kind does without (a dump's chunk frames
+        carry no trailer); room: how much longer its data may be for it
+        (as much, unless the frame length limits it)."""
+        e, h = self.byte_error, self.overhead - spare
+        top = self.max_chunk + room
         if e <= 0:
-            return self.max_chunk
+            return top
         q = math.log1p(-e)
 
         def goodput(c: int) -> float:
             return c * math.exp(q * (c + h)) / (c + h + 2)
 
-        return max(range(MIN_CHUNK, self.max_chunk + 1), key=goodput)
+        return max(range(MIN_CHUNK, top + 1), key=goodput)
 
 
 def _head(name: str, client: BrickClient, seq: int, **signals: int) -> bytes:
@@ -247,11 +251,14 @@ def dump(client: BrickClient, budget: float) -> bytes:
     deadline = time.monotonic() + budget
     sizer = client.chunk_sizer
     client.last_transfer = {"begins": 0, "rounds": 0}
+    # A dump's chunks are not signed one by one (the dump is, whole, bound
+    # to its request): their frames have the trailer's room for data.
+    spare, room = client._trailer, client.dump_room
     while time.monotonic() < deadline:
         seq = client._next_seq()
-        chunk = sizer.chunk()
+        chunk = sizer.chunk(spare, room)
         client._drain_chunks()
-        copies = sizer.copies(chunk + sizer.overhead)
+        copies = sizer.copies(chunk + sizer.overhead - spare)
         _begin(client, seq, "dump", chunk, 0, deadline, copies)
         got: dict[int, bytes] = {}
         n: int | None = None
@@ -272,19 +279,19 @@ def dump(client: BrickClient, budget: float) -> bytes:
             elif cseq is not None:
                 continue  # an older transfer's chunk
             if n is not None and all(i in got for i in range(n)):
-                sizer.observe(len(asked) if asked is not None else n, 0, chunk, copies)
+                sizer.observe(len(asked) if asked is not None else n, 0, chunk - spare, copies)
                 return b"".join(got[i] for i in range(n))
             # the line went quiet with chunks missing: ask for them again
             span = range(n) if n is not None else range(max(got, default=0) + WINDOW + 1)
             missing = [i for i in span if i not in got]
             sent = asked if asked is not None else set(span)
-            sizer.observe(len(sent), len(sent & set(missing)), chunk, copies)
-            if first_round and sizer.chunk() * 2 <= chunk:
+            sizer.observe(len(sent), len(sent & set(missing)), chunk - spare, copies)
+            if first_round and sizer.chunk(spare, room) * 2 <= chunk:
                 break  # far too long for this link: begin again with shorter chunks
             first_round = False
             first, bits = _window(missing)
             asked = set(_named(first, bits))
-            copies = sizer.copies(chunk + sizer.overhead)
+            copies = sizer.copies(chunk + sizer.overhead - spare)
             client.last_transfer["rounds"] += 1
             resend = _head("XferResend", client, seq, first=first, bits=bits, copies=copies)
             for _ in range(sizer.copies(len(resend) + _framing(client))):

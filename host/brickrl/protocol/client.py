@@ -138,8 +138,11 @@ class BrickClient:
         framing = self.timing.frame_bytes(0) if self.timing else 0
         head = defs.db().get_message_by_name("UpChunk").length
         # a signed frame's body leaves room for the trailer in the 64 bytes a frame may have
-        body = min(64 if fd else 8, 64 - auth.TRAILER)
+        frame = 64 if fd else 8
+        body = min(frame, 64 - auth.TRAILER)
         self.chunk_sizer = chunked.ChunkSizer(body - head, head + framing + auth.TRAILER)
+        # a dump's chunk frames carry no trailer: their data may take its room
+        self.dump_room = (frame - body) if key is not None else 0
         self._chunk_frames: queue.Queue[tuple[int, int, bytes]] = queue.Queue()
         # the last chunked transfer's XferBegins sent and its rounds of chunks (benchmarks)
         self.last_transfer: dict[str, int] = {"begins": 0, "rounds": 0}
@@ -215,6 +218,8 @@ class BrickClient:
     def _authentic(self, can_id: int, data: bytes) -> bytes | None:
         """The body of a brick frame signed with this host's key and bound
         to what this host asked (or unasked and fresh); None otherwise."""
+        if can_id == self._down_chunk:
+            return data  # not signed one by one: the dump they carry is, bound to its request
         if can_id == defs.frame_id("Ack"):
             cmd = data[self._ack_cmd] if len(data) > self._ack_cmd else -1
             ids = self._binds.get(-cmd - 1, ())
