@@ -93,6 +93,14 @@ def _record(room: Room) -> can.Notifier:
     return can.Notifier(room.attacker, [room.heard.append], timeout=0.01)
 
 
+def _stop(rec: can.Notifier, hosts: list[BrickClient], pumps: list) -> None:  # type: ignore[type-arg]
+    rec.stop()
+    for h in hosts:
+        h.close()
+    for p in pumps:
+        p.stop()
+
+
 @contextmanager
 def vcan_room() -> Iterator[Room]:
     ch = f"brickrl-auth-{next(_channels)}"
@@ -115,11 +123,7 @@ def vcan_room() -> Iterator[Room]:
     try:
         yield room
     finally:
-        rec.stop()
-        for h in hosts:
-            h.close()
-        for p in pumps:
-            p.stop()
+        _stop(rec, hosts, pumps)
         for x in [*sides, *host_buses, *extra]:
             x.shutdown()
 
@@ -156,11 +160,7 @@ def lnp_room() -> Iterator[Room]:
     try:
         yield room
     finally:
-        rec.stop()
-        for h in hosts:
-            h.close()
-        for p in pumps:
-            p.stop()
+        _stop(rec, hosts, pumps)
         air.stop()
         for fn in reversed(cleanup):
             with contextlib.suppress(OSError):
