@@ -235,7 +235,8 @@ def link_rows() -> tuple[list[list[str]], list[str]]:
         "is an upload reported failed that the brick applied, a wrong table one that is neither the old "
         "nor the sent table.",
         "The brick's air share counts all it sent (the dumps' chunks included) over the run; its "
-        "unasked traffic alone is 21.8% of the air, every frame signed (protocol/README.md, tests/test_link_discipline.py).",
+        "unasked traffic alone is 21.8% of the air, every frame signed "
+        "(protocol/README.md, tests/test_link_discipline.py).",
         "Goals (IR): 99% of pings first try, 100% within three; dump median <= 2.0 s, 95th percentile "
         "<= 3.0 s; commands <= 0.5 s median; 10.0 steps/s within 1%.",
     ]
