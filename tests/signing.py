@@ -53,8 +53,10 @@ def tx_frames(brick: CBrick, unbound_replies: bool = False) -> list[tuple[int, b
     assert brick.host is not None, "a brick of the test's host: CBrick(..., host_key=KEY)"
     out = []
     for can_id, data in raw_frames(brick):
-        if isotp(can_id) or can_id == defs.frame_id("DownChunk"):
-            out.append((can_id, data))  # not signed one by one: their transfer is
+        if isotp(can_id) or can_id in (defs.frame_id("DownChunk"), defs.frame_id("XferState")):
+            out.append(
+                (can_id, data)
+            )  # not signed: their transfer is (a dump's chunks, an upload's progress)
             continue
         body = opened(brick.host, can_id, data, unbound_replies)
         assert body is not None, f"frame {can_id:#x} {data.hex()}: not signed by the brick for this host"

@@ -523,7 +523,9 @@ static void xfer_state(brick_link *b)
         return;
     PUT(f->data, XFER_STATE, FIRST, chunks_missing(&b->up, &bits));
     PUT(f->data, XFER_STATE, BITS, bits);
-    answer(b, f, FRAME_ID(XFER_STATE), LENGTH(XFER_STATE));
+    /* not signed: it steers the host's selective repeat, and what that
+     * sends is checked whole (the upload's own trailer) */
+    push(b, f, FRAME_ID(XFER_STATE), LENGTH(XFER_STATE), 0);
 }
 
 /* The chunk frames and the checks on them, which no Ack answers. */
@@ -545,8 +547,10 @@ static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
         qu16 sc = SEQ_CMD(seq, f->id), st = ST(NO_TRANSFER);
         if (seq == b->up.seq) {
             if (b->up_status != UP_DONE_NOT) {
-                sc = SEQ_CMD(seq, PROTO_UPLOAD_CMD); /* the answer, again */
+                sc = SEQ_CMD(seq, PROTO_UPLOAD_CMD); /* the answer, again, */
                 st = b->up_status;
+                /* bound to the upload: its tag, the last bytes it brought */
+                memcpy(b->auth.bind, BRICK_RX_BUF(b) + b->up.size - AUTH_TAG, AUTH_TAG);
             } else if (b->up.active) {
                 xfer_state(b);
                 return;
@@ -630,21 +634,28 @@ static int pair(brick_link *b, const proto_frame *f)
  * paired one answers an unsigned Ping too (with a Pong signed but bound
  * to nothing, which no host takes as an answer), and a signed Ping's
  * counter is a nonce, not checked. */
+/* Frames that change nothing the brick keeps: Ping and the transfer
+ * queries (where is the upload, send these chunks again), taken signed or
+ * not, their counters not checked. */
+#define QUERY(id) ((id) == FRAME_ID(PING) || (id) == FRAME_ID(XFER_CHECK) || (id) == FRAME_ID(XFER_RESEND))
+
 static int authentic(brick_link *b, const proto_frame *f, qu8 *len)
 {
     qu16 body = f->len;
     qu32 ctr;
     int st;
+    qu8 query;
     *len = f->len;
     memset(b->auth.bind, 0, AUTH_TAG);
     if (!b->auth.paired)
         return f->id == FRAME_ID(PING) ? QC_OK : ST(NOT_PAIRED);
     st = auth_open(&b->auth, f->id, f->data, &body, &ctr);
-    if (f->id == FRAME_ID(PING) && st == ST(UNSIGNED))
+    query = QUERY(f->id);
+    if (query && st == ST(UNSIGNED))
         return QC_OK;
     if (st == QC_OK)
         *len = (qu8)body;
-    if (st || f->id == FRAME_ID(PING))
+    if (st || query)
         return st;
     /* The upload's own trailer, made before its XferBegin, is above this;
      * a copy of the XferBegin of the upload under way keeps it. */

@@ -137,8 +137,12 @@ class CBrick:
         return out
 
     def _checked(self, can_id: int, data: bytes) -> bytes:
-        if self.host is None or _isotp(can_id) or can_id == defs.frame_id("DownChunk"):
-            return data  # not signed one by one: their transfer is
+        if (
+            self.host is None
+            or _isotp(can_id)
+            or can_id in (defs.frame_id("DownChunk"), defs.frame_id("XferState"))
+        ):
+            return data  # not signed: their transfer is (the dump's chunks, the upload's progress)
         body = self.host.accept(can_id, data, [UNBOUND, *self.host.asked_all()], ordered=False)
         if body is None:
             self.bad_tags += 1

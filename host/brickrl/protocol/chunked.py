@@ -144,7 +144,11 @@ def _framing(client: BrickClient) -> int:
 
 
 def _send(client: BrickClient, can_id: int, data: bytes) -> None:
-    client.send_frame(can_id, data)  # signed, each copy with a counter of its own
+    """Signed, each copy with a counter of its own; the queries (XferCheck,
+    XferResend) are not: they change nothing, and an IR frame 8 bytes
+    shorter gets through a bad link far more often."""
+    query = can_id in (defs.frame_id("XferCheck"), defs.frame_id("XferResend"))
+    client.send_frame(can_id, data, signed=not query)
 
 
 def _begin(

@@ -147,6 +147,7 @@ class BrickClient:
         # the last chunked transfer's XferBegins sent and its rounds of chunks (benchmarks)
         self.last_transfer: dict[str, int] = {"begins": 0, "rounds": 0}
         self._down_chunk = defs.frame_id("DownChunk")
+        self._xfer_state = defs.frame_id("XferState")
         self._chunk_head = defs.db().get_message_by_name("DownChunk").length
         self._rng = random.Random(node * 7919 + seed)
         self.tries: dict[str, list[int]] = {}  # how many sends each answered command took
@@ -212,14 +213,15 @@ class BrickClient:
         for m in defs.db().messages:
             if m.senders == ["HOST"]:
                 out[-(m.frame_id & 0xFF) - 1] = (m.frame_id,)  # an Ack's cmd, as a negative key
-        out[-defs.UPLOAD_CMD - 1] = (defs.frame_id("TableHeader"), fid("UpChunk"), fid("XferCheck"))
+        out[-defs.UPLOAD_CMD - 1] = (defs.frame_id("TableHeader"),)  # the upload's Ack: bound to the upload
+        out[-(fid("XferCheck") & 0xFF) - 1] = ()  # no_transfer, to an unsigned query: unasked, fresh
         return out
 
     def _authentic(self, can_id: int, data: bytes) -> bytes | None:
         """The body of a brick frame signed with this host's key and bound
         to what this host asked (or unasked and fresh); None otherwise."""
-        if can_id == self._down_chunk:
-            return data  # not signed one by one: the dump they carry is, bound to its request
+        if can_id in (self._down_chunk, self._xfer_state):
+            return data  # not signed: the dump they carry is, and what XferState steers is
         if can_id == defs.frame_id("Ack"):
             cmd = data[self._ack_cmd] if len(data) > self._ack_cmd else -1
             ids = self._binds.get(-cmd - 1, ())
@@ -292,10 +294,11 @@ class BrickClient:
         self.send_frame(defs.frame_id(name), data)
         return seq
 
-    def send_frame(self, can_id: int, body: bytes, counter: int | None = None) -> None:
+    def send_frame(self, can_id: int, body: bytes, counter: int | None = None, signed: bool = True) -> None:
         """One frame, signed when this host has a key (each call with a new
-        counter, copies too: the brick takes a counter once)."""
-        data = self.auth.sign(can_id, body, counter) if self.auth is not None else body
+        counter, copies too: the brick takes a counter once); signed=False:
+        a transfer query (XferCheck, XferResend), which changes nothing."""
+        data = self.auth.sign(can_id, body, counter) if self.auth is not None and signed else body
         self.bus.send(
             can.Message(arbitration_id=can_id, data=data, is_extended_id=False, is_fd=len(data) > 8)
         )
