@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import textwrap
 
 from rich.console import Console
 
@@ -43,6 +44,10 @@ class _Help(argparse.ArgumentDefaultsHelpFormatter):
         if action.default in (None, False) or action.default is argparse.SUPPRESS:
             return action.help
         return super()._get_help_string(action)
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        # a path (a default under a deep folder) stays whole, to copy and paste
+        return textwrap.wrap(" ".join(text.split()), width, break_long_words=False, break_on_hyphens=False)
 
 
 def _cmd(sub: argparse._SubParsersAction, name: str, what: str) -> argparse.ArgumentParser:
