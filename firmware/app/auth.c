@@ -4,8 +4,10 @@
 #include "msg_bytes.h"
 #include "qcore.h"
 
-typedef char trailer_matches_dbc[(AUTH_TRAILER == LENGTH(AUTH_TRAILER) && AT(AUTH_TRAILER, COUNTER) == 0 &&
-                                  AT(AUTH_TRAILER, TAG) == 4 && AUTH_TAG == PROTO_AUTH_TAG_BYTES) ? 1 : -1];
+/* The code below keeps the counter's 4 bytes first and the tag after them. */
+typedef char trailer_is_counter_then_tag[(AT(AUTH_TRAILER, COUNTER) == 0 && SIZE(AUTH_TRAILER, COUNTER) == 4 &&
+                                          AT(AUTH_TRAILER, TAG) == 4 && SIZE(AUTH_TRAILER, TAG) == AUTH_TAG &&
+                                          AUTH_TRAILER == 4 + AUTH_TAG) ? 1 : -1];
 
 const qu8 auth_unbound[AUTH_TAG] = {0, 0, 0, 0};
 

@@ -6,11 +6,12 @@
 #ifndef AUTH_H
 #define AUTH_H
 
+#include "brickrl_msgs.h"
 #include "mac.h"
 #include "proto_consts.h"
 
-#define AUTH_TRAILER 8 /* counter (4), tag (4): AuthTrailer's length, checked at build */
-#define AUTH_TAG 4
+#define AUTH_TRAILER BRICKRL_MSGS_AUTH_TRAILER_LENGTH /* counter (4), tag (4) */
+#define AUTH_TAG PROTO_AUTH_TAG_BYTES
 #define AUTH_TO_BRICK 0 /* the direction byte the tag covers */
 #define AUTH_TO_HOST 1
 

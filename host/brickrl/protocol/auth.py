@@ -104,7 +104,6 @@ class HostAuth:
     answers may be bound to), per frame id."""
 
     def __init__(self, key: bytes) -> None:
-        self.key_bytes = key
         self.key = MacKey(key)
         self.counter = 0  # the last one used; raised past the brick's (Pong.counter) before use
         self.brick_counter: int | None = None  # the brick's last, once an answer proved it fresh
@@ -125,17 +124,13 @@ class HostAuth:
             self.counter = max(self.counter, brick_seen)
             self.synced = True
 
-    def sign(
-        self, frame_id: int, body: bytes, counter: int | None = None, remember: int | None = None
-    ) -> bytes:
-        """body signed with the next counter (or counter: a Ping's nonce);
-        its tag remembered under frame id `remember` (default frame_id)."""
+    def sign(self, frame_id: int, body: bytes, counter: int | None = None) -> bytes:
+        """body signed with the next counter (or counter: a Ping's nonce),
+        its tag remembered under frame_id (what the answers are bound to)."""
         ctr = self.next_counter() if counter is None else counter
         data = seal(self.key, TO_BRICK, frame_id, body, ctr)
         with self._lock:
-            self._asked.setdefault(frame_id if remember is None else remember, deque(maxlen=16)).append(
-                data[-TAG:]
-            )
+            self._asked.setdefault(frame_id, deque(maxlen=16)).append(data[-TAG:])
         return data
 
     def asked(self, *frame_ids: int) -> list[bytes]:
@@ -149,10 +144,6 @@ class HostAuth:
     def asked_all(self) -> list[bytes]:
         with self._lock:
             return [t for q in self._asked.values() for t in q]
-
-    def forget(self) -> None:
-        with self._lock:
-            self._asked.clear()
 
     def accept(self, frame_id: int, data: bytes, binds: list[bytes], ordered: bool = True) -> bytes | None:
         """A brick frame's body when its tag matches under one of binds and

@@ -135,7 +135,7 @@ class BrickClient:
         self.timing: LinkTiming | None = getattr(bus, "timing", None)
         self.chunked = transfers == "chunks" or (transfers == "auto" and self.timing is not None)
         self.transfer_budget = transfer_budget
-        framing = self.timing.frame_bytes(0) if self.timing else 0
+        framing = self._framing = self.timing.frame_bytes(0) if self.timing else 0
         head = defs.db().get_message_by_name("UpChunk").length
         # a signed frame's body leaves room for the trailer in the 64 bytes a frame may have
         frame = 64 if fd else 8
@@ -164,7 +164,7 @@ class BrickClient:
         self.twins = False  # two bricks answered one Ping
         self._tele = {defs.frame_id(n): n for n in ("Telemetry", "Status", "Sensors", "Error")}
         self._tele_len = {i: defs.db().get_message_by_frame_id(i).length for i in self._tele}
-        self._binds = self._bind_ids()
+        self._answers, self._ack_answers = self._bind_ids()
         self._lengths = {m.frame_id: m.length for m in defs.db().messages}
         self.telemetry = TelemetryQueue(self._tele, maxsize=100_000)
         self.notifier = can.Notifier(bus, [self._on_message], timeout=0.01)
@@ -200,22 +200,16 @@ class BrickClient:
         self.close()
 
     @staticmethod
-    def _bind_ids() -> dict[int, tuple[int, ...]]:
-        """For each brick frame, the host frames it may answer (their tags
-        are its binds): by Ack.cmd for an Ack, the request for the rest;
-        the brick's unasked frames are bound to nothing (empty)."""
+    def _bind_ids() -> tuple[dict[int, tuple[int, ...]], dict[int, tuple[int, ...]]]:
+        """The host frames a brick frame may answer (their tags are its
+        binds): by frame id (Pong), and for an Ack by its cmd. What is in
+        neither is bound to nothing: the brick's unasked frames."""
         fid = defs.frame_id
-        out: dict[int, tuple[int, ...]] = {
-            fid("Pong"): (fid("Ping"),),
-            fid("XferState"): (fid("XferCheck"),),
-            fid("DownChunk"): (fid("XferBegin"), fid("XferResend")),
-        }
-        for m in defs.db().messages:
-            if m.senders == ["HOST"]:
-                out[-(m.frame_id & 0xFF) - 1] = (m.frame_id,)  # an Ack's cmd, as a negative key
-        out[-defs.UPLOAD_CMD - 1] = (defs.frame_id("TableHeader"),)  # the upload's Ack: bound to the upload
-        out[-(fid("XferCheck") & 0xFF) - 1] = ()  # no_transfer, to an unsigned query: unasked, fresh
-        return out
+        answers = {fid("Pong"): (fid("Ping"),)}
+        acks = {m.frame_id & 0xFF: (m.frame_id,) for m in defs.db().messages if m.senders == ["HOST"]}
+        acks[defs.UPLOAD_CMD] = (fid("TableHeader"),)  # the upload's Ack: bound to the upload
+        del acks[fid("XferCheck") & 0xFF]  # no_transfer, to an unsigned query: unasked, fresh
+        return answers, acks
 
     def _authentic(self, can_id: int, data: bytes) -> bytes | None:
         """The body of a brick frame signed with this host's key and bound
@@ -223,10 +217,9 @@ class BrickClient:
         if can_id in (self._down_chunk, self._xfer_state):
             return data  # not signed: the dump they carry is, and what XferState steers is
         if can_id == defs.frame_id("Ack"):
-            cmd = data[self._ack_cmd] if len(data) > self._ack_cmd else -1
-            ids = self._binds.get(-cmd - 1, ())
+            ids = self._ack_answers.get(data[self._ack_cmd], ()) if len(data) > self._ack_cmd else ()
         else:
-            ids = self._binds.get(can_id, ())
+            ids = self._answers.get(can_id, ())
         for who in (self._pairing, self.auth):
             if who is None:
                 continue
@@ -414,9 +407,7 @@ class BrickClient:
         its measured error rate asks for, as a transfer's frames are."""
         request = defs.db().get_message_by_name("Ping").length + self._trailer
         wait = self._reply_wait(request, self._pong_len + self._trailer)
-        trip = (
-            request + self._pong_len + self._trailer + 2 * (self.timing.frame_bytes(0) if self.timing else 0)
-        )
+        trip = request + self._pong_len + self._trailer + 2 * self._framing
         deadline = None if budget is None else time.monotonic() + budget
         while not self._unsigned_pongs.empty():
             self._unsigned_pongs.get_nowait()
@@ -466,20 +457,19 @@ class BrickClient:
         pair_id = defs.frame_id("Pair")
         cmd = pair_id & 0xFF
         ack_len = defs.db().get_message_by_name("Ack").length
-        wait = self._reply_wait(defs.db().get_message_by_name("Pair").length + 16 + auth.TRAILER, ack_len + 8)
+        wait = self._reply_wait(
+            defs.db().get_message_by_name("Pair").length + auth.KEY_BYTES + auth.TRAILER,
+            ack_len + auth.TRAILER,
+        )
         self._pairing = offer
         try:
             for attempt in range(self.retries + 1):
                 self._pause(attempt)
                 seq = self._next_seq()
                 body = defs.db().encode_message("Pair", {"node": self.node, "seq": seq}) + key
+                data = offer.sign(pair_id, body)  # signed with the key it offers
                 self.bus.send(
-                    can.Message(
-                        arbitration_id=pair_id,
-                        data=offer.sign(pair_id, body),
-                        is_extended_id=False,
-                        is_fd=True,
-                    )
+                    can.Message(arbitration_id=pair_id, data=data, is_extended_id=False, is_fd=len(data) > 8)
                 )
                 ack = self._wait("Ack", seq, cmd, wait)
                 if ack is None:
@@ -588,7 +578,7 @@ class BrickClient:
             data = chunked.dump(self, left)
             try:
                 head, table = unpack_table(self._open_transfer(data, defs.frame_id("XferBegin")))
-            except ValueError as e:  # every chunk passed its frame's CRC (and tag): the brick's own fault
+            except ValueError as e:  # every chunk passed its frame's CRC: the brick's own fault
                 if str(e) not in problems:
                     problems.append(str(e))
                 continue
