@@ -15,8 +15,12 @@ host: deps
 arm: deps
 	@$(MAKE) -s -C firmware arm BUILD=$(BUILD)
 
+# RCX_KEY_FILE may be relative to where make was called (the shell's $$PWD,
+# also under `make -C`), else to here; the sub-make runs in firmware/.
+KEY_AT = $(firstword $(wildcard $(abspath $(PWD)/$(RCX_KEY_FILE))) $(abspath $(RCX_KEY_FILE)))
+KEY_ARG = $(if $(RCX_KEY_FILE),RCX_KEY_FILE=$(if $(filter /%,$(RCX_KEY_FILE)),$(RCX_KEY_FILE),$(KEY_AT)))
 rcx: deps
-	@$(MAKE) -s -C firmware rcx BUILD=$(BUILD)
+	@$(MAKE) -s -C firmware rcx BUILD=$(BUILD) $(KEY_ARG)
 
 # All three targets, with text/data/bss of each.
 firmware: deps

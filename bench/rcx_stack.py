@@ -3,8 +3,10 @@
 gcc 3.4 has no -fstack-usage, so this reads `h8300-hms-objdump -d` of the
 linked program: each function's pushes, pops and stack adjustments in
 order, and at every `jsr` the depth there plus the callee's worst case.
-Kernel and ROM routines are outside the program; each call into them is
-given KERNEL_CALL bytes. Interrupts run on the interrupted task's stack in
+Kernel and ROM routines are outside the program: a kernel routine that is
+a leaf (read from the kernel's own image, brickOS.srec: no call, no jump,
+every branch before its first return; memcpy and memset are) costs what
+it pushes, any other call KERNEL_CALL bytes. Interrupts run on the interrupted task's stack in
 brickOS, so the program's interrupt handler (the LNP packet handler, which
 decodes a frame) is added on top with a kernel allowance for the interrupt
 entry. makelx gives the program a 1024-byte stack (`makelx -v` prints it).
@@ -21,6 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from brickrl.paths import RCX_BUILD
+
+KERNEL_SREC = Path("/usr/lib/brickos/brickOS.srec")
 
 KERNEL_CALL = 96  # bytes for any kernel or ROM routine the program calls
 ISR_ENTRY = 64  # bytes the kernel's interrupt entry and LNP byte handler take
@@ -42,7 +46,7 @@ class Function:
     calls: list[tuple[int, str]] = field(default_factory=list)  # (depth at the call, callee)
 
 
-def parse(disassembly: str, lo: int, hi: int) -> dict[str, Function]:
+def parse(disassembly: str, lo: int, hi: int, leaf_srec: bool = True) -> dict[str, Function]:
     funcs: dict[str, Function] = {}
     by_addr: dict[int, str] = {}
     cur: Function | None = None
@@ -90,16 +94,62 @@ def parse(disassembly: str, lo: int, hi: int) -> dict[str, Function]:
         if not cur.calls and op not in ("mov.w", "subs", "add.w"):
             body = max(body, sp)
         cur.frame = max(cur.frame, sp)
+    outside = {int(c[1:], 16) for f in funcs.values() for _, c in f.calls if c.startswith("@")} - set(by_addr)
+    leaves = kernel_leaves(outside) if outside and leaf_srec else {}
     for f in funcs.values():
-        f.calls = [
-            (d, by_addr.get(int(c[1:], 16), "<kernel>") if c.startswith("@") else c) for d, c in f.calls
-        ]
+        f.calls = [(d, _callee(c, by_addr, leaves)) for d, c in f.calls]
     return funcs
 
 
-def _callee(call: str, by_addr: dict[int, str]) -> str:
-    """@ADDR: one of the program's functions, or else the kernel's."""
-    return by_addr.get(int(call[1:], 16), "<kernel>") if call.startswith("@") else call
+_BRANCH = re.compile(r"\(0x([0-9a-f]+)\)")
+
+
+def kernel_leaf(disassembly: str, entry: int) -> int | None:
+    """Stack bytes a kernel routine at entry pushes, if it is a leaf; else None."""
+    sp = deepest = 0
+    targets: list[int] = []
+    for line in disassembly.splitlines():
+        m = _INSN.match(line)
+        if not m or int(m.group(1), 16) < entry:
+            continue
+        at, op, args = int(m.group(1), 16), m.group(2), m.group(3).replace(" ", "")
+        pushes, pops = args.endswith(",@-r7"), args.startswith("@r7+,")
+        if op in ("jsr", "jmp", "trapa", "rte", "sleep") or ("r7" in args and not (pushes or pops)):
+            return None
+        if pushes or pops:
+            sp += (2 if op.endswith(".w") else 1) * (1 if pushes else -1)
+        deepest = max(deepest, sp)
+        b = _BRANCH.search(args)
+        if b:
+            targets.append(int(b.group(1), 16))
+        if op == "rts":
+            # every branch lands between the entry and this return: all of it was read
+            return deepest if sp == 0 and all(entry <= t <= at for t in targets) else None
+    return None
+
+
+def kernel_leaves(addrs: set[int], srec: Path = KERNEL_SREC) -> dict[int, int]:
+    """The leaves among the kernel routines at addrs, with what each pushes."""
+    out: dict[int, int] = {}
+    for a in sorted(addrs):
+        dis = _tool(
+            "h8300-hms-objdump", "-m", "h8300", "-D", "-b", "srec", str(srec),
+            f"--start-address={a:#x}", f"--stop-address={a + 256:#x}",
+        )
+        frame = kernel_leaf(dis, a)
+        if frame is not None:
+            out[a] = frame
+    return out
+
+
+def _callee(call: str, by_addr: dict[int, str], leaves: dict[int, int]) -> str:
+    """@ADDR: one of the program's functions, a kernel leaf, or another kernel routine."""
+    if not call.startswith("@"):
+        return call
+    a = int(call[1:], 16)
+    if a in by_addr:
+        return by_addr[a]
+    return f"<leaf {a:x}:{leaves[a]}>" if a in leaves else "<kernel>"
 
 
 def _tool(*cmd: str) -> str:
@@ -109,6 +159,8 @@ def _tool(*cmd: str) -> str:
 def worst(funcs: dict[str, Function], name: str, seen: tuple[str, ...] = ()) -> tuple[int, list[str]]:
     if name in ("<kernel>", "<rom>"):
         return KERNEL_CALL, [name]
+    if name.startswith("<leaf "):
+        return int(name[:-1].rsplit(":", 1)[1]), [name]
     if name in seen:
         raise SystemExit(f"recursion through {' -> '.join((*seen, name))}: no bound")
     f = funcs[name]

@@ -129,8 +129,15 @@ RCX_CC := h8300-hms-gcc
 # unpaired and answers Ping only. The key is compiled into main.o alone.
 RCX_KEY_FILE ?=
 RCX_KEY := $(if $(RCX_KEY_FILE),$(shell sed -n 's/^ *\([0-9a-fA-F]\{32\}\) *$$/\1/p' $(RCX_KEY_FILE) | sed 's/../0x&,/g; s/,$$//'))
+# What brickOS leaves a program (port/rcx/README.md, tests/test_rcx_budget.py)
+# is too little for the seeker's 72 x 9 table three times over (the live
+# table, the store, the transfer buffer): the RCX carries the Tony Tank's
+# 24 x 9 alone, and the queues and stacks are cut to what it needs.
+RCX_MEM := -DTONY_APP_CELLS=216 -DHAL_STORE_MAX=257 -DISOTP_MAX=236 -DBRICK_TXQ=2 -DBRICK_TX_SPARE=1
+# makelx's stack for main (hex): bench/rcx_stack.py measures what it needs.
+RCX_MAIN_STACK := 220
 RCX_CFLAGS := -Os -fno-loop-optimize -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
-  -DISOTP_NO_PAD -DBRICK_NO_ISOTP -DBRICK_TXQ=4 -DBRICK_NO_PAIR -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
+  -DISOTP_NO_PAD -DBRICK_NO_ISOTP $(RCX_MEM) -DBRICK_NO_PAIR -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
   port/rcx/link_rcx.c port/rcx/main.c
 R := $(BUILD)/rcx
@@ -185,7 +192,7 @@ $(R)/tonyq.lx: $(RCX_OBJ) $(R)/lib/.stamp
 	@# convert from inside the build folder so that name stays short.
 	cd $(R) && h8300-hms-objcopy -I coff-h8300 -O symbolsrec tonyq.dc1 tonyq.ds1
 	cd $(R) && h8300-hms-objcopy -I coff-h8300 -O symbolsrec tonyq.dc2 tonyq.ds2
-	cd $(R) && $(BRICKOS)/makelx tonyq.ds1 tonyq.ds2 tonyq.lx >/dev/null
+	cd $(R) && $(BRICKOS)/makelx tonyq.ds1 tonyq.ds2 tonyq.lx -s$(RCX_MAIN_STACK) >/dev/null
 
 # The Tony Tank with Watkins's Q(lambda): a second program beside tonyq,
 # without the IR link (port/rcx/main_qlambda.c).

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gzip
 import os
 import queue
 import re
@@ -118,7 +119,7 @@ class _Tower:
                 self.out.put(data)
 
     def _pace(self) -> None:
-        per_byte = BITS_PER_BYTE / BAUD if not os.environ.get("NOPACE") else 0.0
+        per_byte = BITS_PER_BYTE / BAUD
         free_at = 0.0
         while True:
             data = self.out.get()
@@ -304,6 +305,20 @@ class RcxEmu:
             ["dll", f"--tty={self.tower}", f"-p{program}", *extra, str(lx)],
             capture_output=True, text=True, timeout=timeout,
         )
+
+    def memory(self, timeout: float = 10) -> bytes:
+        """The RCX's 64 KB of memory now: emu's state save (CS), read back."""
+        path = self.work / f"state{time.monotonic_ns()}.gz"
+        self.send(f"CS{path}")
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            time.sleep(0.05)
+            with contextlib.suppress(OSError, EOFError, gzip.BadGzipFile):
+                raw = gzip.decompress(path.read_bytes())
+                if raw[:8] == b"BrEmuSF0" and len(raw) >= 8 + 65536:
+                    path.unlink()
+                    return raw[8 : 8 + 65536]
+        raise RuntimeError(f"brickEmu saved no state to {path}")
 
     def close(self) -> None:
         if self.proc.poll() is None:

@@ -13,9 +13,10 @@
 #define ST(name) ((int)BRICKRL_MSGS_ACK_STATUS_##name##_CHOICE)
 
 typedef char xfer_head_matches_dbc[(BRICK_XFER_HEAD == LENGTH(TABLE_HEADER)) ? 1 : -1];
+typedef char a_dump_leaves_room_for_replies[(BRICK_TX_SPARE >= 1 && BRICK_TX_SPARE < BRICK_TXQ) ? 1 : -1];
 typedef char xfer_fits_isotp[(XFER_SIZE <= ISOTP_MAX) ? 1 : -1];
 /* The DBC's MaxTableCells names the largest table a brick holds: this one's. */
-typedef char largest_table_is_the_dbcs[(TONY_APP_CELLS == PROTO_MAX_TABLE_CELLS) ? 1 : -1];
+typedef char largest_table_is_the_dbcs[(TONY_APP_CELLS == PROTO_MAX_TABLE_CELLS || !TONY_APP_HAS_SEEK) ? 1 : -1];
 
 /* Every signal of these is written or read below. */
 MESSAGE_HAS(ACK, 5);

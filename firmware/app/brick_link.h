@@ -26,9 +26,11 @@
  *   transmitter is free), which leaves the host the line for the next
  *   frame of its exchange. */
 #ifndef BRICK_TXQ
-#define BRICK_TXQ 6 /* the RCX build: 4 (its sender takes one frame at a time) */
+#define BRICK_TXQ 6 /* the RCX build: 2 (its sender takes one frame at a time) */
 #endif
-#define BRICK_TX_SPARE 2
+#ifndef BRICK_TX_SPARE
+#define BRICK_TX_SPARE 2 /* the RCX build: 1 of its 2 */
+#endif
 #define BRICK_UNSOL 3 /* Telemetry, Status, Sensors: consecutive ids in the DBC */
 #define BRICK_UNSOL_MAX 8
 #define BRICK_XFER_HEAD 10 /* TableHeader's length in the DBC (checked at build) */

@@ -5,6 +5,7 @@
 
 /* Both tasks drive the same 9 motor actions. */
 typedef char tasks_share_actions[(SEEK_ACTIONS == TONY_ACTIONS && SEEK_STATES >= TONY_STATES) ? 1 : -1];
+typedef char tony_table_fits[(TONY_APP_CELLS >= TONY_STATES * TONY_ACTIONS) ? 1 : -1];
 
 void tony_app_default_params(qc_params *p, qu32 seed)
 {
@@ -53,7 +54,7 @@ int tony_app_set(tony_app *app, const qc_params *p, qu8 task)
     /* Bad parameters are refused whole below too: qc_init (start_task's
      * first step) and qc_set_params check p before they change anything,
      * with qc_check_params's answer. Only an unknown task needs it here. */
-    if (task >= TONY_TASK_COUNT)
+    if (task >= TONY_TASK_COUNT || (task == TONY_TASK_SEEK && !TONY_APP_HAS_SEEK))
         return p ? QC_E_PARAM : QC_E_NULL; /* what qc_check_params put first */
     if (task != app->task_id)
         return start_task(app, p, task);

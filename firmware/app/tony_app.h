@@ -5,8 +5,13 @@
 #include "qcore.h"
 #include "seek.h" /* and tony.h */
 
-/* The table has room for the larger task's: the seeker's 72 x 9. */
+/* The table has room for the larger task's, the seeker's 72 x 9, unless a
+ * port's memory is too small for it: the RCX builds with the Tony Tank's
+ * 24 x 9 alone (firmware/Makefile RCX_MEM), and refuses the seeker. */
+#ifndef TONY_APP_CELLS
 #define TONY_APP_CELLS (SEEK_STATES * SEEK_ACTIONS)
+#endif
+#define TONY_APP_HAS_SEEK (TONY_APP_CELLS >= SEEK_STATES * SEEK_ACTIONS)
 
 typedef struct {
     qc_core core; /* its n_states x n_actions: the current task's shape */
@@ -36,7 +41,8 @@ void tony_app_default_params(qc_params *p, qu32 seed);
 int tony_app_init(tony_app *app, const qc_params *p, qu8 tolerance,
                   qu16 period_ms);
 /* New parameters and task; refused whole (QC_E_PARAM) for an unknown task
- * or bad parameters. The PRNG restarts from p->seed. Another task than the
+ * or bad parameters, or a task whose table is larger than TONY_APP_CELLS
+ * (the seeker's, on the RCX). The PRNG restarts from p->seed. Another task than the
  * current one empties the table (its shape changes) and restarts the
  * task's memory; the same task keeps both. */
 int tony_app_set(tony_app *app, const qc_params *p, qu8 task);

@@ -24,7 +24,9 @@ void hal_wait_until(qu32 t);
  *   stored, never a length over half-written bytes);
  * - hal_store_end(len): the first len bytes are the store now; 0 on
  *   success, -1 when len is over HAL_STORE_MAX. */
+#ifndef HAL_STORE_MAX
 #define HAL_STORE_MAX 689 /* app/store.h's blob, with the seeker's 72 x 9 table */
+#endif
 const qu8 *hal_store_get(qu16 *len);
 qu8 *hal_store_begin(void);
 int hal_store_end(qu16 len);

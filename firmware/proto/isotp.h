@@ -7,7 +7,9 @@
 
 #include "frame.h"
 
+#ifndef ISOTP_MAX
 #define ISOTP_MAX 668     /* largest message either way: a 72 x 9 table transfer, signed */
+#endif
 #define ISOTP_TIMEOUT 1000 /* N_Bs and N_Cr, ms */
 #define ISOTP_PAD 0xCC
 

@@ -24,7 +24,10 @@
 #include "link_rcx.h"
 #include "lnp_frame.h"
 
-#define RXQ 3
+/* The ring keeps one slot empty: RXQ 2 holds one frame, and the main loop
+ * takes it within milliseconds, where the next takes 100 ms and up to
+ * arrive. */
+#define RXQ 2
 #define WRITE_TRIES 4
 
 static proto_frame rxq[RXQ];
@@ -87,7 +90,9 @@ int link_rcx_init(void)
     tx_len = 0;
     closing = 0;
     lnp_integrity_set_handler(on_packet);
-    return execi(sender, 0, 0, PRIO_NORMAL, LINK_RCX_SENDER_STACK) < 0 ? -1 : 0;
+    /* A task id is its task structure's address: above 0x8000 on the RCX,
+     * so negative as brickOS's signed tid_t. Only -1 is a failure. */
+    return execi(sender, 0, 0, PRIO_NORMAL, LINK_RCX_SENDER_STACK) == -1 ? -1 : 0;
 }
 
 void link_rcx_close(void)

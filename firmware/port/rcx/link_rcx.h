@@ -5,7 +5,7 @@
 
 /* The sender task's stack (link_rcx.c), from brickOS's heap: counted in the
  * program's RAM budget beside makelx's 1 KB (tests/test_targets.py). */
-#define LINK_RCX_SENDER_STACK 512
+#define LINK_RCX_SENDER_STACK 256
 
 /* Installs the packet handler and starts the sender task; -1 when brickOS
  * has no memory for its stack. */
