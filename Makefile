@@ -4,7 +4,7 @@ BUILD := $(CURDIR)/build
 VENV := .venv/bin
 export BRICKRL_BUILD := $(BUILD)
 
-.PHONY: deps firmware host arm rcx sizes train test lint bench flash clean
+.PHONY: deps firmware host arm rcx sizes train test test-rcx lint bench flash clean
 
 deps:
 	@scripts/install-deps.sh
@@ -35,6 +35,15 @@ lint: deps
 
 test: firmware lint
 	$(VENV)/python -m pytest -q
+	@$(MAKE) -s test-rcx
+
+# The real keyed program on an emulated RCX: brickEmu built from BRICKEMU_SRC
+# (a tarball or a checkout; ../shared/tools/brickemu/brickEmu.tar.gz here),
+# brickOS booted, `dll`, RUN, and the host over brickEmu's IR (tests/rcx).
+# RECORD=1 writes what the kernel allocates (host/brickrl/brickos_boot.json).
+test-rcx: firmware
+	@$(VENV)/python -m tests.rcx_emu check
+	BRICKRL_TEST_RCX=1 $(VENV)/python -m pytest -q tests/rcx
 
 bench: firmware
 	$(VENV)/python -m bench.core_bench core protocol lightroom link
@@ -43,6 +52,7 @@ bench: firmware
 	$(VENV)/python -m bench.pour_bench
 	$(VENV)/python -m bench.reliability_bench
 	$(VENV)/python -m bench.auth_bench
+	$(VENV)/python -m bench.rcx_bench
 
 # brickOS (when missing) and the learner onto the RCX through the tower in
 # $$RCXTTY (or: make flash RCXTTY=/dev/ttyUSB0), with the host's pairing key

@@ -89,7 +89,7 @@ def core(console: Console) -> None:
             [
                 ["main loop, deepest call path", str(st["main"])],
                 ["LNP packet handler, on the same stack", str(st["isr"])],
-                [f"with kernel allowances, of makelx's {rcx_stack.STACK}", str(st["total"])],
+                [f"with kernel allowances, of the .lx's {st['stack']}", str(st["total"])],
             ],
         )
     )

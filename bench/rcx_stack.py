@@ -9,7 +9,7 @@ every branch before its first return; memcpy and memset are) costs what
 it pushes, any other call KERNEL_CALL bytes. Interrupts run on the interrupted task's stack in
 brickOS, so the program's interrupt handler (the LNP packet handler, which
 decodes a frame) is added on top with a kernel allowance for the interrupt
-entry. makelx gives the program a 1024-byte stack (`makelx -v` prints it).
+entry. The main task's stack is the .lx's (makelx -s, firmware/Makefile).
 
     python -m bench.rcx_stack [build/rcx/tonyq.dc1]
 """
@@ -22,13 +22,13 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from brickrl.brickos_memory import read_lx
 from brickrl.paths import RCX_BUILD
 
 KERNEL_SREC = Path("/usr/lib/brickos/brickOS.srec")
 
 KERNEL_CALL = 96  # bytes for any kernel or ROM routine the program calls
 ISR_ENTRY = 64  # bytes the kernel's interrupt entry and LNP byte handler take
-STACK = 1024  # makelx's default stack_size (0x400)
 # Calls through a pointer: the ISO-TP link's send callback is brick_link's
 # isotp_out; the LNP handler is installed with lnp_integrity_set_handler.
 POINTER_TARGETS = ["_isotp_out"]
@@ -182,7 +182,9 @@ def measure(dc1: Path) -> dict[str, object]:
     main, main_path = worst(funcs, "_main")
     isr = max((worst(funcs, h) for h in HANDLERS), key=lambda t: t[0])
     total = main + ISR_ENTRY + isr[0]
-    return {"main": main, "main_path": main_path, "isr": isr[0], "isr_path": isr[1], "total": total}
+    stack = read_lx(dc1.with_suffix(".lx")).stack
+    return {"main": main, "main_path": main_path, "isr": isr[0], "isr_path": isr[1], "total": total,
+            "stack": stack}
 
 
 def table(r: dict[str, object]) -> str:
@@ -193,7 +195,7 @@ def table(r: dict[str, object]) -> str:
             f"| main loop, worst call path | {r['main']} |",
             f"| LNP packet handler (runs on the same stack) | {r['isr']} |",
             f"| kernel allowances (each kernel call {KERNEL_CALL}, interrupt entry {ISR_ENTRY}) | included |",
-            f"| worst case in all | {r['total']} of {STACK} |",
+            f"| worst case in all | {r['total']} of {r['stack']} |",
             "",
             "main's deepest path: " + " -> ".join(str(x) for x in r["main_path"]),
         ]

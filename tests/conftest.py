@@ -11,6 +11,8 @@ from hypothesis import settings
 from brickrl.paths import ARM_BUILD, HOST_BUILD, RCX_BUILD, ROOT
 
 DATA = Path(__file__).parent / "data"
+# The emulated RCX's suite (tests/rcx) boots brickEmu: `make test-rcx` runs it.
+collect_ignore = [] if os.environ.get("BRICKRL_TEST_RCX") else ["rcx"]
 
 # CI gives the same verdict on every run: hypothesis draws from a fixed seed
 # unless HYPOTHESIS_PROFILE=explore asks it to search afresh.

@@ -24,7 +24,6 @@ import gzip
 import os
 import queue
 import re
-import select
 import shutil
 import socket
 import subprocess
@@ -300,7 +299,9 @@ class RcxEmu:
         """channel: 2 = input 1, 1 = input 2, 0 = input 3, 3 = battery."""
         self.send(f"A{channel}{raw & 0x3FF:03x}")
 
-    def dll(self, lx: Path, program: int = 1, timeout: float = 300, extra: tuple[str, ...] = ()) -> subprocess.CompletedProcess[str]:
+    def dll(
+        self, lx: Path, program: int = 1, timeout: float = 300, extra: tuple[str, ...] = ()
+    ) -> subprocess.CompletedProcess[str]:
         return subprocess.run(
             ["dll", f"--tty={self.tower}", f"-p{program}", *extra, str(lx)],
             capture_output=True, text=True, timeout=timeout,
@@ -345,10 +346,54 @@ def main() -> None:
     c.add_argument("--emu", required=True)
     c.add_argument("--tower", required=True)
     c.add_argument("--log")
+    sub.add_parser("check", help="say where to get brickEmu when it is missing (exit 1)")
     args = ap.parse_args()
     if args.cmd == "child":
         _child(args)
+    elif args.cmd == "check" and brickemu_src() is None:
+        print(WHERE, file=sys.stderr)
+        sys.exit(1)
 
 
 if __name__ == "__main__":
     main()
+
+
+# ---- what the kernel allocates, measured ----
+
+
+def heap(rcx: RcxEmu) -> list:  # type: ignore[type-arg]
+    from brickrl import brickos_memory as bm
+
+    return bm.walk(rcx.memory(), bm.mm_start())
+
+
+def measure_kernel(booted: list, loaded: list, running: list, lx, sender_stack: int) -> dict:  # type: ignore[no-untyped-def]
+    """brickos_boot.json's numbers from three heap walks of one rig: booted,
+    after dll, and while the program runs (its main and one execi'd task)."""
+    from brickrl import brickos_memory as bm
+
+    def used(blocks: list) -> set:  # type: ignore[type-arg]
+        return {(b.at, b.owner, b.size) for b in blocks if not b.free and b.owner != bm.OWNER_RESERVED}
+
+    create = next(b for b in loaded if b.size == lx.create and not b.free)
+    before = sorted(used(loaded) - used(booted) - {(create.at, create.owner, create.size)})
+    loader = [b for b in before if b[0] < create.at]  # the kernel's packet buffers come after it
+    new = sorted(used(running) - used(loaded))
+    main_stack = next(b for b in new if b[2] == lx.stack)
+    runner = main_stack[1]
+    at_run = [b[2] for b in new if b[1] == runner and b != main_stack]
+    execi = [b for b in new if b[1] != runner]
+    stacks = [b for b in execi if b[2] == sender_stack]
+    if len(stacks) != 1:
+        raise RuntimeError(f"no one block of the sender's {sender_stack} B stack among {execi}")
+    still = used(running)
+    return {
+        "sha256": bm.kernel_sha256(),
+        "mm_start": f"{bm.mm_start():#06x}",
+        "free_blocks": [[f"{b.at:#06x}", b.size] for b in booted if b.free],
+        "before_create": [b[2] for b in loader],
+        "at_run": at_run,
+        "per_execi": [b[2] for b in execi if b != stacks[0]],
+        "freed_at_run": [b[2] for b in loader if b not in still],
+    }

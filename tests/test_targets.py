@@ -29,29 +29,67 @@ def _sizes(obj) -> tuple[int, int, int]:  # type: ignore[no-untyped-def]
 def test_rcx_core_fits_2k_text_and_768_ram(rcx_build) -> None:  # type: ignore[no-untyped-def]
     text, data, bss = _sizes(rcx_build / "core.o")  # all of firmware/core, both tasks
     assert text <= 2048, f"core text {text} B over 2 KB"
-    # The core keeps no state of its own: its RAM is the table (room for the
-    # seeker's 72 x 9), qc_core and the task, all in the application's
-    # tony_app (plus the stack).
+    # The core keeps no state of its own: its RAM is the table (on the RCX
+    # the Tony Tank's 24 x 9: brickOS leaves too little for the seeker's),
+    # qc_core and the task, all in the application's tony_app (plus the stack).
     assert data + bss == 0
     _, app_data, app_bss = _sizes(rcx_build / "tools" / "ram_probe.o")
-    assert 72 * 9 < app_data + app_bss <= 768
+    assert 24 * 9 < app_data + app_bss <= 768
 
 
 def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignore[no-untyped-def]
-    from bench import rcx_stack
-
-    lx = rcx_build / "tonyq.lx"
-    assert lx.stat().st_size > 0
-    text, data, bss = _sizes(rcx_build / "tonyq.dc1")
-    # the budget: 12 KB of text and data, 16 KB with bss, the 1 KB stack
-    # makelx gives the program and the IR sender task's stack
-    assert 0 < text + data <= 12 * 1024, f"RCX program {text} + {data} B over 12 KB"
-    whole = text + data + bss + rcx_stack.STACK + _sender_stack()
-    assert whole <= 16 * 1024, f"RCX program with bss and stacks {whole} B over 16 KB"
+    assert (rcx_build / "tonyq.lx").stat().st_size > 0
     syms = subprocess.run(
         ["h8300-hms-nm", "-u", str(rcx_build / "tonyq.dc1")], capture_output=True, text=True, check=True
     ).stdout
     assert syms.strip() == ""  # every symbol resolved by the kernel or our code
+
+
+def test_rcx_program_fits_what_brickos_leaves_it(rcx_build) -> None:  # type: ignore[no-untyped-def]
+    """brickOS's own budget (brickrl/brickos_memory.py, from the kernel the
+    build links against and what it allocates, measured on brickEmu): the
+    create block fits with room for the download's packets, and running,
+    with its stack and the sender's, 1 KB stays free."""
+    from brickrl import brickos_memory as bm
+
+    lx = bm.read_lx(rcx_build / "tonyq.lx")
+    text, data, bss = _sizes(rcx_build / "tonyq.dc1")
+    assert (lx.text, lx.data, lx.bss) == (text, data, bss)
+    b = bm.check(rcx_build / "tonyq.lx", [_sender_stack()])
+    assert not b.problems(), b
+    # the keyed build carries 16 B of key and the code that installs it
+    assert b.free_running - 64 >= bm.MARGIN, b
+
+
+def test_rcx_budget_refuses_what_would_not_load() -> None:
+    """The two ways the download failed on brickEmu before this budget: a
+    create block that leaves the kernel no room for its packet buffers
+    (12,278 + 2,232 B: the kernel faulted), and one too big to create."""
+    from brickrl import brickos_memory as bm
+
+    kernel = bm.load_kernel()
+    faulted = bm.Lx(text=12278, data=2, bss=2232, stack=0x400, base=0xB000, relocs=0)
+    assert "IR packet" in bm.budget(faulted, kernel, [512]).problems()[0]
+    huge = bm.Lx(text=12000, data=0, bss=3000, stack=0x400, base=0xB000, relocs=0)
+    assert "over the" in bm.budget(huge, kernel, [512]).problems()[0]
+    tight = bm.Lx(text=12000, data=2, bss=1700, stack=0x400, base=0xB000, relocs=0)
+    assert "must stay free" in bm.budget(tight, kernel, [512]).problems()[0]
+
+
+def test_rcx_key_file_is_taken_relative_to_the_caller(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from brickrl import brickos_memory as bm
+    from brickrl.paths import ROOT
+
+    (tmp_path / "rel.key").write_text("00112233445566778899aabbccddeeff\n")
+    build = tmp_path / "b"
+    env = {**__import__("os").environ, "PWD": str(tmp_path)}
+    subprocess.run(
+        ["make", "-s", "-C", str(ROOT), "rcx", f"BUILD={build}", "RCX_KEY_FILE=rel.key"],
+        check=True, capture_output=True, cwd=tmp_path, env=env,
+    )
+    keyed = build / "rcx" / "tonyq.lx"
+    assert bytes.fromhex("00112233445566778899aabbccddeeff") in keyed.read_bytes()
+    assert not bm.check(keyed, [_sender_stack()]).problems()
 
 
 def test_rcx_sources_use_no_stdint() -> None:
@@ -141,4 +179,4 @@ def test_rcx_stack_fits_with_room(rcx_build) -> None:  # type: ignore[no-untyped
 
     r = rcx_stack.measure(rcx_build / "tonyq.dc1")
     assert r["main_path"][0] == "_main" and len(r["main_path"]) > 3
-    assert r["total"] <= rcx_stack.STACK * 3 // 4, r
+    assert r["total"] <= r["stack"] * 3 // 4, r  # type: ignore[operator]

@@ -289,4 +289,6 @@ def test_rcx_qlambda_program_stack_fits_with_room(rcx_build) -> None:  # type: i
     funcs = rcx_stack.parse(dis, addr["___text"], addr["___text_end"])
     worst, path = rcx_stack.worst(funcs, "_main")
     assert "_qt_traces_apply" in path
-    assert worst <= rcx_stack.STACK * 3 // 4, (worst, path)
+    from brickrl.brickos_memory import read_lx
+
+    assert worst <= read_lx(dc1.with_suffix(".lx")).stack * 3 // 4, (worst, path)

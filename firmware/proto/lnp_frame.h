@@ -24,7 +24,8 @@ qu8 lnp_checksum(const qu8 *data, qu8 len);
 /* The LNP payload of a frame (what lnp_integrity_write takes on the RCX),
  * into LNP_PAYLOAD_MAX bytes. */
 qu8 lnp_payload(const proto_frame *f, qu8 *out);
-/* Payload back to a frame; 0 if its length, id or CRC is wrong. */
+/* Payload back to a frame; 0 if its length, id or CRC is wrong (f then
+ * holds scratch: it is the decoder's work space). */
 int lnp_payload_decode(const qu8 *p, qu8 len, proto_frame *f);
 qu8 lnp_encode(const proto_frame *f, qu8 *out);
 void lnp_rx_init(lnp_rx *r, frame_sink sink, void *ctx);

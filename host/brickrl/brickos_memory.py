@@ -131,10 +131,11 @@ class Kernel:
 
     sha256: str
     mm_start: int
-    free_blocks: list[tuple[int, int]]  # (header address, bytes) free when a program is created
-    task_block: int  # bytes a task structure takes (tdata)
-    execi_block: int  # the other small block each execi takes
-    main_block: int  # likewise for the main task at RUN
+    free_blocks: list[tuple[int, int]]  # (header address, bytes) free once booted
+    before_create: list[int]  # blocks the loader takes before the create block
+    at_run: list[int]  # blocks RUN takes beside the .lx's stack (task structure, ...)
+    per_execi: list[int]  # blocks each execi takes beside its stack
+    freed_at_run: list[int]  # blocks of the loader's the kernel gives back at RUN
 
     def largest(self) -> int:
         return max(size for _, size in self.free_blocks)
@@ -152,7 +153,7 @@ def load_kernel(record: Path = RECORD, srec: Path = BRICKOS / "brickOS.srec",
     k = Kernel(
         data["sha256"], int(data["mm_start"], 16),
         [(int(a, 16), n) for a, n in data["free_blocks"]],
-        data["task_block"], data["execi_block"], data["main_block"],
+        data["before_create"], data["at_run"], data["per_execi"], data["freed_at_run"],
     )
     if k.mm_start != mm_start(lds):
         raise BudgetError(f"{lds}: _mm_start {mm_start(lds):#06x}, measured {k.mm_start:#06x}")
@@ -162,53 +163,62 @@ def load_kernel(record: Path = RECORD, srec: Path = BRICKOS / "brickOS.srec",
 @dataclass(frozen=True)
 class Budget:
     create: int  # the create block
-    largest: int  # the largest free block before it
-    after_create: int  # left in that block once created
-    running: int  # bytes RUN and the execi calls take
+    largest: int  # the largest free block when it is asked for
+    after_create: int  # the largest block left once created
+    running: int  # bytes RUN and the execi calls take, headers included
     free_running: int  # free in all while it runs
     largest_running: int  # the largest free block while it runs
 
     def problems(self) -> list[str]:
-        out = []
         if self.create > self.largest:
-            out.append(f"create block {self.create} B over the {self.largest} B brickOS has free")
-        elif self.after_create < PACKET_BLOCK:
-            out.append(
+            return [f"create block {self.create} B over the {self.largest} B brickOS has free"]
+        if self.after_create < PACKET_BLOCK:
+            return [
                 f"create block {self.create} B leaves {self.after_create} B: the kernel needs "
                 f"{PACKET_BLOCK} B for each IR packet of the download"
-            )
-        elif self.free_running < MARGIN or self.largest_running < PACKET_BLOCK:
-            out.append(
+            ]
+        if self.free_running < MARGIN or self.largest_running < PACKET_BLOCK:
+            return [
                 f"running, {self.free_running} B free (largest block {self.largest_running} B): "
                 f"at least {MARGIN} B must stay free, {PACKET_BLOCK} B in one block"
-            )
-        return out
+            ]
+        return []
+
+
+def _cost(n: int) -> int:
+    return n + (n & 1) + HEADER
 
 
 def budget(lx: Lx, kernel: Kernel, task_stacks: list[int]) -> Budget:
-    """Replay brickOS's first-fit allocations: the create block, then the
-    main task and one execi for each of task_stacks."""
+    """Replay brickOS's first-fit allocations: the loader's, the create
+    block, then RUN's and one execi for each of task_stacks."""
     blocks = [[at, size] for at, size in kernel.free_blocks]
 
     def malloc(n: int) -> bool:
-        n += n & 1  # the kernel rounds to words
         for b in blocks:
-            if b[1] >= n:
-                # a remainder too small for a header and a word is given whole
-                b[1] = b[1] - n - HEADER if b[1] - n >= HEADER + 2 else 0
-                b[0] += n + HEADER
+            if b[1] >= _cost(n) - HEADER:
+                b[1] = max(0, b[1] - _cost(n))
+                b[0] += _cost(n)
                 return True
         return False
 
-    largest = kernel.largest()
+    for n in kernel.before_create:
+        malloc(n)
+    largest = max(size for _, size in blocks)
     if not malloc(lx.create):
         return Budget(lx.create, largest, 0, 0, 0, 0)
     after = max(size for _, size in blocks)
-    runs = [kernel.task_block, lx.stack, kernel.main_block]
+    runs = [*kernel.at_run, lx.stack]
     for s in task_stacks:
-        runs += [kernel.task_block, kernel.execi_block, s]
-    need = sum(r + (r & 1) + HEADER for r in runs if r)
+        runs += [*kernel.per_execi, s]
+    need = sum(_cost(r) for r in runs) - sum(_cost(r) for r in kernel.freed_at_run)
+    blocks.append([0, sum(_cost(r) - HEADER for r in kernel.freed_at_run)])
     for r in runs:
-        if r and not malloc(r):
+        if not malloc(r):
             return Budget(lx.create, largest, after, need, 0, 0)
     return Budget(lx.create, largest, after, need, sum(s for _, s in blocks), max(s for _, s in blocks))
+
+
+def check(lx_path: Path, task_stacks: list[int], kernel: Kernel | None = None) -> Budget:
+    """The program's budget on the installed brickOS (BudgetError: it cannot be known)."""
+    return budget(read_lx(lx_path), kernel or load_kernel(), task_stacks)

@@ -214,6 +214,9 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--slow", action="store_true", help="firmdl3's 2400-baud mode, for a weak IR link")
     p.add_argument("--run", action="store_true", help="start the program once it is on the brick")
+    p.add_argument(
+        "--any-key", action="store_true", help="download a program built without the host's pairing key"
+    )
     p = _cmd(sub, "monitor", "live view of a running brick or emulator")
     _link_args(p)
     p.add_argument("--duration", type=ca.positive_float, help="stop after this many seconds")

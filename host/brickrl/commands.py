@@ -265,6 +265,7 @@ def cmd_flash(args: argparse.Namespace, console: Console) -> int:
             console.print,
             args.slow,
             args.run,
+            args.any_key,
         )
     except FlashError as e:
         print(f"brickrl flash: {e}", file=sys.stderr)

@@ -84,6 +84,18 @@ def _tenths(say: Callable[[str], None]) -> Callable[[int], None]:
     return show
 
 
+def _check(lx: Path, any_key: bool) -> None:
+    from .flash_checks import ProgramRefused, check_program, sender_stack
+    from .keys import default_key_file, load_key
+    from .paths import FIRMWARE
+
+    try:
+        key = load_key() if default_key_file().exists() else None
+        check_program(lx, key, [sender_stack(FIRMWARE / "port" / "rcx" / "link_rcx.h")], any_key)
+    except (ProgramRefused, ValueError) as e:
+        raise FlashError(str(e)) from None
+
+
 def download_firmware(
     port: str, kernel: Path = KERNEL, slow: bool = False, say: Callable[[str], None] = print
 ) -> None:
@@ -110,12 +122,15 @@ def flash(
     say: Callable[[str], None] = print,
     slow: bool = False,
     run: bool = False,
+    any_key: bool = False,
 ) -> str:
-    """Returns what was done; FlashError says what did not answer."""
+    """Returns what was done; FlashError says what did not answer, or why
+    the program was refused before anything was sent."""
     if not lx.exists():
         raise FlashError(f"{lx}: no program to download (`make rcx` builds it)")
     if not lx.is_file():  # dll would wait on a FIFO, or read a device for ever
         raise FlashError(f"{lx}: not a regular file, allowed a program (.lx) file")
+    _check(lx, any_key)
     if not 1 <= program <= 8:
         raise FlashError(f"program slot {program} outside 1..8")
     if firmware not in ("auto", "always", "never"):

@@ -74,10 +74,12 @@ int main(int argc, char **argv)
 #ifdef BRICK_KEY
     {
         /* the pairing key, built in at flash time (firmware/Makefile
-         * RCX_KEY_FILE): the store's own pairing, when it has one, wins */
-        static const qu8 key[MAC_KEY_BYTES] = {BRICK_KEY};
+         * RCX_KEY_FILE): the store's own pairing, when it has one, wins.
+         * After a marker, so that `brickrl flash` can tell a keyed program
+         * and its key from the .lx (host/brickrl/flash_checks.py). */
+        static const qu8 key[8 + MAC_KEY_BYTES] = {'b', 'r', 'k', 'r', 'l', 'K', 'E', 'Y', BRICK_KEY};
         if (!link.auth.paired)
-            brick_pair(&link, key);
+            brick_pair(&link, key + 8);
     }
 #endif
     if (link_rcx_init())

@@ -1,0 +1,112 @@
+"""An emulated RCX with the real keyed program on it: brickEmu built from its
+source, brickOS booted, the keyed tonyq.lx downloaded with `dll`, started
+with RUN, and the project's host on the tower's pty (tests/rcx, and
+bench/rcx_bench.py)."""
+
+from __future__ import annotations
+
+import os
+import secrets
+import subprocess
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import can
+
+from brickrl.paths import ROOT
+from brickrl.protocol.client import BrickClient
+from lightroom.room import load_room
+from lightroom.world1 import OneRobotWorld
+from tests.rcx_emu import RcxEmu, build_brickemu, heap
+
+BUILD = Path(os.environ.get("BRICKRL_BUILD", ROOT / "build"))
+SENDER_STACK = 256  # port/rcx/link_rcx.h (tests/test_rcx_budget.py reads it from there)
+# emu's sensor channels: input 1 (front touch + left light), input 3 (rear + right)
+CH_LEFT, CH_RIGHT = 2, 0
+
+
+def raw_for(light: int, touch: bool) -> int:
+    """The 10-bit reading brickOS turns into this light (147 - raw / 7), or a pressed touch."""
+    return 20 if touch else (147 - light) * 7 + 3
+
+
+@dataclass
+class Rig:
+    rcx: RcxEmu
+    lx: Path
+    key: bytes
+    download_s: float
+    booted: list = field(default_factory=list)  # type: ignore[type-arg]
+    loaded: list = field(default_factory=list)  # type: ignore[type-arg]
+    bus: can.BusABC | None = None
+    client: BrickClient | None = None
+    feeding: threading.Event = field(default_factory=threading.Event)
+
+    def sense(self, left: int, right: int, front: bool = False, rear: bool = False) -> None:
+        self.rcx.sensor(CH_LEFT, raw_for(left, front))
+        self.rcx.sensor(CH_RIGHT, raw_for(right, rear))
+
+    def connect(self, key: bytes | None = None) -> BrickClient:
+        bus = can.Bus(interface="brickrl-lnp", channel=str(self.rcx.tower))
+        return BrickClient(bus, node=1, key=key, timeout=1.5, retries=4)
+
+    def feed(self, seed: int = 7) -> threading.Thread:
+        """The light room drives the sensors from the emulated motors, one
+        step each 100 ms of the brick's clock (brickEmu runs in real time)."""
+        world = OneRobotWorld(load_room("default"), seed)
+        self.feeding.set()
+
+        def run() -> None:
+            while self.feeding.is_set():
+                m = self.rcx.motors
+                mode = {2: 0, 1: 1}  # brickOS fwd 2, rev 1; anything else stops
+                world.step(mode.get(m[0].dir, 2), mode.get(m[2].dir, 2))
+                s = world.sense()
+                self.sense(int(s.left[0]), int(s.right[0]), bool(s.front[0]), bool(s.rear[0]))
+                time.sleep(0.1)
+
+        t = threading.Thread(target=run, daemon=True)
+        t.start()
+        return t
+
+
+def build_keyed(key_file: Path) -> Path:
+    out = BUILD / "keyed"
+    subprocess.run(
+        ["make", "-s", "-C", str(ROOT / "firmware"), f"{out}/rcx/tonyq.lx", f"BUILD={out}",
+         f"RCX_KEY_FILE={key_file}"],
+        check=True, capture_output=True, text=True,
+    )
+    return out / "rcx" / "tonyq.lx"
+
+
+@contextmanager
+def started_rig(work: Path) -> Iterator[Rig]:
+    work.mkdir(parents=True, exist_ok=True)
+    key = secrets.token_bytes(16)
+    (work / "test.key").write_text(key.hex() + "\n")
+    lx = build_keyed(work / "test.key")
+    emu = build_brickemu(BUILD / "brickemu")
+    with RcxEmu(emu, work / "rig") as rcx:
+        rcx.boot()
+        r = Rig(rcx, lx, key, 0.0)
+        r.booted = heap(rcx)
+        r.sense(50, 50)
+        t = time.monotonic()
+        done = rcx.dll(lx)
+        r.download_s = time.monotonic() - t
+        if done.returncode != 0:
+            raise RuntimeError(f"dll: {done.stdout} {done.stderr}")
+        r.loaded = heap(rcx)
+        rcx.press("R")
+        r.client = r.connect(key)
+        try:
+            yield r
+        finally:
+            r.feeding.clear()
+            r.client.close()
+            r.client.bus.shutdown()
