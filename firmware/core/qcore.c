@@ -141,6 +141,16 @@ static qs8 bootstrap(const qc_core *c, qu8 s2, qu8 a2, qu8 terminal)
     return next[c->p.algo == QC_SARSA ? a2 : qc_greedy(c, s2)];
 }
 
+/* x >> FRAC_BITS (15), as a word move and a 16-bit shift: h8300-hms-gcc
+ * 3.4.6 compiles a 32-bit >> 15 taking bit 31 where bit 15 belongs
+ * (0x80000000 >> 15 gave 0x10001 on the RCX; port/rcx/README.md), which
+ * made every odd update even there. */
+typedef char frac_is_15[(FRAC_BITS == 15) ? 1 : -1];
+static qu32 shr_frac(qu32 x)
+{
+    return ((x >> 16) << 1) | (qu32)((qu16)x >> 15);
+}
+
 int qc_update(qc_core *c, qu8 s, qu8 a, qs8 r, qu8 s2, qu8 a2, qu8 terminal)
 {
     qs8 *cell;
@@ -164,8 +174,7 @@ int qc_update(qc_core *c, qu8 s, qu8 a, qs8 r, qu8 s2, qu8 a2, qu8 terminal)
         offset += 1UL << (FRAC_BITS - 1);
     else if (c->p.rounding == QC_ROUND_STOCHASTIC)
         offset += qrng_next(&c->rng) >> (32 - FRAC_BITS);
-    *cell = saturate((qs32)*cell +
-                     ((qs32)(((qu32)scaled + offset) >> FRAC_BITS) - BIAS_LSB));
+    *cell = saturate((qs32)*cell + ((qs32)shr_frac((qu32)scaled + offset) - BIAS_LSB));
     return QC_OK;
 }
 

@@ -18,6 +18,7 @@ from brickrl import brickos_memory as bm
 from brickrl.fixedpoint import Params
 from brickrl.mirror import QCore
 from brickrl.protocol import defs
+from brickrl.protocol.auth import HostAuth
 from brickrl.protocol.client import ProtocolError
 from brickrl.tony import ACTIONS, STATES, Sense, TonyTask
 from brickrl.trace import APP_TOLERANCE, app_params
@@ -134,18 +135,15 @@ def test_unsigned_wrong_key_and_replayed_frames_are_refused(rig: Rig) -> None:
     c.send_frame(fid, stop, signed=False)  # unsigned
     time.sleep(1.5)
     assert _running(rig) == 1
-    stranger = rig.connect(secrets.token_bytes(16))  # another key
-    try:
-        with pytest.raises((ProtocolError, TimeoutError)):
-            stranger.control("stop")
-    finally:
-        stranger.close()
-        stranger.bus.shutdown()
+    # another key (a second bus on the tower's pty would steal the first's bytes)
+    c.bus.send(can.Message(arbitration_id=fid, data=HostAuth(secrets.token_bytes(16)).sign(fid, stop),
+                           is_extended_id=False, is_fd=True))
+    time.sleep(1.5)
     assert _running(rig) == 1
     signed = c.auth.sign(fid, stop)  # a real stop, taken once...
     c.bus.send(can.Message(arbitration_id=fid, data=signed, is_extended_id=False, is_fd=True))
     time.sleep(1.5)
-    assert _running(rig) == 0
+    assert _running(rig) == 0  # the frames above were refused for what they were, not for their form
     c.control("start")
     assert _running(rig) == 1
     c.bus.send(can.Message(arbitration_id=fid, data=signed, is_extended_id=False, is_fd=True))
@@ -192,8 +190,10 @@ def test_h8_learns_the_mirrors_bytes(rig: Rig) -> None:
     seed = 0xC0FFEE
     c.set_seed(seed)
     c.control("reset_table")
-    _drain(rig)
-    steps = _status(rig)["steps"]
+    assert c.ping()["mode"] == 0  # learning
+    # a dump's header counts the steps, asked for and answered now (a
+    # Status may have waited in its slot since before the last start)
+    steps = c.dump_table().steps
     done = []
     for left, right, front, rear in SEGMENTS:
         rig.sense(left, right, front, rear)
@@ -201,18 +201,17 @@ def test_h8_learns_the_mirrors_bytes(rig: Rig) -> None:
         c.control("start")
         time.sleep(2.0)
         c.control("stop")
-        _drain(rig)
-        s = _status(rig)
-        assert s["running"] == 0
-        done.append(((left, right, front, rear), s["steps"] - steps))
-        steps = s["steps"]
+        now = c.dump_table()
+        assert not now.running
+        done.append(((left, right, front, rear), now.steps - steps))
+        steps = now.steps
     brick = c.dump_table().table
     assert sum(n for _, n in done) >= 5 * 10, done
     candidates = {
         (a, r): _mirror(done, seed, 50, a, r) for a in range(ACTIONS) for r in range(1, 7)
     }
+    assert any(brick), done
     assert brick in candidates.values(), (done, brick.hex())
-    assert any(brick)
     c.control("start")
 
 
