@@ -203,3 +203,17 @@ def test_can_keeps_isotp() -> None:
         table = bytes(range(216))
         link.client.upload_table(table, 24, 9)
         assert link.client.dump_table().table == table
+
+
+def test_a_dump_after_the_brick_restarted_learns_its_counters_again() -> None:
+    """A restart (RUN, or Off and On, on the RCX) takes the counters up from
+    their stored floors, above what the host used: the host's next transfer
+    is refused as stale once, learns the brick's counter from a Ping and
+    goes on (found on the emulated RCX: the dump after On failed)."""
+    with open_link("lnp-fd") as link:
+        c = link.client
+        first = c.dump_table()
+        c.control("stop")
+        with link.brick.lock:  # the same brick started again, its store kept
+            assert link.brick.so.bs_init(1, 64, 0, 1) == 1
+        assert c.dump_table().table == first.table

@@ -162,6 +162,7 @@ def _begin(
     data = _head("XferBegin", client, seq, dir=dirs[direction], chunk=chunk, size=size, copies=copies)
     wait = client._reply_wait(len(data), defs.db().get_message_by_name("Ack").length)
     attempt = 0
+    resynced = False
     while time.monotonic() < deadline:
         client._pause(min(attempt, 3))  # a budget in time: the pauses stop growing
         attempt += 1
@@ -177,6 +178,13 @@ def _begin(
         name = defs.status_name(ack["status"])
         if name == "ok":
             return
+        if name == "stale" and client.auth is not None and not resynced:
+            # the brick restarted (RUN, or Off and On) and took up its
+            # counters from their stored floors, above this host's: learn
+            # them from a Ping and go on above them, once
+            client.auth.synced, resynced = False, True
+            client._sync(max(0.0, deadline - time.monotonic()))
+            continue
         if name != "busy":
             raise ProtocolError(client._refusal(f"the chunked {direction}", ack["status"]))
     raise ProtocolError(f"node {client.node} did not answer XferBegin ({direction}) within the budget")
