@@ -25,7 +25,6 @@ import numpy as np
 from tests.rcx_rig import SENDER_STACK, Rig, started_rig
 
 from brickrl import brickos_memory as bm
-from brickrl.protocol.client import BrickClient
 
 OUT = Path(__file__).parent / "results" / "rcx.md"
 
@@ -51,19 +50,22 @@ def _steps(rig: Rig) -> tuple[int, float]:
 def measure(rig: Rig) -> list[tuple[str, str, str]]:
     c = rig.client
     assert c is not None
-    rows: list[tuple[str, str, str]] = [("download (`dll`, keyed tonyq.lx)", f"{rig.download_s:.1f} s", "")]
+    rows: list[tuple[str, str, str]] = [
+        ("download (`dll`, keyed tonyq.lx)", f"{rig.download_s:.1f} s (try {rig.dll_tries})", "")
+    ]
+    c.ping()  # the host learns the brick's counter: its frames are taken from here on
     s0 = _steps(rig)
-    one = BrickClient(c.bus, node=1, key=rig.key, timeout=1.5, retries=0)
     first = 0
+    retries, c.retries = c.retries, 0  # each Ping once: a miss is counted, not retried
     try:
         for _ in range(100):
             try:
-                one.ping()
+                c.ping()
                 first += 1
             except Exception:
                 pass
     finally:
-        one.close()
+        c.retries = retries
     rows.append(("pings answered at the first try", f"{first} of 100", ">= 99"))
     dumps = [_timed(c.dump_table) for _ in range(20)]
     rows.append(("table dump, median", f"{statistics.median(dumps):.2f} s", "<= 2.5 s"))

@@ -24,6 +24,7 @@ from lightroom.world1 import OneRobotWorld
 from tests.rcx_emu import RcxEmu, build_brickemu, heap
 
 BUILD = Path(os.environ.get("BRICKRL_BUILD", ROOT / "build"))
+DLL_TRIES = 3
 SENDER_STACK = 256  # port/rcx/link_rcx.h (tests/test_rcx_budget.py reads it from there)
 # emu's sensor channels: input 1 (front touch + left light), input 3 (rear + right)
 CH_LEFT, CH_RIGHT = 2, 0
@@ -40,6 +41,7 @@ class Rig:
     lx: Path
     key: bytes
     download_s: float
+    dll_tries: int = 0
     booted: list = field(default_factory=list)  # type: ignore[type-arg]
     loaded: list = field(default_factory=list)  # type: ignore[type-arg]
     bus: can.BusABC | None = None
@@ -52,7 +54,8 @@ class Rig:
 
     def connect(self, key: bytes | None = None) -> BrickClient:
         bus = can.Bus(interface="brickrl-lnp", channel=str(self.rcx.tower))
-        return BrickClient(bus, node=1, key=key, timeout=1.5, retries=4)
+        # fd: the RCX program's frames are 64 bytes (a 61-byte chunk, not 5)
+        return BrickClient(bus, node=1, fd=True, key=key, timeout=1.5, retries=4)
 
     def feed(self, seed: int = 7) -> threading.Thread:
         """The light room drives the sensors from the emulated motors, one
@@ -96,11 +99,17 @@ def started_rig(work: Path) -> Iterator[Rig]:
         r = Rig(rcx, lx, key, 0.0)
         r.booted = heap(rcx)
         r.sense(50, 50)
-        t = time.monotonic()
-        done = rcx.dll(lx)
-        r.download_s = time.monotonic() - t
-        if done.returncode != 0:
-            raise RuntimeError(f"dll: {done.stdout} {done.stderr}")
+        said = []
+        for _ in range(DLL_TRIES):  # as `brickrl flash` does: the IR drops a packet now and then
+            t = time.monotonic()
+            done = rcx.dll(lx)
+            r.download_s = time.monotonic() - t
+            r.dll_tries += 1
+            if done.returncode == 0:
+                break
+            said.append((done.stdout + done.stderr).strip())
+        else:
+            raise RuntimeError(f"dll failed {DLL_TRIES} times: {said}")
         r.loaded = heap(rcx)
         rcx.press("R")
         r.client = r.connect(key)
