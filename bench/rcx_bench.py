@@ -55,6 +55,7 @@ def measure(rig: Rig) -> list[tuple[str, str, str]]:
     ]
     c.ping()  # the host learns the brick's counter: its frames are taken from here on
     s0 = _steps(rig)
+    b0 = rig.brick_clock()
     first = 0
     retries, c.retries = c.retries, 0  # each Ping once: a miss is counted, not retried
     try:
@@ -75,9 +76,16 @@ def measure(rig: Rig) -> list[tuple[str, str, str]]:
     rows.append(("table upload, median of 5", f"{statistics.median(ups):.2f} s", ""))
     cmds = [_timed(lambda: c.control("learn")) for _ in range(5)]
     rows.append(("Control (learn), median of 5", f"{statistics.median(cmds):.2f} s", ""))
+    b1 = rig.brick_clock()
     s1 = _steps(rig)
-    rate = (s1[0] - s0[0]) / (s1[1] - s0[1])
-    rows.append(("control steps a second while talking", f"{rate:.2f} ({s1[0] - s0[0]} steps)", "10.0 +- 1%"))
+    rate = 1000 * (b1[0] - b0[0]) / (b1[1] - b0[1])
+    host = (s1[0] - s0[0]) / (s1[1] - s0[1])
+    rows.append((
+        "control steps a second while talking",
+        f"{rate:.3f} ({b1[0] - b0[0]} steps in {(b1[1] - b0[1]) / 1000:.1f} s of its clock)",
+        "10.0 +- 1%",
+    ))
+    rows.append(("the same by the host's clock, from Status (held while the host talks)", f"{host:.2f}", ""))
     free, largest = bm.free_bytes(heap_now(rig))
     model = bm.check(rig.lx, [SENDER_STACK])
     rows.append(("free memory while running (largest block)", f"{free} B ({largest} B)", ">= 1024 B"))
@@ -91,9 +99,28 @@ def heap_now(rig: Rig) -> list:  # type: ignore[type-arg]
     return heap(rig.rcx)
 
 
+def ir_model() -> dict[str, str]:
+    """The IR model's row of link.md (the C brick over a modelled IR medium)."""
+    link = OUT.with_name("link.md")
+    if not link.exists():
+        return {}
+    lines = link.read_text().splitlines()
+    head = next((ln for ln in lines if ln.startswith("| link |")), "")
+    row = next((ln for ln in lines if ln.startswith("| IR medium, LNP")), "")
+    cells = dict(zip([c.strip() for c in head.split("|")], [c.strip() for c in row.split("|")], strict=False))
+    return {
+        "pings answered at the first try": cells.get("pings 1st try", ""),
+        "table dump, median": cells.get("dump median", ""),
+        "table dump, p95": cells.get("dump p95", ""),
+        "Control (learn), median of 5": cells.get("commands median", ""),
+        "control steps a second while talking": cells.get("brick steps/s (its clock)", ""),
+    }
+
+
 def main() -> None:
     with tempfile.TemporaryDirectory() as d, started_rig(Path(d)) as rig:
         rows = measure(rig)
+    model = ir_model()
     lines = [
         "# The real program on an emulated RCX",
         "",
@@ -102,9 +129,9 @@ def main() -> None:
         "keyed `tonyq.lx`, downloaded with `dll` and talked to by the host through brickEmu's IR medium, "
         "the tower's writes paced to 2400 baud. The IR model's figures: link.md, reliability.md.",
         "",
-        "| figure | measured | goal |",
-        "|---|---|---|",
-        *[f"| {a} | {b} | {c} |" for a, b, c in rows],
+        "| figure | emulated RCX | IR model (link.md) | goal |",
+        "|---|---|---|---|",
+        *[f"| {a} | {b} | {model.get(a, '')} | {c} |" for a, b, c in rows],
         "",
     ]
     OUT.write_text("\n".join(lines))

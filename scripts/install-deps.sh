@@ -4,8 +4,11 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# zlib1g-dev and perl build brickEmu (make test-rcx); iproute2 and
+# util-linux give each emulated RCX a network namespace of its own.
 DEBS=(gcc make gcc-h8300-hms binutils-h8300-hms brickos gcc-arm-none-eabi
-      libnewlib-arm-none-eabi qemu-user valgrind python3-venv)
+      libnewlib-arm-none-eabi qemu-user valgrind python3-venv
+      zlib1g-dev perl iproute2 util-linux)
 missing=()
 for p in "${DEBS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

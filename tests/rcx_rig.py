@@ -48,6 +48,20 @@ class Rig:
     client: BrickClient | None = None
     feeding: threading.Event = field(default_factory=threading.Event)
 
+    def brick_clock(self) -> tuple[int, int]:
+        """(steps, brickOS's ms clock) read from one snapshot of the RCX's RAM:
+        the step count (tony_app.steps) and sys_time at the same instant."""
+        from brickrl import brickos_memory as bm
+
+        mem = self.rcx.memory()
+        lx = bm.read_lx(self.lx)
+        block = next(b for b in bm.walk(mem, bm.mm_start()) if b.size == lx.create + (lx.create & 1))
+        app = _symbol(self.lx.with_suffix(".dc1"), "_app") - lx.base + block.at + bm.HEADER
+        steps_at = app + APP_STEPS
+        sys_time = _symbol_kernel("_sys_time")
+        word = lambda at: int.from_bytes(mem[at : at + 4], "big")  # noqa: E731
+        return word(steps_at), word(sys_time)
+
     def sense(self, left: int, right: int, front: bool = False, rear: bool = False) -> None:
         self.rcx.sensor(CH_LEFT, raw_for(left, front))
         self.rcx.sensor(CH_RIGHT, raw_for(right, rear))
@@ -75,6 +89,33 @@ class Rig:
         t = threading.Thread(target=run, daemon=True)
         t.start()
         return t
+
+
+# tony_app.steps's offset on the H8/300 (qc_core 22 B, tony_task 5, the
+# 216-cell table, then the word-aligned qu32): tests/rcx checks it by the
+# steps a dump reports.
+APP_STEPS = 244
+
+
+def _symbol(dc1: Path, name: str) -> int:
+    out = subprocess.run(["h8300-hms-nm", str(dc1)], capture_output=True, text=True, check=True).stdout
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[2] == name:
+            return int(parts[0], 16)
+    raise KeyError(f"{name} not in {dc1}")
+
+
+def _symbol_kernel(name: str) -> int:
+    """A kernel symbol's address (brickOS.lds gives them less 0x8000)."""
+    import re
+
+    from brickrl import brickos_memory as bm
+
+    m = re.search(rf"\b{name}\s*=\s*(0x[0-9a-fA-F]+)", (bm.BRICKOS / "brickOS.lds").read_text())
+    if not m:
+        raise KeyError(f"{name} not in brickOS.lds")
+    return int(m.group(1), 16) + 0x8000
 
 
 def build_keyed(key_file: Path) -> Path:
