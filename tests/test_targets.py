@@ -59,6 +59,7 @@ def test_rcx_program_fits_what_brickos_leaves_it(rcx_build) -> None:  # type: ig
     assert not b.problems(), b
     # the keyed build carries 16 B of key and the code that installs it
     assert b.free_running - 64 >= bm.MARGIN, b
+    assert not bm.check(rcx_build / "tonyql.lx", []).problems()  # the Q(lambda) program: no sender task
 
 
 def test_rcx_budget_refuses_what_would_not_load() -> None:

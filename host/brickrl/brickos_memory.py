@@ -222,3 +222,30 @@ def budget(lx: Lx, kernel: Kernel, task_stacks: list[int]) -> Budget:
 def check(lx_path: Path, task_stacks: list[int], kernel: Kernel | None = None) -> Budget:
     """The program's budget on the installed brickOS (BudgetError: it cannot be known)."""
     return budget(read_lx(lx_path), kernel or load_kernel(), task_stacks)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """`python -m brickrl.brickos_memory PROGRAM.lx [TASK_STACK ...]`: the
+    program's brickOS budget in one line; exit 1 when it does not fit."""
+    import sys
+
+    args = sys.argv[1:] if argv is None else argv
+    if not args:
+        print("usage: python -m brickrl.brickos_memory PROGRAM.lx [TASK_STACK ...]", file=sys.stderr)
+        return 2
+    try:
+        b = check(Path(args[0]), [int(s) for s in args[1:]])
+    except (BudgetError, OSError, ValueError) as e:
+        print(f"{args[0]}: {e}", file=sys.stderr)
+        return 1
+    print(
+        f"brickOS budget of {Path(args[0]).name}: create block {b.create} of {b.largest} B, "
+        f"running {b.free_running} B free (largest block {b.largest_running} B; at least {MARGIN})"
+    )
+    for p in b.problems():
+        print(f"{args[0]}: {p}", file=sys.stderr)
+    return 1 if b.problems() else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
