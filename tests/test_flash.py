@@ -141,7 +141,8 @@ def test_refuses_a_program_brickos_cannot_hold(tmp_path: Path) -> None:
     big = bytearray(LX.read_bytes())
     big[16:18] = (3000).to_bytes(2, "big")  # bss: the create block no longer leaves room
     (tmp_path / "big.lx").write_bytes(bytes(big))
-    with pytest.raises(FlashError, match=r"will not fit brickOS: create block \d+ B over the \d+ B brickOS has free"):
+    refused = r"will not fit brickOS: create block \d+ B over the \d+ B brickOS has free"
+    with pytest.raises(FlashError, match=refused):
         flash(tmp_path / "big.lx", "/dev/no-tower", say=lambda _: None, any_key=True)
     (tmp_path / "not.lx").write_bytes(b"hello")
     with pytest.raises(FlashError, match="not a brickOS program"):

@@ -3,7 +3,7 @@ arguments. Every bad input gets one line naming its field and exit code 1
 (2 for an argument argparse refuses), never a traceback, never a hang, and
 nothing is written under or outside --out; every good one is taken.
 
-Each oracle below is written from the documented ranges (README "What the
+Each oracle below is written from the documented ranges (docs/tables.md "What the
 tools accept"), not from brickrl.validate, so a check that drifts from the
 documentation fails here."""
 
@@ -45,7 +45,7 @@ FUNC = [HealthCheck.function_scoped_fixture, HealthCheck.too_slow]
 HANG_SECONDS = 20  # one in-process command; the slowest good one here takes about a second
 TALLY: Counter[str] = Counter()  # inputs tried / refused / accepted, by family
 
-# -- the documented ranges (README), restated for the oracles -------------------------------
+# -- the documented ranges (docs/tables.md), restated for the oracles -------------------------------
 PARAMS = {
     "algo": (0, 2),
     "rounding": (0, 2),

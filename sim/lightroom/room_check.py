@@ -3,7 +3,7 @@ Room is built, and the built room checked as a whole (lamps and boxes
 inside it, room to start in, steps short enough for the physics).
 
 A refusal is a RoomError, one line: `WHERE: FIELD: VALUE, allowed RANGE`.
-The bounds (README.md, "What the tools accept") are wide enough for any room a robot could
+The bounds (docs/tables.md, "What the tools accept") are wide enough for any room a robot could
 drive in and narrow enough that nothing later overflows, divides by zero,
 or runs for hours: at most MAX_LIGHTS lamps and MAX_BOXES boxes, rooms of
 0.1 to 100 m a side, episodes of at most MAX_EPISODE_STEPS control steps.

@@ -3,7 +3,7 @@
  * empty table as soon as RUN starts it, one control step every 100 ms,
  * and shows the step on the LCD as the Tony program does. It carries no IR
  * link and no persistent store: the protocol speaks the one-step core's
- * parameters only (README, "Traces"). */
+ * parameters only (docs/learners.md, "Traces"). */
 #include <time.h>
 #include <unistd.h>
 

@@ -1,5 +1,5 @@
 /* Pure sensor scaling for the RCX, compiled for the host too and tested
- * there. Wiring (README): left light + front touch stacked on input 1,
+ * there. Wiring (docs/brick.md): left light + front touch stacked on input 1,
  * right light + rear touch stacked on input 3. A closed touch sensor
  * shorts the input, pulling the 10-bit value near 0, which an active light
  * sensor never reads (its brightest white is about 322). */
