@@ -4,6 +4,8 @@ format: 32 hex digits, the file readable by its owner only)."""
 from __future__ import annotations
 
 import os
+import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from .protocol import auth
@@ -30,16 +32,21 @@ def load_key(path: str | Path | None = None) -> bytes:
     return auth.read_key(p)
 
 
-def key_for_emulator(path: str | Path | None = None) -> bytes:
+def key_for_emulator(path: str | Path | None = None, say: Callable[[str], None] | None = None) -> bytes:
     """The key in path (None: the default file), or a new one written
-    there: the emulated brick and the tools that talk to it (run, monitor,
-    upload) share it."""
+    there, and said where (on stderr unless say is given): the emulated
+    brick and the tools that talk to it (run, monitor, upload) share it."""
     p = Path(path) if path is not None else default_key_file()
-    if p.exists():
+    if p.exists() or p.is_symlink():
         return auth.read_key(p)
     key = auth.new_key()
     auth.write_key(p, key)
+    (say or _stderr)(f"made a new pairing key in {p} (readable by you only)")
     return key
+
+
+def _stderr(text: str) -> None:
+    print(text, file=sys.stderr)
 
 
 def main() -> None:

@@ -11,9 +11,11 @@ host takes only answers to what it asked) and zeros otherwise.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import re
 import secrets
+import stat
 import threading
 from collections import deque
 from pathlib import Path
@@ -68,7 +70,19 @@ def parse_key(text: str) -> bytes:
     return bytes.fromhex(hexed)
 
 
+def _regular(path: Path, follow: bool = True) -> bool | None:
+    """True: a regular file; None: nothing there; False: anything else (a
+    FIFO or a device would hang a read, a link is not ours to write through)."""
+    try:
+        st = os.stat(path) if follow else os.lstat(path)
+    except FileNotFoundError:
+        return None
+    return stat.S_ISREG(st.st_mode)
+
+
 def read_key(path: Path) -> bytes:
+    if _regular(path) is False:
+        raise ValueError(f"key file {path}: not a regular file")
     try:
         text = path.read_text()
     except OSError as e:
@@ -80,16 +94,41 @@ def read_key(path: Path) -> bytes:
 
 
 def write_key(path: Path, key: bytes) -> None:
-    """Written beside and renamed, readable by its owner only: a crash
-    never leaves half a key, and nothing else on the machine reads it."""
+    """Written to a new file beside it (created, never opened through a
+    link: O_EXCL, O_NOFOLLOW), readable by its owner only, synced, then
+    renamed over it: a crash never leaves half a key, nothing else on the
+    machine reads it, and a planted link receives nothing."""
     if len(key) != KEY_BYTES:
         raise ValueError(f"a pairing key is {KEY_BYTES} bytes, not {len(key)}")
+    if _regular(path, follow=False) is False:
+        raise ValueError(f"key file {path}: not a regular file (a link, a FIFO or a device): not written")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
-    with os.fdopen(fd, "w") as f:
-        f.write(key.hex() + "\n")
-    os.replace(tmp, path)
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+    for _ in range(8):
+        tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
+        try:
+            fd = os.open(tmp, flags, 0o600)
+            break
+        except FileExistsError:
+            continue
+    else:
+        raise ValueError(f"key file {path}: no new temporary file beside it")
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(key.hex() + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    with contextlib.suppress(OSError):  # the rename itself, on disk
+        dfd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
 
 
 def new_key() -> bytes:
