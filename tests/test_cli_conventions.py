@@ -25,6 +25,17 @@ def test_version_comes_from_the_package_metadata(capsys: pytest.CaptureFixture[s
     assert capsys.readouterr().out.split() == ["brickrl", version("brickrl")]
 
 
+def test_python_dash_m_brickrl_is_the_cli() -> None:
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "brickrl", "--version"], capture_output=True, text=True)
+    assert done.returncode == 0 and done.stdout.split() == ["brickrl", version("brickrl")]
+    cmd = [sys.executable, "-m", "brickrl", "train", "--steps", "-5"]
+    bad = subprocess.run(cmd, capture_output=True, text=True)
+    assert bad.returncode == 2 and "--steps" in bad.stderr
+
+
 def _parsers(ap: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
     out = [ap]
     for a in ap._actions:
