@@ -40,7 +40,7 @@ test: firmware lint
 # The real keyed program on an emulated RCX: brickEmu built from BRICKEMU_SRC
 # (a tarball or a checkout; ../shared/tools/brickemu/brickEmu.tar.gz here),
 # brickOS booted, `dll`, RUN, and the host over brickEmu's IR (tests/rcx).
-# RECORD=1 writes what the kernel allocates (host/brickrl/brickos_boot.json).
+# RECORD=1 writes what the kernel allocates (host/brickrl/brick/brickos_boot.json).
 test-rcx: firmware
 	@$(VENV)/python -m tests.rcx_emu check
 	BRICKRL_TEST_RCX=1 $(VENV)/python -m pytest -q tests/rcx
@@ -53,13 +53,14 @@ bench: firmware
 	$(VENV)/python -m bench.reliability_bench
 	$(VENV)/python -m bench.auth_bench
 	$(VENV)/python -m bench.rcx_bench
+	$(VENV)/python -m bench.startup_bench
 
 # brickOS (when missing) and the learner onto the RCX through the tower in
 # $$RCXTTY (or: make flash RCXTTY=/dev/ttyUSB0), with the host's pairing key
 # built in ($$BRICKRL_KEY_FILE, else ~/.config/brickrl/brick.key, made when
 # there is none): the host tools read the same file.
 flash: deps
-	@$(MAKE) -s -C firmware rcx BUILD=$(BUILD) RCX_KEY_FILE="$$($(VENV)/python -m brickrl.keys)"
+	@$(MAKE) -s -C firmware rcx BUILD=$(BUILD) RCX_KEY_FILE="$$($(VENV)/python -m brickrl.brick.keys)"
 	$(VENV)/brickrl flash
 
 clean:

@@ -7,8 +7,10 @@
   libraries (libbrick.so, libqcore.so), are compiled from firmware/ into
   brickrl/_native/, after protocol/gen.py has generated the brick's message
   headers from the DBC (cantools: a build requirement in pyproject.toml);
-- lightroom-gym.pth registers the light room with Gymnasium when Gymnasium
-  is imported (Gymnasium 1.x reads no plugin entry points).
+- brickrl_sim-gym.pth registers the light room with Gymnasium when Gymnasium
+  is imported (Gymnasium 1.x reads no plugin entry points);
+- two top-level packages and nothing else: brickrl (host/brickrl) and
+  brickrl_sim (the folder sim/), so no generic name lands in site-packages.
 
 The source lists come from firmware/Makefile, so the package and `make host`
 build the same files. An editable install (`pip install -e .`) builds
@@ -28,7 +30,7 @@ import sysconfig
 import tempfile
 from pathlib import Path
 
-from setuptools import Distribution, setup
+from setuptools import Distribution, find_packages, setup
 from setuptools.command.bdist_wheel import bdist_wheel
 from setuptools.command.build_ext import build_ext
 from setuptools.command.build_py import build_py
@@ -93,7 +95,7 @@ class BuildNative(build_ext):
 
 
 class BuildPy(build_py):
-    """Copies the DBC into the package and puts the Gymnasium hook beside it."""
+    """Copies the DBC into the package and puts the Gymnasium hook's .pth beside it."""
 
     def run(self) -> None:
         super().run()
@@ -101,8 +103,7 @@ class BuildPy(build_py):
             return
         lib = Path(self.build_lib)
         shutil.copyfile(HERE / "protocol" / "brickrl.dbc", lib / "brickrl" / "protocol" / "brickrl.dbc")
-        for hook in ("lightroom-gym.pth", "_lightroom_gym_hook.py"):
-            shutil.copyfile(HERE / "sim" / hook, lib / hook)
+        shutil.copyfile(HERE / "sim" / "brickrl_sim-gym.pth", lib / "brickrl_sim-gym.pth")
 
 
 class NativeDistribution(Distribution):
@@ -121,7 +122,11 @@ class PlatformWheel(bdist_wheel):
         return "py3", "none", plat
 
 
+PACKAGES = find_packages("host") + ["brickrl_sim", *("brickrl_sim." + p for p in find_packages("sim"))]
+
 setup(
+    packages=PACKAGES,
+    package_dir={"": "host", "brickrl_sim": "sim"},
     distclass=NativeDistribution,
     cmdclass={"build_ext": BuildNative, "build_py": BuildPy, "bdist_wheel": PlatformWheel},
 )

@@ -36,9 +36,9 @@ import gymnasium as gym
 import numpy as np
 import numpy.typing as npt
 
-from brickrl import fixedpoint as fp
-from brickrl.corelib import CCore
-from brickrl.mirror_vec import VecQCore
+from brickrl.core import fixedpoint as fp
+from brickrl.core.corelib import CCore
+from brickrl.core.mirror_vec import VecQCore
 
 ENV_ID = "CliffWalking-v1"
 EPISODES, FIRST, LAST = 500, 401, 500
@@ -133,7 +133,7 @@ def run(
     The learner sees learner_reward(r) (the environment's reward when None);
     returns are counted in the environment's rewards. After the goal the
     learner gets one terminal step, then the start state with reward 0, the
-    same call pattern as brickrl.cliff.run_episodes. Stops after max_steps.
+    same call pattern as brickrl.tasks.cliff.run_episodes. Stops after max_steps.
     """
     s = np.full(runs, env.start, dtype=np.int64)
     rew = np.zeros(runs, dtype=np.int64)
@@ -458,8 +458,8 @@ def same_runs(a: Runs, b: Runs) -> int:
 
 
 def check_env(env: Transitions) -> list[str]:
-    """gymnasium's table against brickrl.cliff.move, and the version used."""
-    from brickrl import cliff
+    """gymnasium's table against brickrl.tasks.cliff.move, and the version used."""
+    from brickrl.tasks import cliff
 
     s = np.repeat(np.arange(env.n_states), env.n_actions)
     a = np.tile(np.arange(env.n_actions), env.n_states)
@@ -471,13 +471,13 @@ def check_env(env: Transitions) -> list[str]:
         and env.start == cliff.START
     )
     if not same:
-        raise SystemExit(f"{ENV_ID}'s transitions differ from brickrl.cliff.move")
+        raise SystemExit(f"{ENV_ID}'s transitions differ from brickrl.tasks.cliff.move")
     return [
         f"gymnasium {gym.__version__}, `{ENV_ID}` (ids with Cliff in the registry: "
         f"{', '.join(k for k in gym.registry if 'Cliff' in k)}), not slippery, no TimeLimit "
         f"(max_episode_steps {gym.spec(ENV_ID).max_episode_steps}).",
         f"Its transition table (env.unwrapped.P, all {env.n_states} x {env.n_actions} pairs, "
-        "deterministic) equals brickrl.cliff.move's: -1 a step; a step into the cliff gives -100 and "
+        "deterministic) equals brickrl.tasks.cliff.move's: -1 a step; a step into the cliff gives -100 and "
         "puts the agent back on the start without ending the episode; only entering the goal ends it. "
         "(Its version history: v1 added the optional slippery variant.)",
     ]

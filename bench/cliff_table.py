@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from brickrl import fixedpoint as fp
-from brickrl.cliff import N_ACTIONS, N_STATES, Curve, FloatLearner, run_episodes
-from brickrl.corelib import CCore
-from brickrl.mirror_vec import VecQCore
+from brickrl.core import fixedpoint as fp
+from brickrl.core.corelib import CCore
+from brickrl.core.mirror_vec import VecQCore
+from brickrl.tasks.cliff import N_ACTIONS, N_STATES, Curve, FloatLearner, run_episodes
 
 RUNS, EPISODES, FIRST, LAST = 50, 500, 401, 500
 EPS_BYTE = fp.epsilon_byte(0.1)  # 26/256 = 0.1016

@@ -8,18 +8,18 @@ import time
 import can
 import numpy as np
 
-from brickrl import evaluation as ev
-from brickrl import fixedpoint as fp
-from brickrl.emulator import Emulator, start_learning
-from brickrl.episodes import train
+from brickrl.brick.emulator import Emulator, start_learning
+from brickrl.core import fixedpoint as fp
 from brickrl.protocol.client import BrickClient
-from brickrl.seeker import CBrain, MirrorBrain
-from brickrl.selection import VALIDATION_STARTS, choose, kept_so_far
-from brickrl.study import snapshots, study
-from brickrl.tablefile import crc16
-from brickrl.tasks import TASKS
-from lightroom import load_room
-from lightroom.gym import LightRoomEnv
+from brickrl.tables.tablefile import crc16
+from brickrl.tasks.brains import CBrain, MirrorBrain
+from brickrl.tasks.episodes import train
+from brickrl.tasks.registry import TASKS
+from brickrl.training import evaluation as ev
+from brickrl.training.selection import VALIDATION_STARTS, choose, kept_so_far
+from brickrl.training.study import snapshots, study
+from brickrl_sim.lightroom import load_room
+from brickrl_sim.lightroom.gym import LightRoomEnv
 
 ROOM = "default"
 TRAIN_STEPS = 30_000

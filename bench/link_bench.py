@@ -18,12 +18,12 @@ from dataclasses import dataclass, field
 import can
 from tests.ir_medium import IrMedium
 
-from brickrl import fixedpoint as fp
-from brickrl.emulator import Emulator, start_learning
-from brickrl.keys import default_key_file, key_for_emulator
+from brickrl.brick.emulator import Emulator, start_learning
+from brickrl.brick.keys import default_key_file, key_for_emulator
+from brickrl.core import fixedpoint as fp
 from brickrl.protocol.cbrick import CBrick, attach_bus
 from brickrl.protocol.client import BrickClient, ProtocolError
-from lightroom import load_room
+from brickrl_sim.lightroom import load_room
 
 PARAMS = fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 3)
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from brickrl import fixedpoint as fp
-from brickrl.corelib import CCore
-from brickrl.mirror import QCore
-from brickrl.mirror_vec import VecQCore
+from brickrl.core import fixedpoint as fp
+from brickrl.core.corelib import CCore
+from brickrl.core.mirror import QCore
+from brickrl.core.mirror_vec import VecQCore
 from brickrl.paths import ARM_BUILD, RCX_BUILD, host_binary
 
 

@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 from tests.rcx_rig import SENDER_STACK, Rig, started_rig
 
-from brickrl import brickos_memory as bm
+from brickrl.brick import brickos_memory as bm
 
 OUT = Path(__file__).parent / "results" / "rcx.md"
 
@@ -80,11 +80,13 @@ def measure(rig: Rig) -> list[tuple[str, str, str]]:
     s1 = _steps(rig)
     rate = 1000 * (b1[0] - b0[0]) / (b1[1] - b0[1])
     host = (s1[0] - s0[0]) / (s1[1] - s0[1])
-    rows.append((
-        "control steps a second while talking",
-        f"{rate:.3f} ({b1[0] - b0[0]} steps in {(b1[1] - b0[1]) / 1000:.1f} s of its clock)",
-        "10.0 +- 1%",
-    ))
+    rows.append(
+        (
+            "control steps a second while talking",
+            f"{rate:.3f} ({b1[0] - b0[0]} steps in {(b1[1] - b0[1]) / 1000:.1f} s of its clock)",
+            "10.0 +- 1%",
+        )
+    )
     rows.append(("the same by the host's clock, from Status (held while the host talks)", f"{host:.2f}", ""))
     free, largest = bm.free_bytes(heap_now(rig))
     model = bm.check(rig.lx, [SENDER_STACK])

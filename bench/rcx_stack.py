@@ -22,7 +22,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from brickrl.brickos_memory import read_lx
+from brickrl.brick.brickos_memory import read_lx
 from brickrl.paths import RCX_BUILD
 
 KERNEL_SREC = Path("/usr/lib/brickos/brickOS.srec")
@@ -133,8 +133,15 @@ def kernel_leaves(addrs: set[int], srec: Path = KERNEL_SREC) -> dict[int, int]:
     out: dict[int, int] = {}
     for a in sorted(addrs):
         dis = _tool(
-            "h8300-hms-objdump", "-m", "h8300", "-D", "-b", "srec", str(srec),
-            f"--start-address={a:#x}", f"--stop-address={a + 256:#x}",
+            "h8300-hms-objdump",
+            "-m",
+            "h8300",
+            "-D",
+            "-b",
+            "srec",
+            str(srec),
+            f"--start-address={a:#x}",
+            f"--stop-address={a + 256:#x}",
         )
         frame = kernel_leaf(dis, a)
         if frame is not None:
@@ -183,8 +190,14 @@ def measure(dc1: Path) -> dict[str, object]:
     isr = max((worst(funcs, h) for h in HANDLERS), key=lambda t: t[0])
     total = main + ISR_ENTRY + isr[0]
     stack = read_lx(dc1.with_suffix(".lx")).stack
-    return {"main": main, "main_path": main_path, "isr": isr[0], "isr_path": isr[1], "total": total,
-            "stack": stack}
+    return {
+        "main": main,
+        "main_path": main_path,
+        "isr": isr[0],
+        "isr_path": isr[1],
+        "total": total,
+        "stack": stack,
+    }
 
 
 def table(r: dict[str, object]) -> str:

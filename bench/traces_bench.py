@@ -19,16 +19,16 @@ import matplotlib.pyplot as plt
 import numpy as np
 from rich.console import Console
 
-from brickrl import fixedpoint as fp
-from brickrl.mirror_trace import MC, TD0, TD_LAMBDA, ValueParams
+from brickrl.core import fixedpoint as fp
+from brickrl.core.mirror_trace import MC, TD0, TD_LAMBDA, ValueParams
+from brickrl.core.tracelib import random_walk
 from brickrl.paths import ARM_BUILD, RCX_BUILD
-from brickrl.tracelib import random_walk
 
 try:
-    from rltasks import walk as rw
+    from brickrl_sim.rltasks import walk as rw
 except ModuleNotFoundError:  # an editable install maps the packages it found when installed
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sim"))
-    from rltasks import walk as rw
+    from brickrl_sim.rltasks import walk as rw
 
 from .core_bench import write
 

@@ -9,11 +9,11 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from brickrl import cliff
-from brickrl import fixedpoint as fp
-from brickrl.corelib import CCore
-from brickrl.mirror_trace import REPLACE, SARSA_LAMBDA, WATKINS, TraceParams
-from brickrl.tracelib import CTraceCore
+from brickrl.core import fixedpoint as fp
+from brickrl.core.corelib import CCore
+from brickrl.core.mirror_trace import REPLACE, SARSA_LAMBDA, WATKINS, TraceParams
+from brickrl.core.tracelib import CTraceCore
+from brickrl.tasks import cliff
 
 RUNS, EPISODES, FIRST, LAST = 50, 500, 401, 500
 EPS = 26  # 0.1016
@@ -21,7 +21,7 @@ CAP = 48
 
 
 def _float_learner(sarsa: bool, alpha: float, lam: float, seed: int):  # type: ignore[no-untyped-def]
-    from rltasks.cup import FloatQLambda
+    from brickrl_sim.rltasks.cup import FloatQLambda
 
     return FloatQLambda(RUNS, alpha, 1.0, lam, EPS / 256, seed, cliff.N_STATES, cliff.N_ACTIONS, sarsa=sarsa)
 

@@ -9,10 +9,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-from brickrl import fixedpoint as fp
-from brickrl.mirror_trace import REPLACE, WATKINS, TraceParams
-from brickrl.tracelib import CTraceCore
-from rltasks import cup
+from brickrl.core import fixedpoint as fp
+from brickrl.core.mirror_trace import REPLACE, WATKINS, TraceParams
+from brickrl.core.tracelib import CTraceCore
+from brickrl_sim.rltasks import cup
 
 SEEDS = list(range(16))  # reported; the constants were tuned on seeds 100-115
 EPISODES = 1000

@@ -11,16 +11,16 @@ from dataclasses import replace
 
 import numpy as np
 
-from brickrl import evaluation as ev
-from brickrl import fixedpoint as fp
-from brickrl.episodes import train
-from brickrl.mirror_trace import REPLACE, SARSA_LAMBDA, WATKINS, TraceParams
-from brickrl.selection import VALIDATION_STARTS, best_index
-from brickrl.study import study
-from brickrl.tasks import TASKS
-from brickrl.trace import APP_TOLERANCE
-from brickrl.tracelib import CTraceCore
-from lightroom import load_room
+from brickrl.core import fixedpoint as fp
+from brickrl.core.mirror_trace import REPLACE, SARSA_LAMBDA, WATKINS, TraceParams
+from brickrl.core.tracelib import CTraceCore
+from brickrl.tasks.app_loop import APP_TOLERANCE
+from brickrl.tasks.episodes import train
+from brickrl.tasks.registry import TASKS
+from brickrl.training import evaluation as ev
+from brickrl.training.selection import VALIDATION_STARTS, best_index
+from brickrl.training.study import study
+from brickrl_sim.lightroom import load_room
 
 SEEDS = list(range(1, 17))
 STEPS, EVERY, STARTS = 30_000, 500, 200

@@ -218,7 +218,7 @@ $(H) $(A) $(R):
 	mkdir -p $@
 
 SIZE_ROW = awk -v name="$(1)" 'NR==2{printf "%-28s %6d %5d %5d\n",name,$$1,$$2,$$3}'
-# The RCX budget is brickOS's (host/brickrl/brickos_memory.py, tests/test_targets.py):
+# The RCX budget is brickOS's (host/brickrl/brick/brickos_memory.py, tests/test_targets.py):
 # the create block, then the program's stacks, with 1 KB left free. The IR
 # sender task's stack (port/rcx/link_rcx.h) comes from the same memory.
 RCX_SENDER_STACK := $(shell sed -n 's/^\#define LINK_RCX_SENDER_STACK \([0-9]*\).*/\1/p' port/rcx/link_rcx.h)
@@ -235,7 +235,7 @@ sizes: arm rcx
 	@arm-none-eabi-size $(A)/tasks.o | $(call SIZE_ROW,arm tasks (tony+seek))
 	@arm-none-eabi-size $(A)/core.o | $(call SIZE_ROW,arm firmware/core)
 	@arm-none-eabi-size $(A)/proto.o | $(call SIZE_ROW,arm protocol (codecs+link))
-	@$(PYTHON) -m brickrl.brickos_memory $(R)/tonyq.lx $(RCX_SENDER_STACK)
+	@$(PYTHON) -m brickrl.brick.brickos_memory $(R)/tonyq.lx $(RCX_SENDER_STACK)
 	@h8300-hms-size $(R)/traces.o | $(call SIZE_ROW,rcx traces (qtrace+qvalue))
 	@h8300-hms-size $(R)/core/qtrace.o | $(call SIZE_ROW,rcx qtrace (Q/SARSA(lambda)))
 	@h8300-hms-size $(R)/app/tony_trace_app.o | $(call SIZE_ROW,rcx Q(lambda) app)
@@ -243,7 +243,7 @@ sizes: arm rcx
 	@arm-none-eabi-size $(A)/traces.o | $(call SIZE_ROW,arm traces (qtrace+qvalue))
 	@h8300-hms-size $(R)/core/mac.o | $(call SIZE_ROW,rcx mac (Chaskey-12))
 	@arm-none-eabi-size $(A)/core/mac.o | $(call SIZE_ROW,arm mac (Chaskey-12))
-	@$(PYTHON) -m brickrl.brickos_memory $(R)/tonyql.lx
+	@$(PYTHON) -m brickrl.brick.brickos_memory $(R)/tonyql.lx
 
 all: host arm rcx sizes
 

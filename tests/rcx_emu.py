@@ -216,8 +216,19 @@ class RcxEmu:
         cmd = ["unshare", "-n", "--"] if os.geteuid() == 0 else ["unshare", "-rn", "--"]
         root = Path(__file__).resolve().parents[1]
         self.proc = subprocess.Popen(
-            [*cmd, sys.executable, "-m", "tests.rcx_emu", "child", "--emu", str(self.emu_dir),
-             "--tower", str(self.tower), "--log", str(self.log)],
+            [
+                *cmd,
+                sys.executable,
+                "-m",
+                "tests.rcx_emu",
+                "child",
+                "--emu",
+                str(self.emu_dir),
+                "--tower",
+                str(self.tower),
+                "--log",
+                str(self.log),
+            ],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,
@@ -304,7 +315,9 @@ class RcxEmu:
     ) -> subprocess.CompletedProcess[str]:
         return subprocess.run(
             ["dll", f"--tty={self.tower}", f"-p{program}", *extra, str(lx)],
-            capture_output=True, text=True, timeout=timeout,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
         )
 
     def memory(self, timeout: float = 10) -> bytes:
@@ -363,7 +376,7 @@ if __name__ == "__main__":
 
 
 def heap(rcx: RcxEmu) -> list:  # type: ignore[type-arg]
-    from brickrl import brickos_memory as bm
+    from brickrl.brick import brickos_memory as bm
 
     return bm.walk(rcx.memory(), bm.mm_start())
 
@@ -371,7 +384,7 @@ def heap(rcx: RcxEmu) -> list:  # type: ignore[type-arg]
 def measure_kernel(booted: list, loaded: list, running: list, lx, sender_stack: int) -> dict:  # type: ignore[no-untyped-def]
     """brickos_boot.json's numbers from three heap walks of one rig: booted,
     after dll, and while the program runs (its main and one execi'd task)."""
-    from brickrl import brickos_memory as bm
+    from brickrl.brick import brickos_memory as bm
 
     def used(blocks: list) -> set:  # type: ignore[type-arg]
         return {(b.at, b.owner, b.size) for b in blocks if not b.free and b.owner != bm.OWNER_RESERVED}

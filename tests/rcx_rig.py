@@ -19,8 +19,8 @@ import can
 
 from brickrl.paths import ROOT
 from brickrl.protocol.client import BrickClient
-from lightroom.room import load_room
-from lightroom.world1 import OneRobotWorld
+from brickrl_sim.lightroom.room import load_room
+from brickrl_sim.lightroom.world1 import OneRobotWorld
 from tests.rcx_emu import RcxEmu, build_brickemu, heap
 
 BUILD = Path(os.environ.get("BRICKRL_BUILD", ROOT / "build"))
@@ -51,7 +51,7 @@ class Rig:
     def brick_clock(self) -> tuple[int, int]:
         """(steps, brickOS's ms clock) read from one snapshot of the RCX's RAM:
         the step count (tony_app.steps) and sys_time at the same instant."""
-        from brickrl import brickos_memory as bm
+        from brickrl.brick import brickos_memory as bm
 
         mem = self.rcx.memory()
         lx = bm.read_lx(self.lx)
@@ -110,7 +110,7 @@ def _symbol_kernel(name: str) -> int:
     """A kernel symbol's address (brickOS.lds gives them less 0x8000)."""
     import re
 
-    from brickrl import brickos_memory as bm
+    from brickrl.brick import brickos_memory as bm
 
     m = re.search(rf"\b{name}\s*=\s*(0x[0-9a-fA-F]+)", (bm.BRICKOS / "brickOS.lds").read_text())
     if not m:
@@ -121,9 +121,18 @@ def _symbol_kernel(name: str) -> int:
 def build_keyed(key_file: Path) -> Path:
     out = BUILD / "keyed"
     subprocess.run(
-        ["make", "-s", "-C", str(ROOT / "firmware"), f"{out}/rcx/tonyq.lx", f"BUILD={out}",
-         f"RCX_KEY_FILE={key_file}"],
-        check=True, capture_output=True, text=True,
+        [
+            "make",
+            "-s",
+            "-C",
+            str(ROOT / "firmware"),
+            f"{out}/rcx/tonyq.lx",
+            f"BUILD={out}",
+            f"RCX_KEY_FILE={key_file}",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
     )
     return out / "rcx" / "tonyq.lx"
 

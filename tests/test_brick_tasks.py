@@ -13,14 +13,14 @@ import time
 
 import pytest
 
-from brickrl import fixedpoint as fp
-from brickrl import seek, tony
-from brickrl.mirror import QCore
+from brickrl.core import fixedpoint as fp
+from brickrl.core.mirror import QCore
 from brickrl.protocol import defs
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.client import ProtocolError, pack_table
 from brickrl.protocol.loopback import KINDS, open_link
-from brickrl.tasks import TASKS
+from brickrl.tasks import seek, tony
+from brickrl.tasks.registry import TASKS
 
 SHAPES = {0: (tony.STATES, tony.ACTIONS), 1: (seek.STATES, seek.ACTIONS)}
 KEY = bytes(range(0x30, 0x40))  # the brick's pairing key: Drive speaks as its host
@@ -320,11 +320,11 @@ def test_the_dbcs_tasks_are_the_host_registrys() -> None:
 def test_the_emulator_in_process_and_mirror_learn_the_same_seeker_bytes() -> None:
     import can
 
-    from brickrl.emulator import Emulator, start_learning
-    from brickrl.episodes import train
+    from brickrl.brick.emulator import Emulator, start_learning
     from brickrl.protocol.client import BrickClient
-    from brickrl.seeker import CBrain, MirrorBrain
-    from lightroom import load_room
+    from brickrl.tasks.brains import CBrain, MirrorBrain
+    from brickrl.tasks.episodes import train
+    from brickrl_sim.lightroom import load_room
 
     room, steps, spec = load_room("default"), 2000, TASKS["seeker"]
     mirror = MirrorBrain(1, PARAMS, [PARAMS.seed], task=spec)

@@ -12,10 +12,11 @@ from pathlib import Path
 
 import pytest
 
-from brickrl import cli, paths, rundir
-from brickrl.cli import main
+from brickrl import paths, rundir
+from brickrl.cli import main as cli
+from brickrl.cli.main import main
 from brickrl.paths import ROOT
-from brickrl.tablelog import TableLog, read_log
+from brickrl.tables.tablelog import TableLog, read_log
 
 FAST = ["--backend", "mirror", "--room", "small", "--curve-seeds", "0", "--eval-starts", "10", "--quiet"]
 
@@ -175,8 +176,8 @@ def test_runs_started_in_the_same_second_get_their_own_folders_and_logs(
 
 
 def test_plots_are_named_after_their_runs_and_show_unvisited_states(tmp_path: Path) -> None:
-    from brickrl.snapshot import load
-    from brickrl.tableplots import _unvisited, title_of
+    from brickrl.tables.plots import _unvisited, title_of
+    from brickrl.tables.snapshot import load
 
     for seed in ("1", "2"):
         argv = ["train", "--task", "cliff", "--mirror", "--episodes", "30", "--seed", seed, "--quiet"]

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from brickrl.cli import main
-from brickrl.tablefile import read_table
+from brickrl.cli.main import main
+from brickrl.tables.tablefile import read_table
 
 
 def test_train_learns_a_greedy_path_and_writes_a_checked_table(tmp_path: Path) -> None:

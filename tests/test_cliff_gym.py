@@ -1,4 +1,4 @@
-"""brickrl.cliff's vectorised cliff walking steps exactly like gymnasium's
+"""brickrl.tasks.cliff's vectorised cliff walking steps exactly like gymnasium's
 CliffWalking-v1 (bench/cliff_gym.py relies on it)."""
 
 from __future__ import annotations
@@ -6,7 +6,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from brickrl import cliff
+from brickrl.tasks import cliff
 
 
 def _gym_step(env: gym.Env, s: int, a: int) -> tuple[int, int, bool]:

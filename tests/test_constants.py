@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import re
 
-from brickrl import fixedpoint as fp
-from brickrl import tony, trace
+from brickrl.core import fixedpoint as fp
 from brickrl.paths import FIRMWARE
+from brickrl.tasks import app_loop as trace
+from brickrl.tasks import tony
 
 
 def defines(header: str) -> dict[str, int]:
@@ -65,8 +66,8 @@ def test_task_constants_match_tony_h() -> None:
 
 
 def test_seeker_constants_match_seek_h() -> None:
-    from brickrl import seek
-    from brickrl.tasks import TASKS
+    from brickrl.tasks import seek
+    from brickrl.tasks.registry import TASKS
 
     d = defines("core/seek.h") | defines("core/tony.h")
     expected = {

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from brickrl import fixedpoint as fp
-from brickrl.corelib import CCore
-from brickrl.mirror import QCore
+from brickrl.core import fixedpoint as fp
+from brickrl.core.corelib import CCore
+from brickrl.core.mirror import QCore
 
 CORES = [CCore, QCore]
 

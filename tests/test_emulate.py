@@ -14,13 +14,12 @@ from pathlib import Path
 
 import can
 
-from brickrl.cli import main
-from brickrl.emulator import Emulator, start_learning
-from brickrl.fixedpoint import Params
-from brickrl.paths import ROOT
+from brickrl.brick.emulator import Emulator, start_learning
+from brickrl.cli.main import main
+from brickrl.core.fixedpoint import Params
 from brickrl.protocol.client import BrickClient
-from brickrl.tablelog import read_log
-from lightroom import load_room
+from brickrl.tables.tablelog import read_log
+from brickrl_sim.lightroom import load_room
 
 
 def _reset_close(url: str, hold: float) -> None:
@@ -59,9 +58,9 @@ def test_the_emulated_brick_keeps_serving_when_tcp_clients_leave() -> None:
 
 
 def test_brickrl_emulate_prints_the_channel_run_and_monitor_use(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "host"), str(ROOT / "sim")])}
+    env = dict(os.environ)
     proc = subprocess.Popen(
-        [sys.executable, "-m", "brickrl.cli", "emulate", "--tcp", "0", "--room", "small", "--duration", "60"],
+        [sys.executable, "-m", "brickrl", "emulate", "--tcp", "0", "--room", "small", "--duration", "60"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

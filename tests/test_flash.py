@@ -10,8 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from brickrl.cli import main
-from brickrl.flash import FlashError, flash
+from brickrl.brick.flash import FlashError, flash
+from brickrl.cli.main import main
 from brickrl.paths import RCX_BUILD
 
 from .fake_tower import CMD_CREATE, CMD_DATA, CMD_RUN, ROM_TRANSFER, ROM_UNLOCK, fake_tower
@@ -113,9 +113,17 @@ def _keyed(tmp_path: Path, key: bytes) -> Path:
     (tmp_path / "k.key").write_text(key.hex() + "\n")
     build = tmp_path / "b"
     subprocess.run(
-        ["make", "-s", "-C", str(FIRMWARE), f"{build}/rcx/tonyq.lx", f"BUILD={build}",
-         f"RCX_KEY_FILE={tmp_path / 'k.key'}"],
-        check=True, capture_output=True,
+        [
+            "make",
+            "-s",
+            "-C",
+            str(FIRMWARE),
+            f"{build}/rcx/tonyq.lx",
+            f"BUILD={build}",
+            f"RCX_KEY_FILE={tmp_path / 'k.key'}",
+        ],
+        check=True,
+        capture_output=True,
     )
     return build / "rcx" / "tonyq.lx"
 

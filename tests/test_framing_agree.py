@@ -20,7 +20,7 @@ from brickrl.protocol.framing import (
     lnp_encode,
     stream_encode,
 )
-from brickrl.vectors import run_binary
+from brickrl.tasks.vectors import run_binary
 
 STREAMS = 3000  # per framing
 

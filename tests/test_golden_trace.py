@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import difflib
 
-from brickrl.trace import parse_readings, replay
-from brickrl.vectors import run_binary
+from brickrl.tasks.app_loop import parse_readings, replay
+from brickrl.tasks.vectors import run_binary
 
 from .conftest import DATA
 

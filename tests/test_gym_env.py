@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import lightroom.gym as lg
-from lightroom.envs import ENV_ID
+import brickrl_sim.lightroom.gym as lg
+from brickrl_sim.lightroom.envs import ENV_ID
 
 
 def test_the_spec_names_its_episode_limit_and_vector_entry_point() -> None:
     spec = gym.spec(ENV_ID)
     assert spec.max_episode_steps == 600  # the default room: 60 s at 10 steps a second
-    assert spec.vector_entry_point == "lightroom.gym:LightRoomVectorEnv"
+    assert spec.vector_entry_point == "brickrl_sim.lightroom.gym:LightRoomVectorEnv"
 
 
 def test_render_modes() -> None:
@@ -74,23 +74,19 @@ def test_the_vector_env_beats_gymnasiums_sync_vector_env_of_copies() -> None:
 
 
 def test_the_installed_hook_registers_on_gymnasiums_import_and_not_before() -> None:
-    """What the wheel's lightroom-gym.pth runs at start-up (here by hand:
+    """What the wheel's brickrl_sim-gym.pth runs at start-up (here by hand:
     an editable install has no .pth)."""
-    import os
     import subprocess
     import sys
 
-    from brickrl.paths import ROOT
-
     code = (
-        "import _lightroom_gym_hook, importlib.util, sys\n"
+        "import brickrl_sim._gym_hook, importlib.util, sys\n"
         "assert importlib.util.find_spec('gymnasium') is not None  # a check, not an import\n"
-        "assert not {'gymnasium', 'lightroom', 'numpy'} & set(sys.modules)\n"
+        "assert not {'gymnasium', 'brickrl_sim.lightroom', 'numpy'} & set(sys.modules)\n"
         "import gymnasium as gym\n"
         "env = gym.make('lightroom/LightRoom-v0', room='small')\n"
         "print(env.spec.max_episode_steps, type(env.unwrapped).__name__)\n"
     )
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(ROOT / "sim"), str(ROOT / "host")])}
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=60)
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert p.returncode == 0, p.stderr
     assert p.stdout.split() == ["600", "LightRoomEnv"]

@@ -4,7 +4,7 @@ arguments. Every bad input gets one line naming its field and exit code 1
 nothing is written under or outside --out; every good one is taken.
 
 Each oracle below is written from the documented ranges (docs/tables.md "What the
-tools accept"), not from brickrl.validate, so a check that drifts from the
+tools accept"), not from brickrl.tables.validate, so a check that drifts from the
 documentation fails here."""
 
 from __future__ import annotations
@@ -33,9 +33,9 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from brickrl.cli import main
-from brickrl.tablefile import FORMAT, crc16
-from brickrl.tablelog import MAGIC, TableLog, read_log
+from brickrl.cli.main import main
+from brickrl.tables.tablefile import FORMAT, crc16
+from brickrl.tables.tablelog import MAGIC, TableLog, read_log
 
 from .conftest import DATA
 
@@ -758,7 +758,7 @@ def room_field_ok(field: str, v: object) -> bool | None:
 
 def room_runs(path: Path) -> None:
     """An accepted room must be one the simulator can run."""
-    from lightroom import World, load_room
+    from brickrl_sim.lightroom import World, load_room
 
     room = load_room(str(path))
     w = World(room, 8, seed=1)
@@ -786,7 +786,7 @@ def test_room_fields(tmp_path: Path, capsys, field: str, value: object, cmd: str
     before = case.listing()
     escape = Path("/tmp/abs_escape")
     if verdict is not False:
-        from lightroom import load_room
+        from brickrl_sim.lightroom import load_room
 
         try:
             load_room(str(path))
@@ -999,8 +999,9 @@ ARG_TEXT = st.one_of(
 @settings(max_examples=400, deadline=None, suppress_health_check=FUNC)
 @given(which=st.sampled_from(range(len(ARGS))), text=ARG_TEXT)
 def test_arguments(tmp_path: Path, capsys, which: int, text: str) -> None:  # type: ignore[no-untyped-def]
-    from brickrl.cli import _parser
-    from brickrl.validate import InputError, check_args
+    from brickrl.cli.limits import check_args
+    from brickrl.cli.main import _parser
+    from brickrl.tables.validate import InputError
 
     prefix, opt, ok = ARGS[which]
     case = Case(tmp_path)
@@ -1026,12 +1027,6 @@ def test_arguments(tmp_path: Path, capsys, which: int, text: str) -> None:  # ty
     TALLY["arguments: refused bad"] += 1
 
 
-def test_the_joined_bound_counts_the_selections_starts() -> None:
-    from brickrl import selection, validate
-
-    assert validate.VALIDATION_STARTS == selection.VALIDATION_STARTS
-
-
 @pytest.mark.parametrize(
     "argv, word",
     [
@@ -1050,7 +1045,7 @@ def test_arguments_taken_together(tmp_path: Path, capsys, argv: list[str], word:
 # -- a few real processes: exit codes, stderr and hangs ------------------------------------------
 def cli(*argv: str, timeout: float = 30) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "brickrl.cli", *argv],
+        [sys.executable, "-m", "brickrl", *argv],
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -1157,7 +1152,7 @@ def test_paths_that_look_like_markup_are_printed_as_they_are(tmp_path: Path, cap
 
 
 def test_special_files_are_never_opened_for_writing_or_flashing(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
-    from brickrl.validate import InputError
+    from brickrl.tables.validate import InputError
 
     fifo = tmp_path / "t.qlog"
     os.mkfifo(fifo)
@@ -1200,7 +1195,7 @@ def test_a_simulator_that_dies_is_reported_not_waited_for() -> None:
     import io
     import threading
 
-    from brickrl.emulator import Emulator
+    from brickrl.brick.emulator import Emulator
 
     class Broken:
         def sense(self) -> None:

@@ -11,7 +11,7 @@ import tty
 
 from bench.link_bench import exercise, ir_rig
 
-from brickrl.cli import main
+from brickrl.cli.main import main
 
 from .ir_medium import IrMedium
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from brickrl.keys import key_for_emulator
+from brickrl.brick.keys import key_for_emulator
 from brickrl.protocol import auth
 
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from lightroom import World, load_room, room_names
-from lightroom.gym import LightRoomEnv
+from brickrl_sim.lightroom import World, load_room, room_names
+from brickrl_sim.lightroom.gym import LightRoomEnv
 
 
 def test_shipped_rooms_load() -> None:
@@ -100,7 +100,7 @@ def test_gymnasium_env() -> None:
 
 @pytest.mark.parametrize("name", ["default", "two_lamps", "small"])
 def test_one_robot_world_is_the_vectorised_world(name: str) -> None:
-    from lightroom.world1 import OneRobotWorld
+    from brickrl_sim.lightroom.world1 import OneRobotWorld
 
     room = load_room(name)
     a, b = World(room, 1, 5), OneRobotWorld(room, 5)
@@ -127,7 +127,7 @@ def test_one_robot_world_is_the_vectorised_world(name: str) -> None:
 def test_registered_with_gymnasium() -> None:
     import gymnasium as gym
 
-    import lightroom.gym  # noqa: F401  (registers the id)
+    import brickrl_sim.lightroom.gym  # noqa: F401  (registers the id)
 
     env = gym.make("lightroom/LightRoom-v0", room="small")
     obs, _ = env.reset(seed=1)

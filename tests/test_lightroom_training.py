@@ -8,12 +8,12 @@ import time
 import can
 import numpy as np
 
-from brickrl import fixedpoint as fp
-from brickrl.emulator import Emulator, start_learning
-from brickrl.episodes import Tracker, episode_limit, train
+from brickrl.brick.emulator import Emulator, start_learning
+from brickrl.core import fixedpoint as fp
 from brickrl.protocol.client import BrickClient
-from brickrl.seeker import CBrain, MirrorBrain
-from lightroom import World, load_room
+from brickrl.tasks.brains import CBrain, MirrorBrain
+from brickrl.tasks.episodes import Tracker, episode_limit, train
+from brickrl_sim.lightroom import World, load_room
 
 from .conftest import DATA
 

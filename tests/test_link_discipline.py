@@ -14,13 +14,13 @@ from collections.abc import Iterator
 
 import can
 
-from brickrl.emulator import Emulator
+from brickrl.brick.emulator import Emulator
 from brickrl.protocol import defs
 from brickrl.protocol.auth import HostAuth
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.client import BrickClient
 from brickrl.protocol.framing import Deframer, crc16, lnp_encode, stream_encode
-from lightroom import load_room
+from brickrl_sim.lightroom import load_room
 
 from .signing import KEY, tx_frames
 

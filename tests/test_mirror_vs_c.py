@@ -8,10 +8,10 @@ import random
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from brickrl import fixedpoint as fp
-from brickrl.corelib import CCore
-from brickrl.mirror import QCore
-from brickrl.vectors import random_script, run_binary, run_mirror
+from brickrl.core import fixedpoint as fp
+from brickrl.core.corelib import CCore
+from brickrl.core.mirror import QCore
+from brickrl.tasks.vectors import random_script, run_binary, run_mirror
 
 params_st = st.builds(
     fp.Params,

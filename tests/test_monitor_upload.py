@@ -10,12 +10,12 @@ from collections.abc import Iterator
 
 import pytest
 
-from brickrl.cli import main
-from brickrl.keys import default_key_file, key_for_emulator, load_key
+from brickrl.brick.keys import default_key_file, key_for_emulator, load_key
+from brickrl.cli.main import main
 from brickrl.paths import ROOT
 from brickrl.protocol import defs
 from brickrl.protocol.cbrick import CBrick, attach_fd
-from brickrl.snapshot import load
+from brickrl.tables.snapshot import load
 
 
 @contextlib.contextmanager

@@ -95,13 +95,17 @@ def test_wheel_carries_the_dbc_rooms_and_c_pieces(installed: tuple[Path, Path, d
         info = {i.filename: i for i in z.infolist()}
     for need in (
         "brickrl/protocol/brickrl.dbc",
-        "lightroom/rooms/default.toml",
-        "lightroom/rooms/small.toml",
+        "brickrl_sim/lightroom/rooms/default.toml",
+        "brickrl_sim/lightroom/rooms/small.toml",
         "brickrl/_native/libbrick.so",
         "brickrl/_native/libqcore.so",
-        "lightroom-gym.pth",
+        "brickrl_sim-gym.pth",
     ):
         assert need in info, f"the wheel lacks {need}"
+    # nothing generic at the top of site-packages: two packages, the hook's .pth, the metadata
+    top = {n.split("/", 1)[0] for n in info}
+    names = {t for t in top if not t.endswith(".dist-info")}
+    assert names == {"brickrl", "brickrl_sim", "brickrl_sim-gym.pth"}, top
     emu = info["brickrl/_native/brick_emu"]
     assert (emu.external_attr >> 16) & 0o111, "brick_emu must be executable"
 
@@ -136,7 +140,7 @@ def test_gymnasium_finds_the_light_room_with_no_import(
     bin_, work, env, _ = installed
     code = (
         "import json, sys\n"
-        "assert not {'lightroom', 'gymnasium', 'numpy'} & set(sys.modules)  # start-up stays light\n"
+        "assert not {'brickrl_sim.lightroom', 'gymnasium', 'numpy'} & set(sys.modules)  # light start-up\n"
         "import gymnasium as gym\n"
         "env = gym.make('lightroom/LightRoom-v0', render_mode='rgb_array')\n"
         "obs, _ = env.reset(seed=1)\n"

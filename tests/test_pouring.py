@@ -11,10 +11,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import pouring.gym  # noqa: F401  (registers pouring/Pour-v0)
-from brickrl.cli import main
+import brickrl_sim.pouring.gym  # noqa: F401  (registers pouring/Pour-v0)
+from brickrl.cli.main import main
 from brickrl.primitives.pour_learning import METHODS, PourLearner, PourSetup, learn
-from pouring import Container, PourConfig, PouringTask, Scale, pour
+from brickrl_sim.pouring import Container, PourConfig, PouringTask, Scale, pour
 
 BOX = Container()
 

@@ -16,7 +16,7 @@ from brickrl.paths import BUILD
 from brickrl.protocol import defs
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.framing import lnp_encode, stream_encode
-from brickrl.vectors import run_binary
+from brickrl.tasks.vectors import run_binary
 
 from .signing import KEY, tx_frames
 

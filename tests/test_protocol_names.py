@@ -163,6 +163,6 @@ def test_a_renamed_signal_is_found_where_the_host_uses_it() -> None:
     text = defs.DBC_PATH.read_text().replace(" SG_ reward :", " SG_ reward_units :")
     text = text.replace("VAL_ 257 op ", "VAL_ 257 opcode ").replace(" SG_ op :", " SG_ opcode :")
     found = problems(load_text(text))
-    assert any("run_brick.py" in p and "'reward'" in p for p in found), found
+    assert any("brick/run.py" in p and "'reward'" in p for p in found), found
     assert any("monitor.py" in p and "'reward'" in p for p in found), found
     assert any("client.py" in p and "'op'" in p for p in found), found

@@ -9,14 +9,14 @@ import re
 import pytest
 from cantools.database.can.c_source import camel_to_snake_case
 
-from brickrl import fixedpoint as fp
+from brickrl.core import fixedpoint as fp
 from brickrl.paths import BUILD, ROOT
 from brickrl.protocol import auth, defs
 from brickrl.protocol.buses import LnpBus
 from brickrl.protocol.cbrick import CBrick
 from brickrl.protocol.framing import Deframer, lnp_checksum, lnp_encode, stream_encode
 from brickrl.protocol.mac import MacKey
-from brickrl.vectors import run_binary
+from brickrl.tasks.vectors import run_binary
 
 ALL = json.loads((ROOT / "protocol" / "vectors.json").read_text())
 VECTORS, LNP, SIGNED = ALL["messages"], ALL["lnp"], ALL["signed"]

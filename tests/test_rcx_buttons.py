@@ -8,7 +8,7 @@ import ctypes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brickrl.corelib import lib
+from brickrl.core.corelib import lib
 
 VIEW, PRGM = 0x04, 0x08
 EV_PAUSE, EV_VIEW, EV_RESET, EV_GREEDY = 0x01, 0x02, 0x04, 0x08

@@ -4,18 +4,10 @@ lecture's."""
 
 from __future__ import annotations
 
-import sys
-
 import numpy as np
 
-from brickrl.mirror_trace import Rng
-from brickrl.paths import ROOT
-
-try:
-    from rltasks import cup, walk
-except ModuleNotFoundError:  # the editable install maps only the packages it found when installed
-    sys.path.insert(0, str(ROOT / "sim"))
-    from rltasks import cup, walk
+from brickrl.core.mirror_trace import Rng
+from brickrl_sim.rltasks import cup, walk
 
 
 def _c_walk(n: int, count: int, seed: int) -> list[tuple[list[int], bool]]:

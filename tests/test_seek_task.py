@@ -1,5 +1,5 @@
 """The seeker task in C (firmware/core/seek.h: tony_task_observe with the
-seek switch) against its Python twin host/brickrl/seek.py: the same states
+seek switch) against its Python twin host/brickrl/tasks/seek.py: the same states
 and rewards for the same readings, through the shared library and through
 the vector runner on the host (ASan+UBSan) and under qemu-arm."""
 
@@ -11,10 +11,10 @@ import random
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brickrl import seek, tony
-from brickrl.corelib import CTonySense, lib
-from brickrl.tasks import TASKS
-from brickrl.vectors import run_binary, run_mirror
+from brickrl.core.corelib import CTonySense, lib
+from brickrl.tasks import seek, tony
+from brickrl.tasks.registry import TASKS
+from brickrl.tasks.vectors import run_binary, run_mirror
 
 # Readings that lean on the edges: the brightness levels' thresholds (mean
 # light 24/25 and 39/40, reached from both sides), equal lights, the

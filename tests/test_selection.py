@@ -11,13 +11,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from brickrl import evaluation as ev
-from brickrl import fixedpoint as fp
-from brickrl import selection
-from brickrl.cli import main
-from brickrl.study import study
-from brickrl.tasks import TASKS
-from lightroom import load_room
+from brickrl.cli.main import main
+from brickrl.core import fixedpoint as fp
+from brickrl.tasks.registry import TASKS
+from brickrl.training import evaluation as ev
+from brickrl.training import selection
+from brickrl.training.study import study
+from brickrl_sim.lightroom import load_room
 
 PARAMS = fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 3)
 
@@ -70,7 +70,7 @@ def test_the_kept_table_never_depends_on_the_test_starts(tmp_path, monkeypatch) 
         assert set(seen[before:]) == {ev.VALIDATION_SEED}, "selection looked at other starts"
         return c
 
-    monkeypatch.setattr("brickrl.train_light.choose", watched_choose)
+    monkeypatch.setattr("brickrl.training.light.choose", watched_choose)
     a, _ = _train(tmp_path, "a")
     assert ev.TEST_SEED in seen
     # other test starts: other test figures, the same kept table
@@ -104,7 +104,7 @@ def test_a_kept_table_scores_the_same_through_the_c_brick_in_greedy_mode(small_r
     """The mirror's frozen evaluation is the brick's greedy mode: the C apps
     given the kept table and switched to greedy drive the same robots to
     the same score."""
-    from brickrl.seeker import CBrain
+    from brickrl.tasks.brains import CBrain
 
     room = load_room("small")
     kept = small_runs[1].tables[small_runs[1].choice.index]

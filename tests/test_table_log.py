@@ -14,8 +14,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from brickrl.cli import main
-from brickrl.tablelog import FILE_HEAD, LogError, TableLog, read_log
+from brickrl.cli.main import main
+from brickrl.tables.tablelog import FILE_HEAD, LogError, TableLog, read_log
 
 from .conftest import DATA
 
@@ -50,7 +50,7 @@ def test_a_cut_at_any_byte_keeps_every_whole_record(tmp_path: Path) -> None:
 
 WRITER = """
 import sys
-from brickrl.tablelog import TableLog
+from brickrl.tables.tablelog import TableLog
 log = TableLog(sys.argv[1])
 i = 0
 while True:
@@ -145,7 +145,7 @@ def test_no_traceback_from_the_command_itself(tmp_path: Path) -> None:
     p = tmp_path / "bad.qlog"
     p.write_bytes(GOOD[:100])
     res = subprocess.run(
-        [sys.executable, "-m", "brickrl.cli", "inspect", str(p)], capture_output=True, text=True, check=False
+        [sys.executable, "-m", "brickrl", "inspect", str(p)], capture_output=True, text=True, check=False
     )
     assert res.returncode == 1
     assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from brickrl.cli import main
+from brickrl.cli.main import main
 from brickrl.paths import ROOT
-from brickrl.snapshot import load
+from brickrl.tables.snapshot import load
 
 from .conftest import DATA
 

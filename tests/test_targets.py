@@ -8,7 +8,7 @@ import re
 import subprocess
 
 from brickrl.paths import FIRMWARE
-from brickrl.vectors import random_script, run_binary, run_mirror
+from brickrl.tasks.vectors import random_script, run_binary, run_mirror
 
 
 def test_arm_build_gives_identical_bytes(arm_vecrun, vecrun) -> None:  # type: ignore[no-untyped-def]
@@ -46,11 +46,11 @@ def test_rcx_program_links_against_the_kernel(rcx_build) -> None:  # type: ignor
 
 
 def test_rcx_program_fits_what_brickos_leaves_it(rcx_build) -> None:  # type: ignore[no-untyped-def]
-    """brickOS's own budget (brickrl/brickos_memory.py, from the kernel the
+    """brickOS's own budget (brickrl/brick/brickos_memory.py, from the kernel the
     build links against and what it allocates, measured on brickEmu): the
     create block fits with room for the download's packets, and running,
     with its stack and the sender's, 1 KB stays free."""
-    from brickrl import brickos_memory as bm
+    from brickrl.brick import brickos_memory as bm
 
     lx = bm.read_lx(rcx_build / "tonyq.lx")
     text, data, bss = _sizes(rcx_build / "tonyq.dc1")
@@ -66,7 +66,7 @@ def test_rcx_budget_refuses_what_would_not_load() -> None:
     """The two ways the download failed on brickEmu before this budget: a
     create block that leaves the kernel no room for its packet buffers
     (12,278 + 2,232 B: the kernel faulted), and one too big to create."""
-    from brickrl import brickos_memory as bm
+    from brickrl.brick import brickos_memory as bm
 
     kernel = bm.load_kernel()
     faulted = bm.Lx(text=12278, data=2, bss=2232, stack=0x400, base=0xB000, relocs=0)
@@ -78,7 +78,7 @@ def test_rcx_budget_refuses_what_would_not_load() -> None:
 
 
 def test_rcx_key_file_is_taken_relative_to_the_caller(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    from brickrl import brickos_memory as bm
+    from brickrl.brick import brickos_memory as bm
     from brickrl.paths import ROOT
 
     (tmp_path / "rel.key").write_text("00112233445566778899aabbccddeeff\n")
@@ -86,7 +86,10 @@ def test_rcx_key_file_is_taken_relative_to_the_caller(tmp_path) -> None:  # type
     env = {**__import__("os").environ, "PWD": str(tmp_path)}
     subprocess.run(
         ["make", "-s", "-C", str(ROOT), "rcx", f"BUILD={build}", "RCX_KEY_FILE=rel.key"],
-        check=True, capture_output=True, cwd=tmp_path, env=env,
+        check=True,
+        capture_output=True,
+        cwd=tmp_path,
+        env=env,
     )
     keyed = build / "rcx" / "tonyq.lx"
     assert bytes.fromhex("00112233445566778899aabbccddeeff") in keyed.read_bytes()

@@ -8,8 +8,8 @@ import ctypes
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brickrl import tony
-from brickrl.corelib import CTonySense, lib
+from brickrl.core.corelib import CTonySense, lib
+from brickrl.tasks import tony
 
 sense_st = st.tuples(st.integers(0, 100), st.integers(0, 100), st.booleans(), st.booleans())
 
@@ -83,7 +83,7 @@ def test_rcx_light_scaling_matches_brickos_light_macro() -> None:
 def test_vectorised_task_matches_the_scalar_one(tol: int, seq: list) -> None:
     import numpy as np
 
-    from brickrl.tony_vec import VecTonyTask
+    from brickrl.tasks.tony_vec import VecTonyTask
 
     vec, py = VecTonyTask(1, tol), tony.TonyTask(tol)
     for (left, right, f, b), action, fresh in seq:

@@ -12,9 +12,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from brickrl import fixedpoint as fp
-from brickrl.mirror import QCore
-from brickrl.mirror_trace import (
+from brickrl.core import fixedpoint as fp
+from brickrl.core.mirror import QCore
+from brickrl.core.mirror_trace import (
     ACCUMULATE,
     DELTA_MAX,
     REPLACE,
@@ -28,10 +28,10 @@ from brickrl.mirror_trace import (
     ValueParams,
     nudge,
 )
+from brickrl.core.trace_vectors import random_trace_script, random_walk_mirror, run_trace_mirror
+from brickrl.core.tracelib import CTraceCore, CValueCore, random_walk
 from brickrl.paths import ARM_BUILD, HOST_BUILD
-from brickrl.trace_vectors import random_trace_script, random_walk_mirror, run_trace_mirror
-from brickrl.tracelib import CTraceCore, CValueCore, random_walk
-from brickrl.vectors import run_binary
+from brickrl.tasks.vectors import run_binary
 
 trace_params_st = st.builds(
     TraceParams,
@@ -246,7 +246,7 @@ def test_rcx_qlambda_program_links_within_budget_and_tony_links_no_trace(rcx_bui
 def test_trace_constants_match_the_headers() -> None:
     import re
 
-    from brickrl import mirror_trace as mt
+    from brickrl.core import mirror_trace as mt
     from brickrl.paths import FIRMWARE
 
     d: dict[str, int] = {}
@@ -289,6 +289,6 @@ def test_rcx_qlambda_program_stack_fits_with_room(rcx_build) -> None:  # type: i
     funcs = rcx_stack.parse(dis, addr["___text"], addr["___text_end"])
     worst, path = rcx_stack.worst(funcs, "_main")
     assert "_qt_traces_apply" in path
-    from brickrl.brickos_memory import read_lx
+    from brickrl.brick.brickos_memory import read_lx
 
     assert worst <= read_lx(dc1.with_suffix(".lx")).stack * 3 // 4, (worst, path)

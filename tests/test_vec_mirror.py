@@ -7,10 +7,10 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from brickrl import fixedpoint as fp
-from brickrl.corelib import CCore
-from brickrl.mirror import QCore
-from brickrl.mirror_vec import VecQCore
+from brickrl.core import fixedpoint as fp
+from brickrl.core.corelib import CCore
+from brickrl.core.mirror import QCore
+from brickrl.core.mirror_vec import VecQCore
 
 
 @settings(max_examples=40, deadline=None)

@@ -1,7 +1,7 @@
 """The light room's Gymnasium ids, registered from one place: by the
-installed package's import hook (_lightroom_gym_hook), by the
+installed package's import hook (brickrl_sim._gym_hook), by the
 `gymnasium.envs` entry point (for Gymnasium versions that read it), and by
-`import lightroom.gym`."""
+`import brickrl_sim.lightroom.gym`."""
 
 from __future__ import annotations
 
@@ -19,7 +19,7 @@ def register_envs() -> None:
         return
     gymnasium.register(
         id=ENV_ID,
-        entry_point="lightroom.gym:LightRoomEnv",
-        vector_entry_point="lightroom.gym:LightRoomVectorEnv",
+        entry_point="brickrl_sim.lightroom.gym:LightRoomEnv",
+        vector_entry_point="brickrl_sim.lightroom.gym:LightRoomVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )

@@ -8,7 +8,7 @@ action more than 5 times). An episode ends when the robot reaches a light
 (terminated) or at the room's time limit (truncated).
 
 `gym.make("lightroom/LightRoom-v0", room="small", render_mode="rgb_array")`
-needs no import first once the package is installed (lightroom.envs);
+needs no import first once the package is installed (brickrl_sim.lightroom.envs);
 `gym.make_vec("lightroom/LightRoom-v0", num_envs=256)` gives
 LightRoomVectorEnv, every copy a robot of one vectorised World.
 """
@@ -202,5 +202,5 @@ class LightRoomVectorEnv(VectorEnv):
 
 
 # gym.make("lightroom/LightRoom-v0", room="small"): registered here too, for
-# a checkout that is not installed (lightroom.envs has the one definition).
+# a checkout that is not installed (brickrl_sim.lightroom.envs has the one definition).
 register_envs()

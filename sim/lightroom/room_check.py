@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from .layout import Box, Light, Robot, Room
+
 MAX_LIGHTS = 64
 MAX_BOXES = 64
 MAX_EPISODE_STEPS = 10_000  # time_limit / period: an evaluation start runs at most this long
@@ -66,7 +68,7 @@ MISSING = Plain("missing")
 
 
 def file_kind(mode: int) -> str:
-    """What a file that is not a regular one is (brickrl.validate says it the same way)."""
+    """What a file that is not a regular one is (brickrl.tables.validate says it the same way)."""
     for test, name in (
         (stat.S_ISDIR, "a directory"),
         (stat.S_ISFIFO, "a FIFO"),
@@ -159,8 +161,6 @@ def check_name(value: object, where: str) -> str:
 
 def check_data(data: dict[str, Any], where: str) -> None:
     """The parsed TOML of a room file, before anything is built from it."""
-    from .room import Box, Light, Robot, Room  # room.py imports this module
-
     known = tuple(f for f in Room.__dataclass_fields__)
     _table(data, where, "room", known)
     if "name" in data:
@@ -207,8 +207,6 @@ def _free_share(room: Any) -> float:
 
 def check_room(room: Any, where: str) -> None:
     """A built Room as a whole (also one made in code, not read from a file)."""
-    from .room import Room
-
     if not isinstance(room, Room):
         raise RoomError(where, "room", room, "a lightroom.Room")
     check_name(room.name, where)

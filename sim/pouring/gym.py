@@ -75,5 +75,5 @@ class PouringEnv(gym.Env[np.ndarray, np.ndarray]):
         return obs, reward, False, True, {"poured": poured}
 
 
-# gym.make("pouring/Pour-v0", target=0.2) once pouring.gym is imported
-gym.register(id="pouring/Pour-v0", entry_point="pouring.gym:PouringEnv")
+# gym.make("pouring/Pour-v0", target=0.2) once brickrl_sim.pouring.gym is imported
+gym.register(id="pouring/Pour-v0", entry_point="brickrl_sim.pouring.gym:PouringEnv")

@@ -14,14 +14,14 @@ import can
 import numpy as np
 import pytest
 
-from brickrl import brickos_memory as bm
-from brickrl.fixedpoint import Params
-from brickrl.mirror import QCore
+from brickrl.brick import brickos_memory as bm
+from brickrl.core.fixedpoint import Params
+from brickrl.core.mirror import QCore
 from brickrl.protocol import defs
 from brickrl.protocol.auth import HostAuth
 from brickrl.protocol.client import ProtocolError
-from brickrl.tony import ACTIONS, STATES, Sense, TonyTask
-from brickrl.trace import APP_TOLERANCE, app_params
+from brickrl.tasks.app_loop import APP_TOLERANCE, app_params
+from brickrl.tasks.tony import ACTIONS, STATES, Sense, TonyTask
 from tests.rcx_emu import heap, measure_kernel
 from tests.rcx_rig import SENDER_STACK, Rig
 
@@ -139,8 +139,14 @@ def test_unsigned_wrong_key_and_replayed_frames_are_refused(rig: Rig) -> None:
     time.sleep(1.5)
     assert _running(rig) == 1
     # another key (a second bus on the tower's pty would steal the first's bytes)
-    c.bus.send(can.Message(arbitration_id=fid, data=HostAuth(secrets.token_bytes(16)).sign(fid, stop),
-                           is_extended_id=False, is_fd=True))
+    c.bus.send(
+        can.Message(
+            arbitration_id=fid,
+            data=HostAuth(secrets.token_bytes(16)).sign(fid, stop),
+            is_extended_id=False,
+            is_fd=True,
+        )
+    )
     time.sleep(1.5)
     assert _running(rig) == 1
     signed = c.auth.sign(fid, stop)  # a real stop, taken once...
@@ -156,12 +162,22 @@ def test_unsigned_wrong_key_and_replayed_frames_are_refused(rig: Rig) -> None:
 
 # Sensor segments for the bit-exact run: (left, right, front, rear), each
 # held while the brick is stopped and then for one stretch of steps.
-SEGMENTS = [(60, 40, False, False), (40, 62, False, False), (55, 55, True, False), (30, 70, False, True),
-            (80, 20, False, False)]
+SEGMENTS = [
+    (60, 40, False, False),
+    (40, 62, False, False),
+    (55, 55, True, False),
+    (30, 70, False, True),
+    (80, 20, False, False),
+]
 
 
-def _mirror(segments: list[tuple[tuple[int, int, bool, bool], int]], seed: int, last_light: int,
-            last_action: int, run: int) -> bytes:
+def _mirror(
+    segments: list[tuple[tuple[int, int, bool, bool], int]],
+    seed: int,
+    last_light: int,
+    last_action: int,
+    run: int,
+) -> bytes:
     core = QCore(STATES, ACTIONS, app_params(seed))
     task = TonyTask(APP_TOLERANCE)
     task.last_light, task.have_last, task.last_action, task.run = last_light, True, last_action, run
@@ -210,9 +226,7 @@ def test_h8_learns_the_mirrors_bytes(rig: Rig) -> None:
         steps = now.steps
     brick = c.dump_table().table
     assert sum(n for _, n in done) >= 5 * 10, done
-    candidates = {
-        (a, r): _mirror(done, seed, 50, a, r) for a in range(ACTIONS) for r in range(1, 7)
-    }
+    candidates = {(a, r): _mirror(done, seed, 50, a, r) for a in range(ACTIONS) for r in range(1, 7)}
     assert any(brick), done
     assert brick in candidates.values(), (done, brick.hex())
     c.control("start")

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from pouring import PourConfig, PouringTask, Scale
+from brickrl_sim.pouring import PourConfig, PouringTask, Scale
 
 from .dmp import DMP, DMPConfig, fit, integrate
 from .policy_search import SearchConfig, SearchHistory, search

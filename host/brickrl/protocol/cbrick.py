@@ -17,7 +17,8 @@ from pathlib import Path
 
 import can
 
-from ..paths import host_binary
+from brickrl.paths import host_binary
+
 from . import defs
 from .auth import UNBOUND, HostAuth
 

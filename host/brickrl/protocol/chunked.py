@@ -24,12 +24,43 @@ import queue
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 from . import defs
+from .airtime import LinkTiming
+from .auth import HostAuth
+from .errors import ProtocolError
 
-if TYPE_CHECKING:
-    from .client import BrickClient
+
+class BrickClient(Protocol):
+    """What a transfer uses of client.BrickClient (which calls this module,
+    so this module names the client's shape, not its class)."""
+
+    node: int
+    bus: Any
+    auth: HostAuth | None
+    timing: LinkTiming | None
+    chunk_sizer: ChunkSizer
+    dump_room: int
+    last_transfer: dict[str, int]
+    _chunk_frames: queue.Queue[Any]
+
+    def send_frame(
+        self, can_id: int, body: bytes, counter: int | None = None, signed: bool = True
+    ) -> None: ...
+    def _next_seq(self) -> int: ...
+    def _sync(self, budget: float | None = None) -> None: ...
+    def _wait(
+        self, reply: str, seq: int | set[int], cmd: int | None, timeout: float
+    ) -> dict[str, int] | None: ...
+    def _wait_transfer(self, seq: int, timeout: float) -> dict[str, Any] | None: ...
+    def _drain_chunks(self) -> None: ...
+    def _reply_wait(self, request: int, reply: int) -> float: ...
+    def _pause(self, attempt: int) -> None: ...
+    def _refusal(self, what: str, status: int) -> str: ...
+    @property
+    def _trailer(self) -> int: ...
+
 
 MIN_CHUNK = 4
 HEAD = defs.db().get_message_by_name("UpChunk").length  # a chunk frame's header (DownChunk's too)
@@ -155,8 +186,6 @@ def _begin(
     client: BrickClient, seq: int, direction: str, chunk: int, size: int, deadline: float, copies: int = 1
 ) -> None:
     """XferBegin until the brick acknowledges it (or refuses: ProtocolError)."""
-    from .client import ProtocolError
-
     cmd = defs.frame_id("XferBegin") & 0xFF
     dirs = defs.choices("XferBegin", "dir")
     data = _head("XferBegin", client, seq, dir=dirs[direction], chunk=chunk, size=size, copies=copies)
@@ -194,8 +223,6 @@ def upload(client: BrickClient, make_payload: Callable[[int], bytes], budget: fl
     """Sends the payload make_payload(seq) builds until the brick answers
     with the upload's Ack (returned, whatever its status); ProtocolError
     when the budget runs out first."""
-    from .client import ProtocolError
-
     deadline = time.monotonic() + budget
     sizer = client.chunk_sizer
     client.last_transfer = {"begins": 0, "rounds": 0}
@@ -258,8 +285,6 @@ def _count(got: dict[int, bytes], chunk: int, trailer: int) -> int | None:
 
 def dump(client: BrickClient, budget: float) -> bytes:
     """The brick's table transfer, whole: header, table and CRC as sent."""
-    from .client import ProtocolError
-
     deadline = time.monotonic() + budget
     sizer = client.chunk_sizer
     client.last_transfer = {"begins": 0, "rounds": 0}

@@ -16,11 +16,8 @@ from cantools.database.errors import EncodeError
 
 from . import auth, chunked, defs
 from .airtime import LinkTiming, backoff
+from .errors import ProtocolError
 from .framing import crc16
-
-
-class ProtocolError(RuntimeError):
-    """The brick refused, or never answered; the message says which."""
 
 
 @dataclass(frozen=True)

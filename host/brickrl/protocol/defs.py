@@ -10,7 +10,8 @@ from pathlib import Path
 
 from cantools.database.can import Database
 
-from ..paths import ROOT
+from brickrl.paths import ROOT
+
 from .dbcload import load_text
 
 # A checkout reads the repository's one DBC (protocol/brickrl.dbc); an

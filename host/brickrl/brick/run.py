@@ -1,0 +1,108 @@
+"""`brickrl run`: the same training against a real brick (serial port, IR
+tower, CAN adapter): the brick learns on its own; the host starts it,
+watches its telemetry, and logs table dumps until it has taken the steps
+asked for, or the user stops it (the log is whole up to its last record)."""
+
+from __future__ import annotations
+
+import argparse
+import queue
+import time
+
+import can
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+from brickrl.brick.keys import load_key
+from brickrl.core import fixedpoint as fp
+from brickrl.protocol import defs
+from brickrl.protocol.client import BrickClient, ProtocolError
+from brickrl.rundir import new_run_dir
+from brickrl.tables.tablelog import TableLog
+from brickrl.tasks.registry import task_for_shape
+
+# Five Status periods (the DBC's StatusPeriodMs) without a Status or any
+# telemetry: the brick is gone.
+SILENCE = 5 * defs.STATUS_PERIOD_MS / 1000
+
+
+def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> int:
+    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
+    pdict = params.as_dict()
+    source = f"brick:node{args.node}@{args.channel}"
+    with BrickClient(
+        bus, node=args.node, fd=args.fd, timeout=args.timeout, key=load_key(args.key_file)
+    ) as brick:
+        pong = brick.ping()  # before anything is created: a silent brick leaves no empty run behind
+        out = new_run_dir(args.out, "brick")
+        log_path = out / "tables.qlog"
+        with TableLog(log_path, create=True) as log:
+            _run(args, console, brick, log, pong, params, pdict, source)
+    console.print(f"look at the table: brickrl inspect {log_path}", markup=False)
+    return 0
+
+
+def _run(args, console, brick, log, pong, params, pdict, source) -> None:  # type: ignore[no-untyped-def]
+    # the brick keeps the task it has (SetParams with another would empty its table)
+    task = task_for_shape(pong["n_states"], pong["n_actions"], f"node {args.node}")
+    console.print(
+        f"node {args.node}: protocol {pong['protocol_version']}, firmware {pong['firmware_version']}, "
+        f"table {pong['n_states']}x{pong['n_actions']} (task {task.name}"
+        f"{', greedy mode' if pong['mode'] else ''})"
+    )
+    brick.set_params(params.algo, params.rounding, params.alpha, params.gamma, params.epsilon, task.id)
+    brick.set_seed(params.seed)
+    if args.reset:
+        brick.control("reset_table")
+    brick.control("start")
+    step, rewards = 0, []
+    next_dump = time.monotonic() + args.dump_every
+
+    def dump_to_log() -> int:
+        d = brick.dump_table()
+        log.append_dump(d, source, pdict, {"reward": sum(rewards) / max(1, len(rewards)), "success": None})
+        return d.steps
+
+    with Progress(
+        TextColumn("running"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} steps"),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=args.quiet,
+    ) as bar:
+        job = bar.add_task("run", total=args.steps, info="")
+        heard = time.monotonic()
+        try:
+            while step < args.steps:
+                try:
+                    m = brick.telemetry.get(timeout=0.2)
+                except queue.Empty:
+                    m = None
+                if m:
+                    heard = time.monotonic()
+                elif time.monotonic() - heard > SILENCE:
+                    raise ProtocolError(
+                        f"node {args.node} sent nothing for {SILENCE:.0f} s (no telemetry, no status) "
+                        f"after step {step}: out of range of the tower, switched off or stopped?"
+                    )
+                if m and m["kind"] == "Status":
+                    step = max(step, int(m["steps"]))
+                    bar.update(job, completed=min(step, args.steps))
+                if m and m["kind"] == "Telemetry":
+                    step = int(m["step"]) + 1
+                    rewards = [*rewards, int(m["reward"])][-100:]
+                    bar.update(
+                        job,
+                        completed=min(step, args.steps),
+                        info=f"reward (last 100) {sum(rewards) / len(rewards):+.2f}",
+                    )
+                if time.monotonic() >= next_dump:
+                    dump_to_log()
+                    next_dump = time.monotonic() + args.dump_every
+        except KeyboardInterrupt:
+            console.print("stopped by the user")
+    brick.control("stop")
+    last = dump_to_log()
+    console.print(f"brick stopped at step {last}; table log: {log.path}", markup=False)

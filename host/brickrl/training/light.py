@@ -1,0 +1,282 @@
+"""`brickrl train` in the light room: the Tony Tank learns to find the
+light, as the real firmware in the emulator (default), the same C code
+in-process, or the Python mirror. Training keeps a candidate table every
+--dump-every steps; the table kept is the candidate that does best frozen
+on the validation starts; everything reported is measured on test starts
+that chose nothing, beside the baselines, and the learning curve shows
+held-out success against robot minutes, with the spread across
+--curve-seeds other seeds."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import can
+import numpy as np
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from brickrl.brick.emulator import Emulator, start_learning
+from brickrl.core import fixedpoint as fp
+from brickrl.jsonout import emit, plain
+from brickrl.paths import MissingBuild, host_binary
+from brickrl.protocol.cbrick import lib as brick_lib
+from brickrl.protocol.client import BrickClient
+from brickrl.rundir import new_run_dir
+from brickrl.tables.plots import selection_curve
+from brickrl.tables.tablelog import TableLog
+from brickrl.tasks.brains import CBrain, MirrorBrain
+from brickrl.tasks.episodes import Tracker, train
+from brickrl.tasks.registry import TaskSpec, task_named
+from brickrl.training import evaluation as ev
+from brickrl.training.selection import choose, kept_so_far
+from brickrl.training.study import SeedRun, study
+from brickrl_sim.lightroom import Room, load_room
+
+
+def _progress(console: Console, quiet: bool) -> Progress:
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} steps"),
+        TextColumn("{task.fields[info]}"),
+        TimeElapsedColumn(),
+        console=console,
+        disable=quiet,
+    )
+
+
+def _info(tr: Tracker, light: float) -> str:
+    sr = tr.recent_success()
+    return (
+        f"light {light:5.1f}  episodes {tr.episodes}  exploring success {'-' if sr is None else f'{sr:.0%}'}"
+    )
+
+
+def check_backend(backend: str) -> None:
+    """Fail before anything is created or printed when the C pieces the
+    backend needs are not built, naming the fix and the way on without them."""
+    try:
+        if backend == "emulator":
+            host_binary("brick_emu")
+        elif backend == "in-process":
+            brick_lib()
+    except MissingBuild as e:
+        raise MissingBuild(
+            f"{e}; or `--backend mirror` trains the Python mirror of the same core, no C needed"
+        ) from None
+
+
+def train_light(args: argparse.Namespace, console: Console) -> int:
+    task = task_named(args.task)
+    room = load_room(args.room)
+    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
+    if args.steps < args.dump_every:
+        raise ValueError(
+            f"--steps {args.steps} is shorter than --dump-every {args.dump_every}: no candidate table"
+        )
+    check_backend(args.backend)
+    out_dir = new_run_dir(args.out, room.name)
+    log_path = out_dir / "tables.qlog"
+    pdict = {**params.as_dict(), "task": task.id}
+    console.print(
+        f"[bold]training[/] the {task.name} task in room '{room.name}' ({room.width} x {room.height} m) with "
+        f"the {args.backend}: {params.describe()}; {args.steps} steps = "
+        f"{args.steps * room.robot.period / 60:.1f} min of robot time"
+    )
+    t0 = time.monotonic()
+    steps: list[int] = []
+    tables: list[bytes] = []
+    with TableLog(log_path, create=True) as log, _progress(console, args.quiet) as bar:
+        job = bar.add_task("training", total=args.steps, info="")
+
+        def keep(table: bytes, step: int, source: str, stats: dict[str, float | None]) -> None:
+            steps.append(step)
+            tables.append(table)
+            log.append(table, (task.n_states, task.n_actions), step, source, pdict, stats=stats)
+
+        if args.backend == "emulator":
+            _train_emulator(args, room, task, params, keep, bar, job)
+        else:
+            _train_in_process(args, room, task, params, keep, bar, job)
+    secs = time.monotonic() - t0
+    console.print(f"trained {args.steps} steps in {secs:.1f} s ({args.steps / secs:,.0f} steps/s)")
+    report = _report(args, console, room, task, params, steps, tables)
+    chosen = report["chosen"]
+    with TableLog(log_path) as log:
+        log.append(
+            tables[chosen["index"]],
+            (task.n_states, task.n_actions),
+            chosen["step"],
+            f"chosen:{args.backend}:{room.name}",
+            pdict,
+            stats={"chosen": chosen, "test": report["test"]},
+        )
+    (out_dir / "evaluation.json").write_text(json.dumps(plain(report), indent=1))
+    curve = out_dir / "learning-curve.png"
+    selection_curve(report, curve)
+    where = escape(str(log_path))
+    console.print(f"table log: {where} (its last record is the kept table)")
+    console.print(f"learning curve: {escape(str(curve))}")
+    console.print(f"look at the table: brickrl inspect {where}")
+    console.print(f"put it on a brick, to act on it as chosen: brickrl upload {where} --channel ... --greedy")
+    if getattr(args, "json", False):
+        emit(
+            {
+                **plain(report),
+                "run_dir": out_dir,
+                "log": log_path,
+                "learning_curve": curve,
+                "evaluation_file": out_dir / "evaluation.json",
+                "room_size_m": [room.width, room.height],
+                "rule": params.describe(),
+                "steps_total": args.steps,
+                "robot_minutes": args.steps * room.robot.period / 60,
+                "train_seconds": secs,
+                "steps_per_second": args.steps / secs if secs else None,
+            }
+        )
+    return 0
+
+
+def _train_in_process(args, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job) -> None:  # type: ignore[no-untyped-def]
+    brain = (CBrain if args.backend == "in-process" else MirrorBrain)(1, params, [args.seed], task)
+    source = f"{args.backend}:{room.name}"
+
+    def snap(tr: Tracker, light: float) -> None:
+        bar.update(job, completed=tr.steps, info=_info(tr, light))
+        if tr.steps % args.dump_every == 0 or tr.steps == args.steps:
+            keep(brain.table(0), tr.steps, source, {"light": light, "success": tr.recent_success()})
+
+    train(brain, room, 1, args.steps, args.seed, every=min(args.dump_every, 500), on_every=snap)
+
+
+def _train_emulator(args, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job) -> None:  # type: ignore[no-untyped-def]
+    with Emulator(room, args.steps, seed=args.seed) as emu:
+        bus = can.Bus(interface="brickrl-stream", channel=emu.link)
+        try:
+            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
+                brick.ping()
+                start_learning(brick, params, task.id)
+                next_dump = args.dump_every
+                source = f"emulator:{emu.link}"
+                last_steps, last_light = 0, 0.0
+                while True:
+                    done = emu.finished.wait(0.01)  # the brick runs ~7,000 steps a second
+                    if emu.error is not None:
+                        raise RuntimeError(f"the simulator stopped at step {emu.tracker.steps}: {emu.error}")
+                    tr = emu.tracker
+                    n = tr.steps - last_steps
+                    light = (emu.light_sum - last_light) / n if n else 0.0
+                    bar.update(job, completed=tr.steps, info=_info(tr, light))
+                    if tr.steps >= next_dump or done:
+                        d = brick.dump_table()
+                        keep(d.table, d.steps, source, {"light": light, "success": tr.recent_success()})
+                        next_dump = (d.steps // args.dump_every + 1) * args.dump_every
+                        last_steps, last_light = tr.steps, emu.light_sum
+                    if done:
+                        return
+        finally:
+            bus.shutdown()
+
+
+def _report(args, console: Console, room: Room, task: TaskSpec, params: fp.Params, steps, tables) -> dict:  # type: ignore[no-untyped-def]
+    q = np.array([np.frombuffer(t, dtype=np.int8) for t in tables]).reshape(-1, task.n_states, task.n_actions)
+    choice = choose(q, steps, task, room)
+    n_test = args.eval_starts
+    curve = ev.greedy_scores(q, task, room, n_test, ev.TEST_SEED)
+    kept, final = curve[choice.index], curve[-1]
+    learning = ev.learning_scores(q[choice.index], task, params, room, n_test, ev.TEST_SEED)[0]
+    rasa = ev.tabula_rasa(task, params, room, n_test, ev.TEST_SEED)
+    base = ev.baseline_scores(room, n_test, ev.TEST_SEED)
+    rows = [
+        (f"kept table (step {choice.step}), frozen", kept),
+        ("kept table, still learning", learning),
+        (f"last table (step {steps[-1]}), frozen", final),
+        ("tabula rasa: an empty table learning online", rasa),
+        ("Braitenberg (crossed wiring)", base["Braitenberg"]),
+        ("random", base["random"]),
+    ]
+    t = Table(
+        title=f"{n_test} test starts (seed {ev.TEST_SEED}, never used to choose), "
+        f"{room.time_limit:.0f} s limit; "
+        f"kept table chosen from {len(steps)} candidates on {choice.validation.starts} validation starts "
+        f"({choice.validation.success_rate:.0%} there)"
+    )
+    for col in ("policy", "success rate", "median time (found)", "median time (all starts)"):
+        t.add_column(col)
+    for name, s in rows:
+        t.add_row(name, f"{s.success_rate:.0%}", _secs(s.median_time), _secs(s.median_all))
+    console.print(t)
+    brait = base["Braitenberg"].success_rate
+    if brait:
+        console.print(f"kept / Braitenberg: {kept.success_rate / brait:.0%} (the seed's task's goal: 90%)")
+    report = {
+        "room": room.name,
+        "task": task.name,
+        "params": params.as_dict(),
+        "backend": args.backend,
+        "steps": list(steps),
+        "minutes": [s * room.robot.period / 60 for s in steps],
+        "curve": [s.as_dict() for s in curve],
+        "kept_curve": [s.as_dict() for s in kept_so_far(choice.candidates, steps, curve)],
+        "chosen": {"index": choice.index, "step": choice.step, "validation": choice.validation.as_dict()},
+        "test": {name: s.as_dict() for name, s in rows},
+        # the same rows under names that do not change with the step (for scripts)
+        "scores": {
+            k: s.as_dict()
+            for k, (_, s) in zip(
+                ("kept", "kept_learning", "last", "tabula_rasa", "braitenberg", "random"), rows, strict=True
+            )
+        },
+        "baselines": {k: v.as_dict() for k, v in base.items()},
+        "tabula_rasa": rasa.as_dict(),
+        "kept_over_braitenberg": kept.success_rate / brait if brait else None,
+        "test_starts": n_test,
+        "test_seed": ev.TEST_SEED,
+        "time_limit_s": room.time_limit,
+        "candidates": len(steps),
+        "band": None,
+        "spread": None,
+    }
+    if args.curve_seeds:
+        seeds = list(range(args.seed + 1, args.seed + 1 + args.curve_seeds))
+        console.print(
+            f"the spread: {len(seeds)} more seeds ({seeds[0]}..{seeds[-1]}) on the vectorised mirror"
+        )
+        runs = study(
+            task, params, room, seeds, args.steps, args.dump_every, world_seed=args.seed, test_starts=n_test
+        )
+        report["band"] = {
+            "seeds": seeds,
+            "steps": runs[0].steps,
+            "success": [[s.success_rate for s in _kept(r)] for r in runs],
+            "median_all": [[s.median_all for s in _kept(r)] for r in runs],
+            "chosen": [r.chosen.as_dict() for r in runs],
+        }
+        kept_all = ev.Spread.of([r.chosen.success_rate for r in runs])
+        final_all = ev.Spread.of([r.final.success_rate for r in runs])
+        good = sum(r.chosen.success_rate >= 0.9 * brait for r in runs)
+        report["spread"] = {
+            "kept": kept_all,
+            "last": final_all,
+            "at_90pct_of_braitenberg": good,
+            "seeds": len(runs),
+        }
+        console.print(
+            f"across those seeds: kept table {kept_all.pct()}, {good} of {len(runs)} at 90% of "
+            f"Braitenberg or more; last table {final_all.pct()}"
+        )
+    return report
+
+
+def _kept(r: SeedRun) -> list[ev.Score]:
+    return kept_so_far(r.choice.candidates, r.steps, r.curve)
+
+
+def _secs(v: float | None) -> str:
+    return "-" if v is None else f"{v:.1f} s"
