@@ -4,7 +4,7 @@ BUILD := $(CURDIR)/build
 VENV := .venv/bin
 export BRICKRL_BUILD := $(BUILD)
 
-.PHONY: deps firmware host arm rcx sizes train test test-rcx lint bench flash clean
+.PHONY: deps firmware host arm rcx sizes train test test-load test-rcx lint bench flash clean
 
 deps:
 	@scripts/install-deps.sh
@@ -33,9 +33,18 @@ train: host
 lint: deps
 	$(VENV)/ruff check host sim tests bench protocol
 
+# Every test, the emulated RCX's too, in one pytest session on TEST_WORKERS
+# workers: most tests wait on links in real time, so more workers than cores
+# pays; the RCX's tests share one brickEmu on one worker (--dist loadgroup).
+TEST_WORKERS ?= 6
 test: firmware lint
-	$(VENV)/python -m pytest -q
-	@$(MAKE) -s test-rcx
+	@$(VENV)/python -m tests.rcx_emu check
+	BRICKRL_TEST_RCX=1 $(VENV)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup
+
+# The flakiness check: the suite 5 times in a row under a CPU burner on
+# every core (scripts/test-under-load.sh RUNS for another count).
+test-load: firmware
+	scripts/test-under-load.sh 5
 
 # The real keyed program on an emulated RCX: brickEmu built from BRICKEMU_SRC
 # (a tarball or a checkout; ../shared/tools/brickemu/brickEmu.tar.gz here),

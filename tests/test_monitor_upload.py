@@ -68,6 +68,7 @@ def test_missing_port_is_one_clear_line(capsys) -> None:  # type: ignore[no-unty
 
 
 def test_silent_port_is_one_clear_line(capsys) -> None:  # type: ignore[no-untyped-def]
+    key_for_emulator()  # a paired host (whatever ran before on this worker): the silence is the error
     master, slave = os.openpty()
     try:
         assert main(["monitor", "--channel", os.ttyname(slave), "--duration", "1"]) == 1

@@ -17,6 +17,9 @@ import pytest
 
 from brickrl.paths import ROOT
 
+# one wheel built and installed for the module, on one worker (pytest-xdist --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("package")
+
 # What a checkout has that a package must not need (or that another agent's
 # build may be writing while this runs).
 SKIP = {".venv", "build", "runs", ".git", ".hypothesis", ".pytest_cache", ".ruff_cache", "plots", "dist"}

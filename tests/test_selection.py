@@ -19,6 +19,9 @@ from brickrl.training import selection
 from brickrl.training.study import study
 from brickrl_sim.lightroom import load_room
 
+# the module's runs trained once, on one worker (pytest-xdist --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("selection")
+
 PARAMS = fp.Params(fp.QLEARN, fp.ROUND_STOCHASTIC, 115, 115, 38, 3)
 
 

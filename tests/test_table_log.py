@@ -59,11 +59,22 @@ while True:
 """
 
 
+def _runs_with_a_record(path: Path) -> int:
+    return sum(1 for r in read_log(path).records if r.step == 0) if path.exists() else 0
+
+
 def test_writer_killed_with_sigkill_leaves_a_readable_log(tmp_path: Path) -> None:
     path = tmp_path / "killed.qlog"
     for attempt in range(3):
         proc = subprocess.Popen([sys.executable, "-c", WRITER, str(path)])
-        time.sleep(0.4 + 0.1 * attempt)
+        # killed once this run has a record down (however slow the machine is
+        # to start Python), then a little later each time, so that the kill
+        # lands at different points of a record
+        deadline = time.monotonic() + 60
+        while _runs_with_a_record(path) <= attempt:
+            assert time.monotonic() < deadline and proc.poll() is None, "the writer wrote no record"
+            time.sleep(0.01)
+        time.sleep(0.05 * attempt)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
     res = read_log(path)
