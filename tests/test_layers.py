@@ -166,3 +166,16 @@ def test_the_simulator_never_imports_the_host() -> None:
         if not d.startswith("brickrl_sim")
     ]
     assert not bad, bad
+
+
+def test_nothing_below_the_cli_sees_argparse() -> None:
+    """The CLI turns arguments into typed settings (cli/settings.py); below
+    it, no module imports argparse or takes a Namespace."""
+    seen = []
+    for mod, path in MODULES.items():
+        if mod.startswith("brickrl.cli"):
+            continue
+        text = path.read_text()
+        if "argparse" in text or "Namespace" in text:
+            seen.append(mod)
+    assert not seen, seen

@@ -5,9 +5,10 @@ asked for, or the user stops it (the log is whole up to its last record)."""
 
 from __future__ import annotations
 
-import argparse
 import queue
 import time
+from dataclasses import dataclass
+from pathlib import Path
 
 import can
 from rich.console import Console
@@ -26,8 +27,25 @@ from brickrl.tasks.registry import task_for_shape
 SILENCE = 5 * defs.STATUS_PERIOD_MS / 1000
 
 
-def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> int:
-    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
+@dataclass(frozen=True)
+class RunSettings:
+    """What `brickrl run` is asked to do (cli/settings.py fills it in)."""
+
+    params: fp.Params
+    channel: str  # named in the run's source; the bus is opened by the caller
+    steps: int
+    dump_every: float  # seconds between table dumps
+    out: Path
+    node: int = 1
+    fd: bool = False
+    timeout: float = 2.0  # seconds to wait for each answer
+    key_file: Path | None = None
+    reset: bool = False
+    quiet: bool = False
+
+
+def run_brick(args: RunSettings, console: Console, bus: can.BusABC) -> int:
+    params = args.params
     pdict = params.as_dict()
     source = f"brick:node{args.node}@{args.channel}"
     with BrickClient(
@@ -42,7 +60,7 @@ def run_brick(args: argparse.Namespace, console: Console, bus: can.BusABC) -> in
     return 0
 
 
-def _run(args, console, brick, log, pong, params, pdict, source) -> None:  # type: ignore[no-untyped-def]
+def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) -> None:  # type: ignore[no-untyped-def]
     # the brick keeps the task it has (SetParams with another would empty its table)
     task = task_for_shape(pong["n_states"], pong["n_actions"], f"node {args.node}")
     console.print(

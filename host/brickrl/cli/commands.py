@@ -171,10 +171,12 @@ def cmd_monitor(args: argparse.Namespace, console: Console) -> int:
 
 def cmd_run(args: argparse.Namespace, console: Console) -> int:
     from brickrl.brick.run import run_brick
+    from brickrl.cli.settings import run
 
+    settings = run(args)  # a bad rate refused before the bus is opened
     bus = _bus(args)
     try:
-        return run_brick(args, console, bus)
+        return run_brick(settings, console, bus)
     finally:
         bus.shutdown()
 

@@ -11,6 +11,7 @@ from rich.console import Console
 
 from brickrl import __version__
 from brickrl.cli import args as ca
+from brickrl.cli import settings
 from brickrl.cli.commands import (
     cmd_diff,
     cmd_emulate,
@@ -268,7 +269,6 @@ def main(argv: list[str] | None = None) -> int:
         return e.code if isinstance(e.code, int) else 2
     console = _console(to_stderr=getattr(args, "json", False))
     commands = {
-        "train": train_cliff,
         "inspect": cmd_inspect,
         "diff": cmd_diff,
         "export": cmd_export,
@@ -289,8 +289,6 @@ def main(argv: list[str] | None = None) -> int:
         args.alpha = args.alpha if args.alpha is not None else (0.45 if light else 0.5)
         args.gamma = args.gamma if args.gamma is not None else (0.9 if light else 1.0)
         args.epsilon = args.epsilon if args.epsilon is not None else (0.15 if light else 0.1)
-        if light:
-            commands["train"] = train_light
     if args.cmd in ("train", "run"):
         try:  # the core's own limits on the rates (alpha and epsilon below 1): usage errors
             fp.alpha_byte(args.alpha), fp.epsilon_byte(args.epsilon), fp.gamma_byte(args.gamma)
@@ -299,6 +297,10 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     try:
         check_args(args)  # upper bounds and bounds joining two arguments: exit 1, nothing made yet
+        if args.cmd == "train":  # below the CLI, typed settings, never the Namespace
+            if args.task != "cliff":
+                return train_light(settings.light(args), console)
+            return train_cliff(settings.cliff(args), console)
         return commands[args.cmd](args, console)
     except (LogError, ValueError, OSError) as e:
         # one line whatever the message holds (a file name with a newline in it)

@@ -6,5 +6,5 @@
   `selection`: which of a run's tables to keep; `study`: many seeds at once.
 
 May import every layer below it (core, protocol, tasks, tables, brick),
-brickrl_sim and brickrl's top modules; never the CLI, and never argparse:
-what it needs arrives as typed settings."""
+brickrl_sim and brickrl's top modules; never the CLI: what it is asked
+to do arrives as typed settings (LightSettings, CliffSettings)."""

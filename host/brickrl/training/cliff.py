@@ -3,7 +3,8 @@
 
 from __future__ import annotations
 
-import argparse
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from rich.console import Console
@@ -19,10 +20,21 @@ from brickrl.tables.tablelog import TableLog, read_log
 from brickrl.tasks import cliff
 
 
-def train_cliff(args: argparse.Namespace, console: Console) -> int:
-    """Built-in task until the light-room simulator lands: cliff walking,
-    learned by the real C core (or the mirror with --mirror)."""
-    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
+@dataclass(frozen=True)
+class CliffSettings:
+    """What `brickrl train --task cliff` is asked to do (cli/settings.py)."""
+
+    params: fp.Params
+    episodes: int
+    out: Path
+    log_every: int = 25
+    mirror: bool = False  # the Python mirror instead of the C core
+    quiet: bool = False
+
+
+def train_cliff(args: CliffSettings, console: Console) -> int:
+    """Cliff walking, learned by the real C core (or the mirror with --mirror)."""
+    params = args.params
     try:
         core = (QCore if args.mirror else CCore)(cliff.N_STATES, cliff.N_ACTIONS, params)
     except MissingBuild as e:

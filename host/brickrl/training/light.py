@@ -9,9 +9,10 @@ held-out success against robot minutes, with the spread across
 
 from __future__ import annotations
 
-import argparse
 import json
 import time
+from dataclasses import dataclass
+from pathlib import Path
 
 import can
 import numpy as np
@@ -36,6 +37,28 @@ from brickrl.training import evaluation as ev
 from brickrl.training.selection import choose, kept_so_far
 from brickrl.training.study import SeedRun, study
 from brickrl_sim.lightroom import Room, load_room
+
+
+@dataclass(frozen=True)
+class LightSettings:
+    """What `brickrl train` in the light room is asked to do (the CLI's
+    arguments, typed: cli/settings.py fills it in; code may make one too)."""
+
+    params: fp.Params  # the learner's bytes; params.seed is the brick's seed
+    steps: int
+    dump_every: int
+    out: Path
+    task: str = "tony"
+    room: str = "default"
+    backend: str = "emulator"  # "emulator", "in-process" or "mirror"
+    eval_starts: int = 200
+    curve_seeds: int = 16
+    quiet: bool = False
+    json: bool = False
+
+    @property
+    def seed(self) -> int:
+        return self.params.seed
 
 
 def _progress(console: Console, quiet: bool) -> Progress:
@@ -71,10 +94,10 @@ def check_backend(backend: str) -> None:
         ) from None
 
 
-def train_light(args: argparse.Namespace, console: Console) -> int:
+def train_light(args: LightSettings, console: Console) -> int:
     task = task_named(args.task)
     room = load_room(args.room)
-    params = fp.Params.from_rates(args.algo, args.rounding, args.alpha, args.gamma, args.epsilon, args.seed)
+    params = args.params
     if args.steps < args.dump_every:
         raise ValueError(
             f"--steps {args.steps} is shorter than --dump-every {args.dump_every}: no candidate table"
@@ -124,7 +147,7 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
     console.print(f"learning curve: {escape(str(curve))}")
     console.print(f"look at the table: brickrl inspect {where}")
     console.print(f"put it on a brick, to act on it as chosen: brickrl upload {where} --channel ... --greedy")
-    if getattr(args, "json", False):
+    if args.json:
         emit(
             {
                 **plain(report),
@@ -143,7 +166,9 @@ def train_light(args: argparse.Namespace, console: Console) -> int:
     return 0
 
 
-def _train_in_process(args, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job) -> None:  # type: ignore[no-untyped-def]
+def _train_in_process(  # type: ignore[no-untyped-def]
+    args: LightSettings, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job
+) -> None:
     brain = (CBrain if args.backend == "in-process" else MirrorBrain)(1, params, [args.seed], task)
     source = f"{args.backend}:{room.name}"
 
@@ -155,7 +180,9 @@ def _train_in_process(args, room: Room, task: TaskSpec, params: fp.Params, keep,
     train(brain, room, 1, args.steps, args.seed, every=min(args.dump_every, 500), on_every=snap)
 
 
-def _train_emulator(args, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job) -> None:  # type: ignore[no-untyped-def]
+def _train_emulator(  # type: ignore[no-untyped-def]
+    args: LightSettings, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job
+) -> None:
     with Emulator(room, args.steps, seed=args.seed) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
@@ -184,7 +211,9 @@ def _train_emulator(args, room: Room, task: TaskSpec, params: fp.Params, keep, b
             bus.shutdown()
 
 
-def _report(args, console: Console, room: Room, task: TaskSpec, params: fp.Params, steps, tables) -> dict:  # type: ignore[no-untyped-def]
+def _report(  # type: ignore[no-untyped-def]
+    args: LightSettings, console: Console, room: Room, task: TaskSpec, params: fp.Params, steps, tables
+) -> dict:
     q = np.array([np.frombuffer(t, dtype=np.int8) for t in tables]).reshape(-1, task.n_states, task.n_actions)
     choice = choose(q, steps, task, room)
     n_test = args.eval_starts
