@@ -20,7 +20,7 @@ import can
 from brickrl.paths import ROOT
 from brickrl.protocol.client import BrickClient
 from brickrl_sim.lightroom.room import load_room
-from brickrl_sim.lightroom.world1 import OneRobotWorld
+from brickrl_sim.lightroom.world import World
 from tests.rcx_emu import RcxEmu, build_brickemu, heap
 
 BUILD = Path(os.environ.get("BRICKRL_BUILD", ROOT / "build"))
@@ -74,7 +74,7 @@ class Rig:
     def feed(self, seed: int = 7) -> threading.Thread:
         """The light room drives the sensors from the emulated motors, one
         step each 100 ms of the brick's clock (brickEmu runs in real time)."""
-        world = OneRobotWorld(load_room("default"), seed)
+        world = World(load_room("default"), 1, seed)
         self.feeding.set()
 
         def run() -> None:

@@ -10,6 +10,7 @@ from gymnasium.utils.env_checker import check_env
 
 from brickrl_sim.lightroom import World, load_room, room_names
 from brickrl_sim.lightroom.gym import LightRoomEnv
+from brickrl_sim.lightroom.tiled import TiledWorld
 
 
 def test_shipped_rooms_load() -> None:
@@ -99,29 +100,62 @@ def test_gymnasium_env() -> None:
 
 
 @pytest.mark.parametrize("name", ["default", "two_lamps", "small"])
-def test_one_robot_world_is_the_vectorised_world(name: str) -> None:
-    from brickrl_sim.lightroom.world1 import OneRobotWorld
+def test_one_robot_and_many_are_the_same_model(name: str) -> None:
+    """World steps one robot in plain floats and many in numpy, through the
+    same formulas (physics.py): on the same poses, modes and draws the two
+    evaluations agree to rounding, robot by robot (boxes, walls, lamps)."""
+    from brickrl_sim.lightroom import physics
 
     room = load_room(name)
-    a, b = World(room, 1, 5), OneRobotWorld(room, 5)
-    rng = np.random.default_rng(2)
-    for _ in range(2000):
-        sa, sb = a.sense(), b.sense()
-        assert (sa.left[0], sa.right[0], sa.front[0], sa.rear[0]) == (
-            sb.left[0],
-            sb.right[0],
-            sb.front[0],
-            sb.rear[0],
+    lights = [(lt.x, lt.y, lt.intensity) for lt in room.lights]
+    rng = np.random.default_rng(7)
+    n = 3000
+    # poses all over the room, walls and box edges included, and slips
+    x = rng.uniform(-0.05, room.width + 0.05, n)
+    y = rng.uniform(-0.05, room.height + 0.05, n)
+    th = rng.uniform(-np.pi, np.pi, n)
+    a, c = rng.integers(0, 3, n), rng.integers(0, 3, n)
+    za, zc = rng.standard_normal(n), rng.standard_normal(n)
+    vl, vr = physics.wheel_speeds(physics.VECTOR, room.robot, a, c, za, zc)
+    many = physics.drive(physics.VECTOR, room, x, y, th, vl, vr)
+    seen = light_seen = 0
+    for i in range(n):
+        vl1, vr1 = physics.wheel_speeds(physics.SCALAR, room.robot, int(a[i]), int(c[i]), za[i], zc[i])
+        one = physics.drive(physics.SCALAR, room, float(x[i]), float(y[i]), float(th[i]), vl1, vr1)
+        assert abs(one[0] - many[0][i]) < 1e-12 and abs(one[1] - many[1][i]) < 1e-12
+        assert abs(one[2] - many[2][i]) < 1e-12 or abs(abs(one[2] - many[2][i]) - 2 * np.pi) < 1e-12
+        assert (bool(one[3]), bool(one[4])) == (bool(many[3][i]), bool(many[4][i]))
+        seen += bool(one[3]) or bool(one[4])
+        for off in (0.6, -0.6):
+            l1 = physics.light(physics.SCALAR, room, lights, float(x[i]), float(y[i]), float(th[i]), off)
+            ln = physics.light(physics.VECTOR, room, lights, x[i : i + 1], y[i : i + 1], th[i : i + 1], off)[
+                0
+            ]
+            assert abs(l1 - ln) < 1e-9
+            light_seen += l1 > room.ambient + 1
+    assert seen > 50 and light_seen > n, (
+        seen,
+        light_seen,
+    )  # bumpers closed and lamps seen, not only empty floor
+    # and a world of one robot runs the same trajectory as the first of a tiled pair
+    w1 = World(room, 1, 5)
+    w2 = TiledWorld(room, 1, 2, 5)
+    for k in range(1500):
+        s1, s2 = w1.sense(), w2.sense()
+        assert (s1.left[0], s1.right[0], s1.front[0], s1.rear[0]) == (
+            s2.left[0],
+            s2.right[0],
+            s2.front[0],
+            s2.rear[0],
         )
-        m = rng.integers(0, 3, 2)
-        a.step(m[:1], m[1:])
-        b.step(m[:1], m[1:])
-        assert abs(a.x[0] - b.x[0]) < 1e-12 and abs(a.th[0] - b.th[0]) < 1e-12
-        if a.found()[0] != b.found()[0]:
-            raise AssertionError("found() differs")
-        done = a.found()
-        a.reset(done)
-        b.reset(done)
+        m = [k % 3], [(k // 3) % 3]
+        w1.step(*m)
+        w2.step(m[0] * 2, m[1] * 2)
+        assert abs(w1.x[0] - w2.x[0]) < 1e-9 and abs(w1.y[0] - w2.y[0]) < 1e-9
+        done = w1.found()
+        assert done[0] == w2.found()[0]
+        w1.reset(done)
+        w2.reset(np.repeat(done, 2))
 
 
 def test_registered_with_gymnasium() -> None:

@@ -26,7 +26,6 @@ from gymnasium.vector.utils import batch_space
 from .envs import register_envs
 from .room import Room, load_room
 from .world import World
-from .world1 import OneRobotWorld
 
 REPEAT_LIMIT, R_COLLISION, R_REPEAT = 5, -2, -3
 
@@ -86,7 +85,7 @@ class LightRoomEnv(gym.Env[np.ndarray, int]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict]:
         super().reset(seed=seed)
-        self.world = OneRobotWorld(self.room, int(self.np_random.integers(0, 2**31)))
+        self.world = World(self.room, 1, int(self.np_random.integers(0, 2**31)))
         self._t, self._last_action, self._run = 0, -1, 0
         obs, self._light = self._obs()
         return obs, {"t": 0.0}

@@ -1,4 +1,5 @@
-"""Many robots in one room, stepped together on simulated time.
+"""Robots in one room, stepped together on simulated time: many at once in
+numpy, or one in plain floats (the same model, physics.py, either way).
 
 Motor modes per wheel: 0 forward, 1 backward, 2 stop (the firmware's
 TONY_FWD/BWD/STOP); motor A drives the left wheel, C the right. Every
@@ -8,16 +9,18 @@ a run is reproducible from its seed.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
-from .room import Room
+from . import physics
+from .layout import Room
+from .physics import SCALAR, VECTOR
 
 F = npt.NDArray[np.float64]
 Ints = npt.NDArray[np.int64]
-WHEEL = np.array([1.0, -1.0, 0.0])  # forward, backward, stop
 
 
 @dataclass
@@ -40,7 +43,8 @@ class World:
         self.t = 0.0
         self.front = np.zeros(n, dtype=np.int64)
         self.rear = np.zeros(n, dtype=np.int64)
-        self._lights = np.array([[lt.x, lt.y, lt.intensity] for lt in room.lights])
+        self._light_list = [(lt.x, lt.y, lt.intensity) for lt in room.lights]
+        self._lights = np.array(self._light_list)
         self.reset(np.ones(n, dtype=bool))
 
     def _make_rng(self, seed: int):  # type: ignore[no-untyped-def]
@@ -77,86 +81,60 @@ class World:
         self.front[which] = 0
         self.rear[which] = 0
 
-    # -- physics -------------------------------------------------------------
-    def _collide(self) -> tuple[F, F, npt.NDArray[np.bool_]]:
-        """Push robots out of walls and boxes; the contact's direction."""
-        r, w, h = self.room.robot.radius, self.room.width, self.room.height
-        cx = np.zeros(self.n)
-        cy = np.zeros(self.n)
-        hit = np.zeros(self.n, dtype=bool)
-        for lo, hi, pos, sign in ((r, w - r, self.x, cx), (r, h - r, self.y, cy)):
-            under, over = pos < lo, pos > hi
-            sign[under] -= 1.0
-            sign[over] += 1.0
-            hit |= under | over
-            np.minimum(np.maximum(pos, lo, out=pos), hi, out=pos)  # np.clip's wrapper costs more
-        for b in self.room.boxes:
-            nx = np.minimum(np.maximum(self.x, b.x0), b.x1)
-            ny = np.minimum(np.maximum(self.y, b.y0), b.y1)
-            dx, dy = self.x - nx, self.y - ny
-            d = np.hypot(dx, dy)
-            inside = d < r
-            if not inside.any():
-                continue
-            safe = np.where(d > 1e-9, d, 1.0)
-            ux, uy = (
-                np.where(d > 1e-9, dx / safe, -np.cos(self.th)),
-                np.where(d > 1e-9, dy / safe, -np.sin(self.th)),
-            )
-            self.x = np.where(inside, nx + ux * r, self.x)
-            self.y = np.where(inside, ny + uy * r, self.y)
-            cx = np.where(inside, cx - ux, cx)
-            cy = np.where(inside, cy - uy, cy)
-            hit |= inside
-        return cx, cy, hit
+    # -- physics (physics.py: the one model, on arrays or, for one robot, floats) --
+    def _pose1(self) -> tuple[float, float, float]:
+        return float(self.x[0]), float(self.y[0]), float(self.th[0])
 
     def step(self, mode_a: npt.ArrayLike, mode_c: npt.ArrayLike) -> None:
         """One control period with the given motor modes."""
         rb = self.room.robot
-        a = np.asarray(mode_a, dtype=np.int64)
-        c = np.asarray(mode_c, dtype=np.int64)
-        slip = 1.0 + rb.slip * self.rng.standard_normal((2, self.n))
-        vl = WHEEL[a] * rb.speed * slip[0]
-        vr = WHEEL[c] * rb.speed * slip[1]
-        v, w = (vl + vr) / 2, (vr - vl) / rb.wheel_base
-        dt = rb.period / rb.substeps
-        front = np.zeros(self.n, dtype=bool)
-        rear = np.zeros(self.n, dtype=bool)
-        for _ in range(rb.substeps):
-            self.th = (self.th + w * dt + np.pi) % (2 * np.pi) - np.pi
-            cos, sin = np.cos(self.th), np.sin(self.th)
-            self.x = self.x + v * cos * dt
-            self.y = self.y + v * sin * dt
-            cx, cy, hit = self._collide()
-            ahead = cx * cos + cy * sin
-            front |= hit & (ahead > 0.2)
-            rear |= hit & (ahead < -0.2)
-        self.front, self.rear = front.astype(np.int64), rear.astype(np.int64)
+        z = self.rng.standard_normal((2, self.n))
+        if self.n == 1:
+            a = int(np.asarray(mode_a).reshape(-1)[0])
+            c = int(np.asarray(mode_c).reshape(-1)[0])
+            vl, vr = physics.wheel_speeds(SCALAR, rb, a, c, float(z[0, 0]), float(z[1, 0]))
+            x, y, th, front, rear = physics.drive(SCALAR, self.room, *self._pose1(), vl, vr)
+            self.x[0], self.y[0], self.th[0] = x, y, th
+            self.front[0], self.rear[0] = int(front), int(rear)
+        else:
+            a = np.asarray(mode_a, dtype=np.int64)
+            c = np.asarray(mode_c, dtype=np.int64)
+            vl, vr = physics.wheel_speeds(VECTOR, rb, a, c, z[0], z[1])
+            self.x, self.y, self.th, front, rear = physics.drive(
+                VECTOR, self.room, self.x, self.y, self.th, vl, vr
+            )
+            self.front = np.broadcast_to(front, (self.n,)).astype(np.int64)
+            self.rear = np.broadcast_to(rear, (self.n,)).astype(np.int64)
         self.t += rb.period
 
     # -- sensors -------------------------------------------------------------
-    def _light(self, offset: float) -> F:
-        rb, room = self.room.robot, self.room
-        face = self.th + offset
-        sx = self.x + rb.radius * np.cos(self.th)
-        sy = self.y + rb.radius * np.sin(self.th)
-        dx = self._lights[None, :, 0] - sx[:, None]
-        dy = self._lights[None, :, 1] - sy[:, None]
-        d = np.hypot(dx, dy) + 1e-9
-        cosang = (dx * np.cos(face)[:, None] + dy * np.sin(face)[:, None]) / d
-        gain = np.minimum(np.maximum(cosang, 0.0), 1.0) ** 2 * 0.8 + 0.2  # mostly forward, a little diffuse
-        falloff = 1.0 / (1.0 + (d / room.falloff) ** 2)
-        return room.ambient + np.sum(self._lights[None, :, 2] * gain * falloff, axis=1)
-
     def sense(self) -> Sense:
         rb = self.room.robot
-        ang = np.radians(rb.sensor_angle)
+        ang = math.radians(rb.sensor_angle)
         noise = rb.sensor_noise * self.rng.standard_normal((2, self.n))
-        left = np.clip(np.rint(self._light(ang) + noise[0]), 0, 100).astype(np.int64)
-        right = np.clip(np.rint(self._light(-ang) + noise[1]), 0, 100).astype(np.int64)
+        if self.n == 1:
+            pose = self._pose1()
+            lr = [
+                min(
+                    max(round(physics.light(SCALAR, self.room, self._light_list, *pose, off) + float(e)), 0),
+                    100,
+                )
+                for off, e in ((ang, noise[0, 0]), (-ang, noise[1, 0]))
+            ]
+            return Sense(np.array(lr[:1]), np.array(lr[1:]), self.front.copy(), self.rear.copy())
+        left, right = (
+            np.clip(
+                np.rint(physics.light(VECTOR, self.room, self._light_list, self.x, self.y, self.th, off) + e),
+                0,
+                100,
+            ).astype(np.int64)
+            for off, e in ((ang, noise[0]), (-ang, noise[1]))
+        )
         return Sense(left, right, self.front.copy(), self.rear.copy())
 
     def found(self) -> npt.NDArray[np.bool_]:
         """Robots within the goal radius of a light."""
-        d = np.hypot(self.x[:, None] - self._lights[None, :, 0], self.y[:, None] - self._lights[None, :, 1])
-        return np.min(d, axis=1) < self.room.goal_radius
+        if self.n == 1:
+            x, y, _ = self._pose1()
+            return np.array([physics.nearest_light(SCALAR, self._light_list, x, y) < self.room.goal_radius])
+        return physics.nearest_light(VECTOR, self._light_list, self.x, self.y) < self.room.goal_radius

@@ -19,7 +19,7 @@ from brickrl.protocol import auth
 from brickrl.protocol.client import BrickClient
 from brickrl.tasks.episodes import Tracker, episode_limit
 from brickrl_sim.lightroom import Room
-from brickrl_sim.lightroom.world1 import OneRobotWorld
+from brickrl_sim.lightroom.world import World
 
 
 def start_learning(brick: BrickClient, params: fp.Params, task: int = 0) -> None:
@@ -82,7 +82,7 @@ class Emulator:
         A store that holds a pairing of its own wins over it, as on a brick.
         pair_open: a hand on the brick for the whole run (Pair is taken)."""
         self.room, self.target = room, steps
-        self.world = OneRobotWorld(room, seed)
+        self.world = World(room, 1, seed)
         self.tracker = Tracker(1, episode_limit(room))
         self.finished = threading.Event()
         self.error: Exception | None = None  # what stopped the simulator, if anything did

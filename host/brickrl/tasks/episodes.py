@@ -13,7 +13,6 @@ import numpy.typing as npt
 
 from brickrl_sim.lightroom import Room, World
 from brickrl_sim.lightroom.world import Sense
-from brickrl_sim.lightroom.world1 import make_world
 
 B = npt.NDArray[np.bool_]
 Ints = npt.NDArray[np.int64]
@@ -89,7 +88,7 @@ def train(
 ) -> Tracker:
     """steps: control steps per robot. on_every(tracker, mean reward proxy)
     is called every `every` steps (for progress and snapshots)."""
-    world = make_world(room, n, seed)
+    world = World(room, n, seed)
     tr = Tracker(n, episode_limit(room))
     new = np.zeros(n, dtype=bool)
     light_sum = 0.0
