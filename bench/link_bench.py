@@ -16,7 +16,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import can
-from tests.ir_medium import IrMedium
+from tests.ir_medium import IrMedium, favour
 
 from brickrl.brick.emulator import Emulator, start_learning
 from brickrl.brick.keys import default_key_file, key_for_emulator
@@ -45,6 +45,9 @@ def ir_rig(damage: float = 0.0, seed: int = 1, client: bool = True) -> Iterator[
     # another program (the CLI) finds the key where it looks for it
     key = None if client else key_for_emulator(default_key_file())
     with Emulator(room, 10**7, seed=1, realtime=True, air_baud=2400, air_bits=11, lnp=True, key=key) as emu:
+        favour(emu.proc.pid)  # the brick and the room it senses keep their pace (tests/ir_medium.py)
+        if emu.feeder_id is not None:
+            favour(emu.feeder_id)
         fd = os.open(emu.link, os.O_RDWR | os.O_NOCTTY)
         tty.setraw(fd)
         try:

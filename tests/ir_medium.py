@@ -30,6 +30,22 @@ import time
 import tty
 from dataclasses import dataclass, field
 
+# What stands for hardware (the air, a brick with a CPU of its own) keeps its
+# pace whatever else the machine runs: its processes and threads are raised
+# above the host's when the user may (root); the host side is never raised,
+# so a loaded machine still slows the host as it would a real one.
+FAVOURED = -10
+
+
+def favour(tid: int = 0) -> bool:
+    """Raise a process's or thread's (native id) priority; False when not allowed."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, tid, FAVOURED)
+    except (PermissionError, ProcessLookupError):
+        return False
+    return True
+
+
 HOST, BRICK = 0, 1
 
 
@@ -126,6 +142,7 @@ class IrMedium:
                     os.write(self._fds[side], bytes(out[side]))
 
     def _run(self) -> None:
+        favour(threading.get_native_id())
         while not self._stop.is_set():
             now = time.monotonic()
             nxt = min((b.end for b in self._air), default=now + 0.01)

@@ -36,6 +36,8 @@ import tty
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from tests.ir_medium import favour
+
 IR_PORT = 50637  # fixed in brickEmu's ir-server.c and serial.c
 BAUD = 2400
 BITS_PER_BYTE = 11  # start, 8 data, odd parity, stop
@@ -139,6 +141,9 @@ class _Tower:
 
 def _child(args: argparse.Namespace) -> None:
     emu_dir = Path(args.emu).resolve()
+    # the RCX, its IR and the tower keep their pace on a loaded machine
+    # (ir-server and emu inherit it): they stand for hardware (tests/ir_medium.py)
+    favour()
     subprocess.run(["ip", "link", "set", "lo", "up"], check=True)
     ir = subprocess.run([str(emu_dir / "ir-server")], capture_output=True, text=True, cwd=emu_dir)
     if ir.returncode != 0:

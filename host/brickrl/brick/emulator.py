@@ -142,6 +142,12 @@ class Emulator:
         self._thread = threading.Thread(target=self._serve, daemon=True)
         self._thread.start()
 
+    @property
+    def feeder_id(self) -> int | None:
+        """The native id of the thread that serves the brick its room (a test
+        harness may raise it, as it raises the brick: tests/ir_medium.py)."""
+        return self._thread.native_id
+
     def _serve(self) -> None:
         fresh = 0
         buf = b""
