@@ -28,7 +28,7 @@ HOST_CFLAGS := -std=c99 -Wall -Wextra -Werror -O2 -g $(INC) -Iport/host -Iport/r
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 HOST_LIB_SRC := $(CORE_SRC) port/host/qc_shim.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c \
   $(TRACE_SRC) port/host/trace_shim.c
-HDRS := $(wildcard core/*.h hal/*.h app/*.h proto/*.h port/*/*.h) Makefile $(GEN_OUT)
+HDRS := $(wildcard core/*.h hal/*.h app/*.h app/link_*.c proto/*.h port/*/*.h) Makefile $(GEN_OUT)
 
 H := $(BUILD)/host
 host: $(H)/libqcore.so $(H)/libbrick.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core $(H)/protovec \
