@@ -31,7 +31,7 @@ train: host
 	$(VENV)/brickrl train
 
 lint: deps
-	$(VENV)/ruff check host sim tests bench protocol
+	$(VENV)/ruff check host sim tests bench protocol experiments
 
 # Every test, the emulated RCX's too, in one pytest session on TEST_WORKERS
 # workers: most tests wait on links in real time, so more workers than cores
