@@ -4,6 +4,7 @@ chosen by the file's suffix), and their decoding with the protocol's DBC."""
 from __future__ import annotations
 
 import copy
+import threading
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -28,14 +29,20 @@ class TeeBus(can.BusABC):
         self.channel_info = getattr(inner, "channel_info", self.channel)
         self._can_protocol = getattr(inner, "_can_protocol", self._can_protocol)
         self.timing = getattr(inner, "timing", None)  # a byte link's, for the client
+        self._order = threading.Lock()
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        self.inner.send(msg, timeout)
-        sent = copy.copy(msg)
-        sent.is_rx = False
-        sent.timestamp = time.time()
-        sent.channel = self.channel
-        self.logger.on_message_received(sent)
+        # Stamped before it goes and logged before anything heard after it:
+        # a reply can come back while send() is still returning, and on a
+        # loaded machine the sender may be put aside in between.
+        with self._order:
+            stamp = time.time()
+            self.inner.send(msg, timeout)
+            sent = copy.copy(msg)
+            sent.is_rx = False
+            sent.timestamp = stamp
+            sent.channel = self.channel
+            self.logger.on_message_received(sent)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         msg = self.inner.recv(timeout)
@@ -43,7 +50,8 @@ class TeeBus(can.BusABC):
             msg.is_rx = True
             if msg.channel is None:
                 msg.channel = self.channel
-            self.logger.on_message_received(msg)
+            with self._order:
+                self.logger.on_message_received(msg)
         return msg, False
 
     def shutdown(self) -> None:
