@@ -395,6 +395,15 @@ def saturating(k: int) -> RewardMap:
     return lambda r: np.clip(r * k, fp.Q_MIN, fp.Q_MAX)
 
 
+def seed_parser(doc: str | None, results: Path) -> argparse.ArgumentParser:
+    """The seeds' options of this benchmark and of the experiments on its runs."""
+    ap = argparse.ArgumentParser(description=(doc or "").splitlines()[0])
+    ap.add_argument("--first", type=int, default=1000, help="first seed (default 1000)")
+    ap.add_argument("--runs", type=int, default=50, help="seeds first..first+runs-1 (default 50)")
+    ap.add_argument("--no-write", action="store_true", help=f"print only, do not write {results.name}")
+    return ap
+
+
 def batch_runs(env: Transitions, seeds: IntArray) -> dict[tuple[str, str, str], Runs]:
     """Every learner, the three alphas of a rule and rounding in one batch:
     runs by (algorithm, alpha, learner)."""
@@ -425,11 +434,8 @@ def batch_runs(env: Transitions, seeds: IntArray) -> dict[tuple[str, str, str], 
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--first", type=int, default=1000, help="first seed (default 1000)")
-    ap.add_argument("--runs", type=int, default=50, help="seeds first..first+runs-1 (default 50)")
+    ap = seed_parser(__doc__, RESULTS)
     ap.add_argument("--replay", type=int, default=2, help="seeds replayed through env.step (default 2)")
-    ap.add_argument("--no-write", action="store_true", help=f"print only, do not write {RESULTS.name}")
     args = ap.parse_args(argv)
     t0 = time.time()
     env = gym_transitions()

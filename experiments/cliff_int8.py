@@ -16,7 +16,6 @@ experiments/results/cliff_int8.md:
 
 from __future__ import annotations
 
-import argparse
 import platform
 import time
 from collections.abc import Callable, Sequence
@@ -40,6 +39,7 @@ from bench.cliff_gym import (
     run,
     same_runs,
     saturating,
+    seed_parser,
     shape,
     table,
 )
@@ -300,11 +300,7 @@ def sarsa_gap(
 
 
 def main(argv: Sequence[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
-    ap.add_argument("--first", type=int, default=1000, help="first seed (default 1000)")
-    ap.add_argument("--runs", type=int, default=50, help="seeds first..first+runs-1 (default 50)")
-    ap.add_argument("--no-write", action="store_true", help=f"print only, do not write {RESULTS.name}")
-    args = ap.parse_args(argv)
+    args = seed_parser(__doc__, RESULTS).parse_args(argv)
     t0 = time.time()
     env = gym_transitions()
     seeds = np.arange(args.first, args.first + args.runs, dtype=np.int64)
