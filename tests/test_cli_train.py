@@ -60,3 +60,30 @@ def test_out_of_range_parameters_are_refused(tmp_path: Path, capsys: pytest.Capt
     assert not (tmp_path / "x").exists()
     assert main(["train", "--alpha", "1.5", "--out", str(tmp_path / "x")]) == 2
     assert "argument --alpha: 1.5 is outside [0, 1]" in capsys.readouterr().err
+
+
+def _light_run(out: Path, backend: str) -> Path:
+    argv = ["train", "--backend", backend, "--room", "small", "--steps", "3000", "--dump-every", "700"]
+    assert main([*argv, "--curve-seeds", "0", "--eval-starts", "20", "--out", str(out), "--quiet"]) == 0
+    (log,) = out.glob("*/tables.qlog")
+    return log
+
+
+def test_the_emulator_takes_its_candidates_at_the_steps_asked_and_runs_again_byte_for_byte(
+    tmp_path: Path,
+) -> None:
+    """The real firmware in the emulator, held by the simulator every
+    --dump-every steps: candidates at exactly those steps (700 does not
+    divide the step the trainers report at), the same tables as the C app
+    in-process and the mirror at the same steps, and the same log bytes
+    when the run is made again (no wall clock in it)."""
+    from brickrl.tables.tablelog import read_log
+
+    emu = _light_run(tmp_path / "emu", "emulator")
+    records = read_log(emu).records
+    assert [r.step for r in records[:-1]] == [700, 1400, 2100, 2800, 3000]
+    assert records[-1].meta["source"].startswith("chosen:emulator")
+    for backend in ("in-process", "mirror"):
+        other = read_log(_light_run(tmp_path / backend, backend)).records
+        assert [(r.step, r.table) for r in other] == [(r.step, r.table) for r in records], backend
+    assert emu.read_bytes() == _light_run(tmp_path / "again", "emulator").read_bytes()

@@ -1203,6 +1203,7 @@ def test_a_simulator_that_dies_is_reported_not_waited_for() -> None:
 
     emu = Emulator.__new__(Emulator)  # the simulator side only: no brick_emu process
     emu.world, emu.target, emu.light_sum, emu.error = Broken(), 10, 0.0, None
+    emu.hold_every, emu._held_at, emu.held = 0, 0, threading.Event()
     emu.tracker = type("T", (), {"steps": 0})()
     emu.finished = threading.Event()
     emu._req, emu._resp = io.BytesIO(b"S\n"), io.BytesIO()

@@ -76,12 +76,21 @@ class Emulator:
         key: bytes | None = None,
         pair_open: bool = False,
         unpaired: bool = False,
+        hold_every: int = 0,
     ) -> None:
         """key: the pairing key built into the emulated program (a new one
         when None, unless unpaired); emu.key is the one to give BrickClient.
         A store that holds a pairing of its own wins over it, as on a brick.
-        pair_open: a hand on the brick for the whole run (Pair is taken)."""
+        pair_open: a hand on the brick for the whole run (Pair is taken).
+        hold_every: the simulator stops the brick after every this many steps
+        (as it stops it at `steps`) and sets `held`; the host looks at the
+        brick (a dump is then the table of exactly that step), clears `held`
+        and sends Control start. Learning is as without the holds: a stop
+        between steps touches neither the table nor the PRNG."""
         self.room, self.target = room, steps
+        self.hold_every = hold_every
+        self.held = threading.Event()
+        self._held_at = 0
         self.world = World(room, 1, seed)
         self.tracker = Tracker(1, episode_limit(room))
         self.finished = threading.Event()
@@ -164,6 +173,16 @@ class Emulator:
                     if tr.steps >= self.target:
                         self._resp.write(b"stop\n")
                         self.finished.set()
+                        continue
+                    if (
+                        self.hold_every
+                        and tr.steps
+                        and tr.steps % self.hold_every == 0
+                        and (self._held_at != tr.steps)
+                    ):
+                        self._held_at = tr.steps
+                        self._resp.write(b"stop\n")  # asked again for this step after the host's start
+                        self.held.set()
                         continue
                     s = world.sense()
                     self.light_sum += (s.left[0] + s.right[0]) / 2

@@ -69,11 +69,16 @@ class ReadResult:
 class TableLog:
     """Appends records; each is written by one write() and flushed."""
 
-    def __init__(self, path: Path | str, fsync: bool = False, create: bool = False) -> None:
+    def __init__(
+        self, path: Path | str, fsync: bool = False, create: bool = False, wall_clock: bool = True
+    ) -> None:
         """create: a new log, refused (FileExistsError) if the file exists,
-        so a run never appends into another run's log."""
+        so a run never appends into another run's log. wall_clock=False:
+        records carry no "time" (a run on simulated time, whose log is then
+        the same bytes every time it is run with the same seed)."""
         self.path = Path(path)
         self.fsync = fsync
+        self.wall_clock = wall_clock
         if create:
             try:
                 self._f: BinaryIO = self.path.open("xb")
@@ -112,8 +117,10 @@ class TableLog:
         ns, na = shape
         if len(table) != ns * na:
             raise ValueError(f"{len(table)} table bytes for shape {ns}x{na}")
-        meta: dict[str, Any] = {
-            "time": time.time() if when is None else when,
+        meta: dict[str, Any] = (
+            {"time": time.time() if when is None else when} if self.wall_clock or when else {}
+        )
+        meta |= {
             "step": step,
             "source": source,
             "params": params or {},

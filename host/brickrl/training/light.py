@@ -10,6 +10,7 @@ held-out success against robot minutes, with the spread across
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -114,7 +115,7 @@ def train_light(args: LightSettings, console: Console) -> int:
     t0 = time.monotonic()
     steps: list[int] = []
     tables: list[bytes] = []
-    with TableLog(log_path, create=True) as log, _progress(console, args.quiet) as bar:
+    with TableLog(log_path, create=True, wall_clock=False) as log, _progress(console, args.quiet) as bar:
         job = bar.add_task("training", total=args.steps, info="")
 
         def keep(table: bytes, step: int, source: str, stats: dict[str, float | None]) -> None:
@@ -130,7 +131,7 @@ def train_light(args: LightSettings, console: Console) -> int:
     console.print(f"trained {args.steps} steps in {secs:.1f} s ({args.steps / secs:,.0f} steps/s)")
     report = _report(args, console, room, task, params, steps, tables)
     chosen = report["chosen"]
-    with TableLog(log_path) as log:
+    with TableLog(log_path, wall_clock=False) as log:
         log.append(
             tables[chosen["index"]],
             (task.n_states, task.n_actions),
@@ -177,20 +178,23 @@ def _train_in_process(  # type: ignore[no-untyped-def]
         if tr.steps % args.dump_every == 0 or tr.steps == args.steps:
             keep(brain.table(0), tr.steps, source, {"light": light, "success": tr.recent_success()})
 
-    train(brain, room, 1, args.steps, args.seed, every=min(args.dump_every, 500), on_every=snap)
+    # every candidate step is one of the callback's (a dump_every of 700 is called every 100)
+    train(brain, room, 1, args.steps, args.seed, every=math.gcd(args.dump_every, 500), on_every=snap)
 
 
 def _train_emulator(  # type: ignore[no-untyped-def]
     args: LightSettings, room: Room, task: TaskSpec, params: fp.Params, keep, bar, job
 ) -> None:
-    with Emulator(room, args.steps, seed=args.seed) as emu:
+    # The simulator holds the brick every dump_every steps: each candidate is
+    # the table of exactly that step, as on the other backends, whatever the
+    # machine's speed (the brick itself runs on simulated time).
+    with Emulator(room, args.steps, seed=args.seed, hold_every=args.dump_every) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
             with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
                 brick.ping()
                 start_learning(brick, params, task.id)
-                next_dump = args.dump_every
-                source = f"emulator:{emu.link}"
+                source = f"emulator:{room.name}"
                 last_steps, last_light = 0, 0.0
                 while True:
                     done = emu.finished.wait(0.01)  # the brick runs ~7,000 steps a second
@@ -200,13 +204,18 @@ def _train_emulator(  # type: ignore[no-untyped-def]
                     n = tr.steps - last_steps
                     light = (emu.light_sum - last_light) / n if n else 0.0
                     bar.update(job, completed=tr.steps, info=_info(tr, light))
-                    if tr.steps >= next_dump or done:
+                    if emu.held.is_set() or done:
                         d = brick.dump_table()
+                        if d.steps != tr.steps:
+                            raise RuntimeError(
+                                f"a held brick dumped step {d.steps}, the simulator is at {tr.steps}"
+                            )
                         keep(d.table, d.steps, source, {"light": light, "success": tr.recent_success()})
-                        next_dump = (d.steps // args.dump_every + 1) * args.dump_every
                         last_steps, last_light = tr.steps, emu.light_sum
-                    if done:
-                        return
+                        if done:
+                            return
+                        emu.held.clear()
+                        brick.control("start")
         finally:
             bus.shutdown()
 
