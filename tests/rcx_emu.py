@@ -245,7 +245,22 @@ class RcxEmu:
         first = self.proc.stdout.readline()  # type: ignore[union-attr]
         if first.strip() != "ready":
             raise RuntimeError(f"brickEmu did not start: {first!r} (see {self.log})")
+        self._tower_attrs = self._tower_termios()
         threading.Thread(target=self._read, daemon=True).start()
+
+    def _tower_termios(self, attrs: list | None = None) -> list:  # type: ignore[type-arg]
+        """The tower pty's settings (or set them back to attrs). A dll cut
+        off halfway leaves its 2400 baud and odd parity on the pty, whose
+        driver never takes PARENB; the next dll then reads back what it did
+        not set and stops ("tcsetattr: Invalid argument"). A real tower
+        starts afresh at every open."""
+        fd = os.open(self.tower, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        try:
+            if attrs is not None:
+                termios.tcsetattr(fd, termios.TCSANOW, attrs)
+            return termios.tcgetattr(fd)
+        finally:
+            os.close(fd)
 
     def _read(self) -> None:
         assert self.proc.stdout is not None
@@ -318,6 +333,7 @@ class RcxEmu:
     def dll(
         self, lx: Path, program: int = 1, timeout: float = 300, extra: tuple[str, ...] = ()
     ) -> subprocess.CompletedProcess[str]:
+        self._tower_termios(self._tower_attrs)  # as a freshly opened tower, whatever the last dll left
         return subprocess.run(
             ["dll", f"--tty={self.tower}", f"-p{program}", *extra, str(lx)],
             capture_output=True,
