@@ -214,9 +214,13 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
         ),
     ]
     base = ev.baseline_scores(room, args.starts, args.seed)
-    rows += [("Braitenberg (crossed wiring)", base["Braitenberg"]), ("random", base["random"])]
+    rows += [
+        ("Braitenberg (crossed wiring)", base["Braitenberg"]),
+        ("hand-written: seek the light, bump and turn", base["hand-written"]),
+        ("random", base["random"]),
+    ]
     if args.json:
-        keys = ["frozen", "learning", "tabula_rasa", "braitenberg", "random"]
+        keys = ["frozen", "learning", "tabula_rasa", "braitenberg", "hand_written", "random"]
         emit(
             {
                 **{k: s.as_dict() for k, (_, s) in zip(keys, rows, strict=True)},

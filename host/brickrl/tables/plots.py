@@ -235,7 +235,7 @@ def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
     k = report["chosen"]["index"]
     ax.plot(minutes[k], success[-1], "r*", ms=14, label="kept table (chosen on validation starts)")
     ax2.plot(minutes[k], med[-1], "r*", ms=14)
-    styles = {"Braitenberg": "tab:green", "random": "tab:gray"}
+    styles = {"Braitenberg": "tab:green", "hand-written": "tab:olive", "random": "tab:gray"}
     for name, colour in styles.items():
         b = report["baselines"][name]
         ax.axhline(b["success_rate"], color=colour, ls="--", label=name)

@@ -175,3 +175,44 @@ class BraitenbergBrain:
         a = np.where(s.front != 0, BWD, np.where(s.rear != 0, FWD, a))
         c = np.where(s.front != 0, STOP, np.where(s.rear != 0, FWD, c))
         return a.astype(np.int64), c.astype(np.int64)
+
+
+class HobbyistBrain:
+    """What a careful hobbyist writes for this robot by hand: seek the light
+    (ahead when both sensors agree, else a turn towards the brighter side on
+    one wheel, never on the spot: a pivot stalls where the lamp makes the
+    sides differ most) and, on a bump, a scripted escape: back off, then
+    turn on the spot, each bump the other way, before seeking again; a rear
+    bump drives on. No learning, no table: the bar a learner
+    has to clear to be worth its RAM.
+
+    Per robot it keeps the escape's phase and the side of the next turn;
+    a new episode starts each robot afresh."""
+
+    BACK_STEPS = 3  # 0.3 s backing off (tried 3-10 on the validation starts, seed 3000)
+    TURN_STEPS = 6  # 0.6 s on the spot: about 140 degrees at 0.25 m/s wheels (tried 3-8)
+
+    def __init__(self, n: int, tolerance: int = APP_TOLERANCE) -> None:
+        self.n, self.tol = n, tolerance
+        self.phase = np.zeros(n, dtype=np.int64)  # steps of escape left: back, then turn
+        self.side = np.zeros(n, dtype=np.int64)  # 0: turn left next, 1: right
+
+    def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
+        self.phase[new_episode] = 0
+        self.side[new_episode] = 0
+        bumped = (s.front != 0) & (self.phase == 0)
+        self.phase[bumped] = self.BACK_STEPS + self.TURN_STEPS
+        self.side[bumped] ^= 1
+        d = s.left - s.right
+        # seeking: A is the left wheel, C the right; left brighter turns left
+        a = np.where(d > self.tol, STOP, FWD)
+        c = np.where(d < -self.tol, STOP, FWD)
+        backing = self.phase > self.TURN_STEPS
+        turning = (self.phase > 0) & ~backing
+        left = self.side == 0
+        a = np.where(backing, BWD, np.where(turning, np.where(left, BWD, FWD), a))
+        c = np.where(backing, BWD, np.where(turning, np.where(left, FWD, BWD), c))
+        a = np.where((s.rear != 0) & ~backing, FWD, a)
+        c = np.where((s.rear != 0) & ~backing, FWD, c)
+        self.phase = np.maximum(self.phase - 1, 0)
+        return a.astype(np.int64), c.astype(np.int64)

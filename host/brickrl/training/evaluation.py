@@ -19,7 +19,14 @@ import numpy as np
 import numpy.typing as npt
 
 from brickrl.core import fixedpoint as fp
-from brickrl.tasks.brains import BraitenbergBrain, GreedyBrain, MirrorBrain, RandomBrain, as_tables
+from brickrl.tasks.brains import (
+    BraitenbergBrain,
+    GreedyBrain,
+    HobbyistBrain,
+    MirrorBrain,
+    RandomBrain,
+    as_tables,
+)
 from brickrl.tasks.episodes import Brain, episode_limit
 from brickrl.tasks.registry import TaskSpec
 from brickrl_sim.lightroom import Room
@@ -111,8 +118,12 @@ def tabula_rasa(task: TaskSpec, params: fp.Params, room: Room, starts: int, seed
 
 
 def baseline_scores(room: Room, starts: int, seed: int, rng_seed: int = 1) -> dict[str, Score]:
+    """The controllers a table is held against: Braitenberg's crossed wiring,
+    the hand-written seeker a careful hobbyist would write (light seeking and
+    a scripted bump-and-turn escape), and random motors."""
     return {
         "Braitenberg": run_starts(BraitenbergBrain(starts), room, starts, seed)[0],
+        "hand-written": run_starts(HobbyistBrain(starts), room, starts, seed)[0],
         "random": run_starts(RandomBrain(starts, rng_seed), room, starts, seed)[0],
     }
 

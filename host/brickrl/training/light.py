@@ -237,6 +237,7 @@ def _report(  # type: ignore[no-untyped-def]
         (f"last table (step {steps[-1]}), frozen", final),
         ("tabula rasa: an empty table learning online", rasa),
         ("Braitenberg (crossed wiring)", base["Braitenberg"]),
+        ("hand-written: seek the light, bump and turn", base["hand-written"]),
         ("random", base["random"]),
     ]
     t = Table(
@@ -251,8 +252,20 @@ def _report(  # type: ignore[no-untyped-def]
         t.add_row(name, f"{s.success_rate:.0%}", _secs(s.median_time), _secs(s.median_all))
     console.print(t)
     brait = base["Braitenberg"].success_rate
-    if brait:
-        console.print(f"kept / Braitenberg: {kept.success_rate / brait:.0%} (the seed's task's goal: 90%)")
+    ratios = {
+        name: kept.success_rate / s.success_rate if s.success_rate else None
+        for name, s in (
+            ("Braitenberg", base["Braitenberg"]),
+            ("hand-written", base["hand-written"]),
+            ("empty learner", rasa),
+            ("random", base["random"]),
+        )
+    }
+    console.print(
+        "kept table's success over: "
+        + ", ".join(f"{k} {v:.0%}" if v is not None else f"{k} - (0%)" for k, v in ratios.items())
+        + " (the seed's task's goal: 90% of Braitenberg)"
+    )
     report = {
         "room": room.name,
         "task": task.name,
@@ -268,10 +281,13 @@ def _report(  # type: ignore[no-untyped-def]
         "scores": {
             k: s.as_dict()
             for k, (_, s) in zip(
-                ("kept", "kept_learning", "last", "tabula_rasa", "braitenberg", "random"), rows, strict=True
+                ("kept", "kept_learning", "last", "tabula_rasa", "braitenberg", "hand_written", "random"),
+                rows,
+                strict=True,
             )
         },
         "baselines": {k: v.as_dict() for k, v in base.items()},
+        "kept_over": ratios,
         "tabula_rasa": rasa.as_dict(),
         "kept_over_braitenberg": kept.success_rate / brait if brait else None,
         "test_starts": n_test,
@@ -299,15 +315,19 @@ def _report(  # type: ignore[no-untyped-def]
         kept_all = ev.Spread.of([r.chosen.success_rate for r in runs])
         final_all = ev.Spread.of([r.final.success_rate for r in runs])
         good = sum(r.chosen.success_rate >= 0.9 * brait for r in runs)
+        hand = base["hand-written"].success_rate
+        last_at_hand = sum(r.final.success_rate >= hand for r in runs)
         report["spread"] = {
             "kept": kept_all,
             "last": final_all,
             "at_90pct_of_braitenberg": good,
+            "last_at_hand_written": last_at_hand,
             "seeds": len(runs),
         }
         console.print(
             f"across those seeds: kept table {kept_all.pct()}, {good} of {len(runs)} at 90% of "
-            f"Braitenberg or more; last table {final_all.pct()}"
+            f"Braitenberg or more; last table {final_all.pct()}, {last_at_hand} of {len(runs)} at the "
+            f"hand-written controller's {hand:.0%} or more"
         )
     return report
 
