@@ -87,3 +87,40 @@ def test_the_emulator_takes_its_candidates_at_the_steps_asked_and_runs_again_byt
         other = read_log(_light_run(tmp_path / backend, backend)).records
         assert [(r.step, r.table) for r in other] == [(r.step, r.table) for r in records], backend
     assert emu.read_bytes() == _light_run(tmp_path / "again", "emulator").read_bytes()
+
+
+def test_the_room_has_a_seed_of_its_own(tmp_path: Path) -> None:
+    """--room-seed sets the room's draws apart from the learner's; a room
+    file's `seed` does the same, --room-seed over it; a bad one is refused."""
+    from brickrl.tables.tablelog import read_log
+
+    def tables(out: Path, *extra: str, room: str = "small") -> list[bytes]:
+        argv = ["train", "--backend", "mirror", "--room", room, "--steps", "1000", "--dump-every", "500"]
+        assert (
+            main([*argv, "--curve-seeds", "0", "--eval-starts", "10", "--out", str(out), "--quiet", *extra])
+            == 0
+        )
+        (log,) = out.glob("*/tables.qlog")
+        return [r.table for r in read_log(log).records]
+
+    plain = tables(tmp_path / "a")
+    assert tables(tmp_path / "b", "--room-seed", "1") == plain  # the learner's seed is the default
+    other = tables(tmp_path / "c", "--room-seed", "9")
+    assert other != plain
+    from brickrl_sim.lightroom.room import ROOMS
+
+    text = (ROOMS / "small.toml").read_text()
+    (tmp_path / "seeded.toml").write_text("seed = 9\n" + text)  # a top-level key: before the tables
+    assert tables(tmp_path / "d", room=str(tmp_path / "seeded.toml")) == other
+    assert tables(tmp_path / "e", "--room-seed", "1", room=str(tmp_path / "seeded.toml")) == plain
+    (tmp_path / "bad.toml").write_text("seed = -3\n" + text)
+    argv = [
+        "train",
+        "--backend",
+        "mirror",
+        "--room",
+        str(tmp_path / "bad.toml"),
+        "--out",
+        str(tmp_path / "f"),
+    ]
+    assert main([*argv, "--quiet"]) == 1

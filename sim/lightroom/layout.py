@@ -49,3 +49,4 @@ class Room:
     time_limit: float = 60.0  # s of robot time for an evaluation run
     start_min_distance: float = 1.2  # m from every light for a random start
     robot: Robot = field(default_factory=Robot)
+    seed: int | None = None  # the room's own draws (starts, slip, noise); None: the caller's seed

@@ -165,6 +165,8 @@ def check_data(data: dict[str, Any], where: str) -> None:
     _table(data, where, "room", known)
     if "name" in data:
         check_name(data["name"], where)
+    if "seed" in data:
+        _seed(data["seed"], where)
     for key, (lo, hi, unit) in ROOM_RANGES.items():
         if key in data:
             _number(data[key], where, key, lo, hi, unit)
@@ -205,11 +207,22 @@ def _free_share(room: Any) -> float:
     return float(ok.mean())
 
 
+SEED_MAX = 0xFFFFFFFF
+
+
+def _seed(value: object, where: str) -> None:
+    if value is not None and (
+        isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= SEED_MAX
+    ):
+        raise RoomError(where, "seed", value, f"whole numbers 0..{SEED_MAX}")
+
+
 def check_room(room: Any, where: str) -> None:
     """A built Room as a whole (also one made in code, not read from a file)."""
     if not isinstance(room, Room):
         raise RoomError(where, "room", room, "a lightroom.Room")
     check_name(room.name, where)
+    _seed(room.seed, where)
     for key, (lo, hi, unit) in ROOM_RANGES.items():
         _number(getattr(room, key), where, key, lo, hi, unit)
     rb = room.robot

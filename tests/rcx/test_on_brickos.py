@@ -101,10 +101,13 @@ def test_learns_in_the_light_room_at_ten_steps_a_second(rig: Rig) -> None:
         rig.feeding.clear()
     rate = (b["steps"] - a["steps"]) / (t1 - t0)
     assert 9.0 <= rate <= 11.0, rate  # Status times are the host's: bench/results/rcx.md has the exact figure
+    t_read = time.monotonic()
     steps, _ = rig.brick_clock()  # read from RAM where the rig thinks tony_app.steps is...
     dump = rig.client.dump_table()  # type: ignore[union-attr]
+    took = time.monotonic() - t_read
     assert any(dump.table)
-    assert steps <= dump.steps <= steps + 20  # ...which the dump (a moment later) confirms
+    # ...which the dump confirms: later by the steps of the time it took (at most 11 a second)
+    assert steps <= dump.steps <= steps + 2 + int(11 * took), (steps, dump.steps, took)
 
 
 def test_upload_is_verified_by_a_dump(rig: Rig) -> None:

@@ -34,9 +34,12 @@ from brickrl.tables.validate import one_line
 from brickrl.tasks.registry import TASKS
 from brickrl.training.cliff import train_cliff
 from brickrl.training.light import train_light
+from brickrl_sim.lightroom import room_names
 
 ALGOS = fp.ALGOS_BY_NAME
 ROUNDINGS = fp.ROUNDINGS_BY_NAME
+
+ROOM_HELP = f"a shipped room's name ({', '.join(room_names())}) or a TOML file"
 
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter):
@@ -118,9 +121,7 @@ def _parser() -> argparse.ArgumentParser:
         default="tony",
         help="tony: the seed's task (24 states); seeker: the improved one (72 states); lightroom = tony",
     )
-    t.add_argument(
-        "--room", default="default", help="a shipped room's name (default, small, two_lamps) or a TOML file"
-    )
+    t.add_argument("--room", default="default", help=ROOM_HELP)
     t.add_argument(
         "--backend",
         choices=["emulator", "in-process", "mirror"],
@@ -147,7 +148,14 @@ def _parser() -> argparse.ArgumentParser:
     )
     _rate_args(t, light_only=False)
     t.add_argument("--episodes", type=ca.positive_int, default=500, help="episodes (cliff only)")
-    t.add_argument("--seed", type=ca.seed, default=1, help="the learner's PRNG seed (and the room's)")
+    t.add_argument(
+        "--seed", type=ca.seed, default=1, help="the learner's PRNG seed (and the room's, unless set)"
+    )
+    t.add_argument(
+        "--room-seed",
+        type=ca.seed,
+        help="the room's own seed (starts, slip, sensor noise); default: the room file's `seed`, else --seed",
+    )
     t.add_argument("--mirror", action="store_true", help="cliff: the Python mirror instead of the C core")
     t.add_argument("--out", default="runs", help="folder in which the run's own folder is made")
     t.add_argument(
@@ -190,9 +198,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no live view")
     p = _cmd(sub, "evaluate", "a table's greedy success rate beside random and Braitenberg")
     p.add_argument("file", help="a table file, or a run's table log (its last record: the kept table)")
-    p.add_argument(
-        "--room", default="default", help="a shipped room's name (default, small, two_lamps) or a TOML file"
-    )
+    p.add_argument("--room", default="default", help=ROOM_HELP)
     p.add_argument("--starts", type=ca.positive_int, default=200, help="random starts to score on")
     p.add_argument(
         "--seed", type=ca.seed, default=5000, help="start seed (5000: the test starts training reports on)"
@@ -234,9 +240,7 @@ def _parser() -> argparse.ArgumentParser:
         help="serve on this TCP port of localhost (7000 when PORT is left out; 0: any free one) "
         "instead of a pty",
     )
-    p.add_argument(
-        "--room", default="default", help="a shipped room's name (default, small, two_lamps) or a TOML file"
-    )
+    p.add_argument("--room", default="default", help=ROOM_HELP)
     p.add_argument("--seed", type=ca.seed, default=1, help="the brick's and the room's seed")
     p.add_argument("--node", type=ca.nonneg_int, default=1, help="the brick's node id")
     p.add_argument("--lnp", action="store_true", help="LNP framing, as the RCX over IR (brickrl-lnp)")

@@ -56,10 +56,18 @@ class LightSettings:
     curve_seeds: int = 16
     quiet: bool = False
     json: bool = False
+    room_seed: int | None = None  # the room's draws; None: the room file's seed, else the learner's
 
     @property
     def seed(self) -> int:
         return self.params.seed
+
+    def world_seed(self, room: Room) -> int:
+        """The room's seed: --room-seed, else the room file's, else the learner's."""
+        for s in (self.room_seed, room.seed):
+            if s is not None:
+                return s
+        return self.seed
 
 
 def _progress(console: Console, quiet: bool) -> Progress:
@@ -109,7 +117,7 @@ def train_light(args: LightSettings, console: Console) -> int:
     pdict = {**params.as_dict(), "task": task.id}
     console.print(
         f"[bold]training[/] the {task.name} task in room '{room.name}' ({room.width} x {room.height} m) with "
-        f"the {args.backend}: {params.describe()}; {args.steps} steps = "
+        f"the {args.backend} (room seed {args.world_seed(room)}): {params.describe()}; {args.steps} steps = "
         f"{args.steps * room.robot.period / 60:.1f} min of robot time"
     )
     t0 = time.monotonic()
@@ -179,7 +187,9 @@ def _train_in_process(  # type: ignore[no-untyped-def]
             keep(brain.table(0), tr.steps, source, {"light": light, "success": tr.recent_success()})
 
     # every candidate step is one of the callback's (a dump_every of 700 is called every 100)
-    train(brain, room, 1, args.steps, args.seed, every=math.gcd(args.dump_every, 500), on_every=snap)
+    train(
+        brain, room, 1, args.steps, args.world_seed(room), every=math.gcd(args.dump_every, 500), on_every=snap
+    )
 
 
 def _train_emulator(  # type: ignore[no-untyped-def]
@@ -188,7 +198,7 @@ def _train_emulator(  # type: ignore[no-untyped-def]
     # The simulator holds the brick every dump_every steps: each candidate is
     # the table of exactly that step, as on the other backends, whatever the
     # machine's speed (the brick itself runs on simulated time).
-    with Emulator(room, args.steps, seed=args.seed, hold_every=args.dump_every) as emu:
+    with Emulator(room, args.steps, seed=args.world_seed(room), hold_every=args.dump_every) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
             with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
@@ -271,6 +281,7 @@ def _report(  # type: ignore[no-untyped-def]
         "task": task.name,
         "params": params.as_dict(),
         "backend": args.backend,
+        "room_seed": args.world_seed(room),
         "steps": list(steps),
         "minutes": [s * room.robot.period / 60 for s in steps],
         "curve": [s.as_dict() for s in curve],
@@ -303,7 +314,14 @@ def _report(  # type: ignore[no-untyped-def]
             f"the spread: {len(seeds)} more seeds ({seeds[0]}..{seeds[-1]}) on the vectorised mirror"
         )
         runs = study(
-            task, params, room, seeds, args.steps, args.dump_every, world_seed=args.seed, test_starts=n_test
+            task,
+            params,
+            room,
+            seeds,
+            args.steps,
+            args.dump_every,
+            world_seed=args.world_seed(room),
+            test_starts=n_test,
         )
         report["band"] = {
             "seeds": seeds,
