@@ -42,3 +42,13 @@ def test_the_escape_backs_off_then_turns_each_bump_the_other_way() -> None:
     assert modes[brain.BACK_STEPS + brain.TURN_STEPS] == (fwd, fwd)  # seeking again, the sides equal
     again = [brain.decide(bump, no)] + [brain.decide(calm, no) for _ in range(brain.BACK_STEPS + 1)]
     assert (int(again[-1][0][0]), int(again[-1][1][0])) == turn[0][::-1]  # the other way this time
+
+
+def test_with_several_lamps_each_start_names_the_lamp_it_reached() -> None:
+    room = load_room("two_lamps")
+    s = ev.run_starts(HobbyistBrain(STARTS), room, STARTS, SEED)[0]
+    assert len(s.lamps) == 2 and sum(s.lamps) == round(s.success_rate * STARTS)
+    assert min(s.lamps) > 0  # starts all over the room: each lamp is someone's nearest
+    one = ev.run_starts(HobbyistBrain(STARTS), load_room("default"), STARTS, SEED)[0]
+    assert one.lamps == (round(one.success_rate * STARTS),)
+    assert s.as_dict()["lamps"] == list(s.lamps)

@@ -138,3 +138,9 @@ class World:
             x, y, _ = self._pose1()
             return np.array([physics.nearest_light(SCALAR, self._light_list, x, y) < self.room.goal_radius])
         return physics.nearest_light(VECTOR, self._light_list, self.x, self.y) < self.room.goal_radius
+
+    def nearest_lamp(self) -> Ints:
+        """Each robot's nearest lamp (its index in room.lights): for a robot
+        that found the light, the lamp it found."""
+        d = np.hypot(self.x[:, None] - self._lights[None, :, 0], self.y[:, None] - self._lights[None, :, 1])
+        return np.argmin(d, axis=1).astype(np.int64)

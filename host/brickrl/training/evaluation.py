@@ -45,18 +45,22 @@ class Score:
     mean_time: float  # s, a miss counting as the time limit: the selection score, lower is better
     starts: int
     seed: int
+    lamps: tuple[int, ...] = ()  # starts that reached each lamp of the room, in room.lights order
 
     def as_dict(self) -> dict[str, float | int | None]:
-        return asdict(self)
+        d = asdict(self)
+        d["lamps"] = list(self.lamps)
+        return d
 
     def line(self) -> str:
         med = "-" if self.median_time is None else f"{self.median_time:.1f} s"
         return f"{self.success_rate:.0%} (median {med})"
 
 
-def _score(found_at: npt.NDArray[np.int64], room: Room, seed: int) -> Score:
+def _score(found_at: npt.NDArray[np.int64], room: Room, seed: int, lamp: npt.NDArray[np.int64]) -> Score:
     period, limit = room.robot.period, episode_limit(room)
     ok = found_at > 0
+    lamps = tuple(int(np.sum(ok & (lamp == k))) for k in range(len(room.lights)))
     times = np.where(ok, found_at * period, NEVER)
     med_all = float(np.median(times))
     return Score(
@@ -66,6 +70,7 @@ def _score(found_at: npt.NDArray[np.int64], room: Room, seed: int) -> Score:
         float(np.where(ok, found_at, limit).mean() * period),
         int(found_at.size),
         seed,
+        lamps,
     )
 
 
@@ -76,6 +81,7 @@ def run_starts(brain: Brain, room: Room, starts: int, seed: int, copies: int = 1
     n = starts * copies
     done = np.zeros(n, dtype=bool)
     found_at = np.full(n, -1, dtype=np.int64)
+    lamp = np.full(n, -1, dtype=np.int64)
     new = np.zeros(n, dtype=bool)
     for t in range(episode_limit(room)):
         s = world.sense()
@@ -83,10 +89,15 @@ def run_starts(brain: Brain, room: Room, starts: int, seed: int, copies: int = 1
         world.step(np.where(done, 2, a), np.where(done, 2, c))
         hit = world.found() & ~done
         found_at[hit] = t + 1
+        if hit.any():
+            lamp[hit] = world.nearest_lamp()[hit]
         done |= hit
         if done.all():
             break
-    return [_score(found_at[k * starts : (k + 1) * starts], room, seed) for k in range(copies)]
+    return [
+        _score(found_at[k * starts : (k + 1) * starts], room, seed, lamp[k * starts : (k + 1) * starts])
+        for k in range(copies)
+    ]
 
 
 def greedy_scores(

@@ -256,10 +256,14 @@ def _report(  # type: ignore[no-untyped-def]
         f"kept table chosen from {len(steps)} candidates on {choice.validation.starts} validation starts "
         f"({choice.validation.success_rate:.0%} there)"
     )
+    lamps = len(room.lights) > 1  # which lamp each start reached
     for col in ("policy", "success rate", "median time (found)", "median time (all starts)"):
         t.add_column(col)
+    if lamps:
+        t.add_column("starts at each lamp")
     for name, s in rows:
-        t.add_row(name, f"{s.success_rate:.0%}", _secs(s.median_time), _secs(s.median_all))
+        cells = [name, f"{s.success_rate:.0%}", _secs(s.median_time), _secs(s.median_all)]
+        t.add_row(*cells, *([" / ".join(map(str, s.lamps))] if lamps else []))
     console.print(t)
     brait = base["Braitenberg"].success_rate
     ratios = {
