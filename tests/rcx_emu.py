@@ -42,7 +42,8 @@ IR_PORT = 50637  # fixed in brickEmu's ir-server.c and serial.c
 BAUD = 2400
 BITS_PER_BYTE = 11  # start, 8 data, odd parity, stop
 BRICKOS = Path(os.environ.get("BRICKOS", "/usr/lib/brickos"))
-DEFAULT_SRC = Path(__file__).resolve().parents[1].parent / "shared" / "tools" / "brickemu" / "brickEmu.tar.gz"
+# without BRICKEMU_SRC: shared/ beside the checkout (../shared), or beside a folder above it
+SHARED_SRC = Path("shared") / "tools" / "brickemu" / "brickEmu.tar.gz"
 WHERE = (
     "brickEmu not found: set BRICKEMU_SRC to its source (a tarball or a checkout of "
     "https://github.com/BrickBot/brickEmu)"
@@ -51,8 +52,12 @@ WHERE = (
 
 def brickemu_src() -> Path | None:
     src = os.environ.get("BRICKEMU_SRC")
-    path = Path(src) if src else DEFAULT_SRC
-    return path if path.exists() else None
+    if src:
+        return Path(src) if Path(src).exists() else None
+    for up in Path(__file__).resolve().parents[1].parents:
+        if (up / SHARED_SRC).exists():
+            return up / SHARED_SRC
+    return None
 
 
 def build_brickemu(dest: Path, src: Path | None = None) -> Path:
