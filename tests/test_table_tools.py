@@ -39,8 +39,14 @@ def test_step_picks_a_record(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["inspect", "tests/data/tony.qlog", "--step", "1200"]) == 0
     out = capsys.readouterr().out
     assert "record 1 of 2" in out and "step 1200" in out and "     100  " in out
-    assert main(["inspect", "tests/data/tony.qlog", "--step", "999"]) == 1
-    assert "no record at step 999 (last steps: 1200, 2400)" in capsys.readouterr().err
+    # no record there: the nearest one, and the output says so
+    assert main(["inspect", "tests/data/tony.qlog", "--step", "999"]) == 0
+    out = capsys.readouterr().out
+    assert "record 1 of 2 (no record at step 999: the nearest, step 1200)" in out
+    assert main(["inspect", "tests/data/tony.qlog", "--step", "2000"]) == 0
+    assert "record 2 of 2 (no record at step 2000: the nearest, step 2400)" in capsys.readouterr().out
+    assert main(["inspect", "tests/data/tony.qlog", "--step", "1800"]) == 0  # as near to both: the earlier
+    assert "the nearest, step 1200" in capsys.readouterr().out
 
 
 def test_diff_of_a_table_with_itself_is_empty(capsys: pytest.CaptureFixture[str]) -> None:

@@ -84,7 +84,9 @@ def _key_arg(p: argparse.ArgumentParser) -> None:
 
 
 def _pick_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--step", type=ca.nonneg_int, help="the log record at this training step")
+    p.add_argument(
+        "--step", type=ca.nonneg_int, help="the log record at this training step (else the nearest, said so)"
+    )
     p.add_argument("--last", action="store_true", help="the last record (the default)")
     p.add_argument("--salvage", action="store_true", help="use the whole records of a damaged log")
 

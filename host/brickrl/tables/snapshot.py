@@ -64,17 +64,22 @@ def _select(path: Path, step: int | None, salvage: bool) -> Snapshot:
         raise LogError(path, first.offset, f"{first.what} ({res.summary()}; --salvage reads the rest)")
     if not res.records:
         raise LogError(path, 8, "no whole record in the log")
+    near = ""
     if step is None:
         rec = res.records[-1]
     else:
-        found = [r for r in res.records if r.step == step]
-        if not found:
-            steps = ", ".join(str(r.step) for r in res.records[-8:])
-            raise ValueError(f"{path}: no record at step {step} (last steps: {steps})")
-        rec = found[-1]
+        # the record at that step (the last, if a log holds two), else the
+        # nearest one, the earlier of two as near, said in the label
+        gap = min(abs(r.step - step) for r in res.records)
+        rec = [r for r in res.records if r.step == step][-1:] or [
+            next(r for r in res.records if abs(r.step - step) == gap)
+        ]
+        rec = rec[0]
+        if rec.step != step:
+            near = f" (no record at step {step}: the nearest, step {rec.step})"
     ns, na = rec.shape
     idx = res.records.index(rec) + 1
-    label = f"{path} record {idx} of {len(res.records)}"
+    label = f"{path} record {idx} of {len(res.records)}{near}"
     return Snapshot(rec.table, ns, na, label, rec.step, rec.meta)
 
 
