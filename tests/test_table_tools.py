@@ -112,3 +112,26 @@ def test_training_run_leaves_a_log_a_table_and_a_curve(tmp_path: Path) -> None:
     assert snap.visits is not None and sum(snap.visits) > 0
     assert json.loads((run / "table.json").read_text())["table"] == snap.table.hex()
     _not_blank(run / "learning-curve.png", 600, 300)
+
+
+def test_export_to_standard_output(tmp_path: Path) -> None:
+    """`-` and /dev/stdout are standard output (a pipe here, as in `| jq`), the
+    format named or JSON; the line saying what went where goes to stderr."""
+    import subprocess
+    import sys
+
+    def export(*argv: str) -> subprocess.CompletedProcess[bytes]:
+        cmd = [sys.executable, "-m", "brickrl", "export", "tests/data/tony.qlog", *argv]
+        return subprocess.run(cmd, capture_output=True, check=True)
+
+    doc = json.loads(export("-").stdout)
+    assert doc["shape"] == [24, 9] and len(bytes.fromhex(doc["table"])) == 216
+    assert b"tony.qlog" in export("-").stderr
+    csv = export("/dev/stdout", "--format", "csv").stdout.decode()
+    assert csv.startswith("# 24 states x 9 actions") and len(csv.strip().splitlines()) == 25
+    npy = export("-", "--format", "npy").stdout
+    (tmp_path / "t.npy").write_bytes(npy)
+    assert np.load(tmp_path / "t.npy").shape == (24, 9)
+    # a file still takes its format from its suffix
+    export(str(tmp_path / "t.csv"))
+    assert (tmp_path / "t.csv").read_text() == csv

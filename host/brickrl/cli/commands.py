@@ -63,12 +63,14 @@ def cmd_diff(args: argparse.Namespace, console: Console) -> int:
 
 
 def cmd_export(args: argparse.Namespace, console: Console) -> int:
-    from brickrl.tables.export import export
+    from brickrl.tables.export import export, is_stdout
     from brickrl.tables.snapshot import load
 
     snap = load(args.file, args.step, args.salvage)
-    export(snap, Path(args.out))
-    console.print(f"{snap.label} -> {args.out}", markup=False)  # a path with "[/]" is no markup
+    export(snap, args.out, args.format)
+    # the table itself on stdout: the line that says so goes to stderr
+    say = console if not is_stdout(args.out) else Console(stderr=True)
+    say.print(f"{snap.label} -> {args.out}", markup=False)  # a path with "[/]" is no markup
     return 0
 
 

@@ -176,7 +176,12 @@ def _parser() -> argparse.ArgumentParser:
     _json_arg(p)
     p = _cmd(sub, "export", "a table to .npy, .csv or .json")
     p.add_argument("file", help="a table file, or a table log (its last record, or --step)")
-    p.add_argument("out", help="the file to write; its suffix (.npy, .csv, .json) picks the format")
+    p.add_argument(
+        "out", help="the file to write, its suffix (.npy, .csv, .json) the format; - for standard output"
+    )
+    p.add_argument(
+        "--format", choices=["npy", "csv", "json"], help="the format (default: the suffix; json to -)"
+    )
     _pick_args(p)
     p = _cmd(sub, "plot", "heatmap, policy and learning curve as PNG files, named after the run")
     p.add_argument("file", help="a table file, or a table log (its last record, or --step)")

@@ -10,7 +10,22 @@ from brickrl.core import fixedpoint as fp
 from brickrl.tables import validate
 from brickrl.tables.format import FORMAT, VERSION, crc16
 
-__all__ = ["FORMAT", "VERSION", "crc16", "read_table", "read_table_doc", "write_table"]
+__all__ = ["FORMAT", "VERSION", "crc16", "read_table", "read_table_doc", "table_text", "write_table"]
+
+
+def table_text(
+    table: bytes, n_states: int, n_actions: int, params: fp.Params, extra: dict[str, object] | None = None
+) -> str:
+    """A table file's whole text: shape, number format, version and CRC with the bytes."""
+    doc = {
+        "version": VERSION,
+        "shape": [n_states, n_actions],
+        "format": FORMAT,
+        "params": params.as_dict(),
+        "crc16": f"{crc16(table):04x}",
+        "table": table.hex(),
+    } | (extra or {})
+    return json.dumps(doc, indent=1) + "\n"
 
 
 def write_table(
@@ -21,16 +36,8 @@ def write_table(
     params: fp.Params,
     extra: dict[str, object] | None = None,
 ) -> None:
-    doc = {
-        "version": VERSION,
-        "shape": [n_states, n_actions],
-        "format": FORMAT,
-        "params": params.as_dict(),
-        "crc16": f"{crc16(table):04x}",
-        "table": table.hex(),
-    } | (extra or {})
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=1) + "\n")
+    tmp.write_text(table_text(table, n_states, n_actions, params, extra))
     tmp.replace(path)  # atomic: a reader never sees half a file
 
 
