@@ -48,35 +48,33 @@ def test_a_cut_at_any_byte_keeps_every_whole_record(tmp_path: Path) -> None:
         assert bool(res.problems) == (cut != last_end)
 
 
+# Says when its first record is down, then goes on writing (at most 300
+# records, 20 MB: a fast disk must not fill while a loaded machine is slow
+# to kill it), then waits to be killed.
 WRITER = """
-import sys
+import sys, time
 from brickrl.tables.tablelog import TableLog
 log = TableLog(sys.argv[1])
-i = 0
-while True:
+for i in range(300):
     log.append(bytes([i % 256]) * (255 * 255), (255, 255), i, "writer", stats={"reward": 0.0, "success": 0.0})
-    i += 1
+    if i == 0:
+        print("first", flush=True)
+time.sleep(600)
 """
-
-
-def _runs_with_a_record(path: Path) -> int:
-    return sum(1 for r in read_log(path).records if r.step == 0) if path.exists() else 0
 
 
 def test_writer_killed_with_sigkill_leaves_a_readable_log(tmp_path: Path) -> None:
     path = tmp_path / "killed.qlog"
     for attempt in range(3):
-        proc = subprocess.Popen([sys.executable, "-c", WRITER, str(path)])
+        proc = subprocess.Popen([sys.executable, "-c", WRITER, str(path)], stdout=subprocess.PIPE, text=True)
         # killed once this run has a record down (however slow the machine is
         # to start Python), then a little later each time, so that the kill
         # lands at different points of a record
-        deadline = time.monotonic() + 60
-        while _runs_with_a_record(path) <= attempt:
-            assert time.monotonic() < deadline and proc.poll() is None, "the writer wrote no record"
-            time.sleep(0.01)
-        time.sleep(0.05 * attempt)
+        assert proc.stdout is not None and proc.stdout.readline() == "first\n", "the writer wrote no record"
+        time.sleep(0.002 + 0.01 * attempt)
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
+        proc.stdout.close()
     res = read_log(path)
     assert len(res.records) >= 3
     for r in res.records:
