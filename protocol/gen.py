@@ -122,8 +122,16 @@ def generate(out: Path, dbc: Path = DBC) -> None:
     (out / "proto_consts.h").write_text(consts(db))
 
 
+USAGE = "usage: gen.py OUT_FOLDER [DBC] | gen.py --readme"
+
 if __name__ == "__main__":
-    if sys.argv[1:] == ["--readme"]:
+    args = sys.argv[1:]
+    if args == ["--readme"]:
         write_readme(HERE / "README.md")
+    elif args in (["-h"], ["--help"]):
+        print(__doc__.splitlines()[0] + "\n" + USAGE)
+    elif not 1 <= len(args) <= 2 or any(a.startswith("-") for a in args):
+        # an option taken for a folder once wrote headers into ./--help
+        raise SystemExit(USAGE)
     else:  # gen.py OUT [DBC]: another definition than protocol/brickrl.dbc (tests)
-        generate(Path(sys.argv[1]), Path(sys.argv[2]) if len(sys.argv) > 2 else DBC)
+        generate(Path(args[0]), Path(args[1]) if len(args) > 1 else DBC)
