@@ -24,8 +24,14 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 @pytest.fixture(autouse=True, scope="session")
 def _own_key_file(tmp_path_factory: pytest.TempPathFactory) -> None:
     """The CLI's pairing key file in a folder of the run's, never the user's
-    ~/.config (subprocesses inherit it)."""
-    os.environ["BRICKRL_KEY_FILE"] = str(tmp_path_factory.mktemp("keys") / "brick.key")
+    ~/.config (subprocesses inherit it), and a key in it from the start: a
+    paired host, whichever tests ran before on this worker (a test of the
+    unpaired host points BRICKRL_KEY_FILE elsewhere)."""
+    from brickrl.brick.keys import key_for_emulator
+
+    path = tmp_path_factory.mktemp("keys") / "brick.key"
+    os.environ["BRICKRL_KEY_FILE"] = str(path)
+    key_for_emulator(path, say=lambda _: None)
 
 
 def _need(path: Path) -> Path:
