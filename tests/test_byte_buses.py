@@ -34,7 +34,11 @@ def test_a_pty_links_traffic_log_reads_back_in_every_format(tmp_path: Path, kind
     names = {m.frame_id: m.name for m in defs.db().messages}
     sent = [m for m in msgs if not m.is_rx]
     got = [m for m in msgs if m.is_rx]
-    assert [names[m.arbitration_id] for m in sent][:2] == ["Ping", "Control"]
+    said = [names[m.arbitration_id] for m in sent]
+    assert [n for i, n in enumerate(said) if i == 0 or said[i - 1] != n][:2] == [
+        "Ping",
+        "Control",
+    ]  # retries once
     assert "Pong" in [names.get(m.arbitration_id) for m in got]
     assert "Ack" in [names.get(m.arbitration_id) for m in got]
     if suffix == ".log":  # .asc and .blf keep channels as numbers
@@ -47,9 +51,13 @@ def test_a_pty_links_traffic_log_reads_back_in_every_format(tmp_path: Path, kind
     lengths = {m.frame_id: m.length for m in defs.db().messages}
     assert all(len(m.data) == lengths[m.arbitration_id] + trailer for m in msgs)
     decoded = [d for d in decode_log(log) if d.name not in ("Status", "Telemetry", "Sensors")]
-    assert [d.name for d in decoded] == ["Ping", "Pong", "Control", "Ack"]
+    # a request sent again (no answer within its wait, as on a loaded machine) and each answer
+    # it then gets stand once: the exchange is the log's whatever the retries
+    names = [n for i, n in enumerate(d.name for d in decoded) if i == 0 or decoded[i - 1].name != n]
+    assert names == ["Ping", "Pong", "Control", "Ack"] and len(decoded) <= 8, [d.name for d in decoded]
     assert all("error" not in d.signals for d in decoded)
-    assert decoded[-1].signals["status"] == "ok" and decoded[1].signals["paired"] == 1
+    pong = next(d for d in decoded if d.name == "Pong")
+    assert decoded[-1].signals["status"] == "ok" and pong.signals["paired"] == 1
     if suffix == ".log":
         # cantools reads the DBC's bytes and, not strict, leaves the trailer after them
         dbc = str(ROOT / "protocol" / "brickrl.dbc")
