@@ -36,7 +36,7 @@ lint: deps
 # Every test, the emulated RCX's too, in one pytest session on TEST_WORKERS
 # workers: most tests wait on links in real time, so more workers than cores
 # pays; the RCX's tests share one brickEmu on one worker (--dist loadgroup).
-TEST_WORKERS ?= 6
+TEST_WORKERS ?= 8
 test: firmware lint
 	@$(VENV)/python -m tests.rcx_emu check
 	BRICKRL_TEST_RCX=1 $(VENV)/python -m pytest -q -n $(TEST_WORKERS) --dist loadgroup

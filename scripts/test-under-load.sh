@@ -17,6 +17,6 @@ trap 'kill "${burners[@]}" 2>/dev/null || true' EXIT
 echo "$(nproc) burners spinning"
 for i in $(seq "$runs"); do
   start=$(date +%s)
-  BRICKRL_TEST_RCX=1 .venv/bin/python -m pytest -q -n "${TEST_WORKERS:-6}" --dist loadgroup -p no:cacheprovider
+  BRICKRL_TEST_RCX=1 .venv/bin/python -m pytest -q -n "${TEST_WORKERS:-8}" --dist loadgroup -p no:cacheprovider
   echo "run $i of $runs under load: green in $(( $(date +%s) - start )) s"
 done
