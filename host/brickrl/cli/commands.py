@@ -242,23 +242,13 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
         return 0
     from rich.markup import escape
 
+    from brickrl.training.light import fill_scores
+
     t = Table(
         title=f"{task.name} task, room '{escape(room.name)}': {args.starts} starts (seed {args.seed}), "
         f"{room.time_limit:.0f} s limit"
     )
-    lamps = len(room.lights) > 1  # which lamp each start reached
-    for col in ("policy", "success rate", "median time (found)", "median time (all starts)"):
-        t.add_column(col)
-    if lamps:
-        t.add_column("starts at each lamp")
-    for name, s in rows:
-        t.add_row(
-            escape(name),  # the file's path: "[/]" in it is no markup
-            f"{s.success_rate:.0%}",
-            "-" if s.median_time is None else f"{s.median_time:.1f} s",
-            "-" if s.median_all is None else f"{s.median_all:.1f} s",
-            *([" / ".join(map(str, s.lamps))] if lamps else []),
-        )
+    fill_scores(t, rows, room)
     console.print(t)
     return 0
 

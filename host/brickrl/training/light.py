@@ -256,14 +256,7 @@ def _report(  # type: ignore[no-untyped-def]
         f"kept table chosen from {len(steps)} candidates on {choice.validation.starts} validation starts "
         f"({choice.validation.success_rate:.0%} there)"
     )
-    lamps = len(room.lights) > 1  # which lamp each start reached
-    for col in ("policy", "success rate", "median time (found)", "median time (all starts)"):
-        t.add_column(col)
-    if lamps:
-        t.add_column("starts at each lamp")
-    for name, s in rows:
-        cells = [name, f"{s.success_rate:.0%}", _secs(s.median_time), _secs(s.median_all)]
-        t.add_row(*cells, *([" / ".join(map(str, s.lamps))] if lamps else []))
+    fill_scores(t, rows, room)
     console.print(t)
     brait = base["Braitenberg"].success_rate
     ratios = {
@@ -356,6 +349,24 @@ def _report(  # type: ignore[no-untyped-def]
 
 def _kept(r: SeedRun) -> list[ev.Score]:
     return kept_so_far(r.choice.candidates, r.steps, r.curve)
+
+
+def fill_scores(t: Table, rows: list[tuple[str, ev.Score]], room: Room) -> None:
+    """A table of policies and their scores (train's and evaluate's), with the
+    lamp each start reached when the room has more than one."""
+    lamps = len(room.lights) > 1
+    for col in ("policy", "success rate", "median time (found)", "median time (all starts)"):
+        t.add_column(col)
+    if lamps:
+        t.add_column("starts at each lamp")
+    for name, s in rows:
+        cells = [
+            escape(name),
+            f"{s.success_rate:.0%}",
+            _secs(s.median_time),
+            _secs(s.median_all),
+        ]  # a path's "[/]"
+        t.add_row(*cells, *([" / ".join(map(str, s.lamps))] if lamps else []))
 
 
 def _secs(v: float | None) -> str:
