@@ -119,8 +119,12 @@ def lightroom(console: Console) -> None:
     rows, budgets, same, notes = learning()
     sections = [
         ("Training throughput, control steps per second (one run)", THROUGHPUT_HEAD, throughput()),
-        ("What the kept tables do in the default room, on held-out test starts", LEARN_HEAD, rows),
-        ("Seeds (of 16) whose table kept so far reaches the bar, by training budget", BUDGET_HEAD, budgets),
+        ("What training leaves on the brick in the default room, on held-out test starts", LEARN_HEAD, rows),
+        (
+            "Seeds (of 16) whose table at that step finds the light on 95% of test starts, frozen",
+            BUDGET_HEAD,
+            budgets,
+        ),
         ("One seed's kept table through each path", SAME_HEAD, same),
     ]
     write(console, "lightroom.md", "Light-room benchmark", sections, notes, t0)

@@ -16,7 +16,7 @@ from brickrl.tasks.brains import CBrain, MirrorBrain
 from brickrl.tasks.episodes import train
 from brickrl.tasks.registry import TASKS
 from brickrl.training import evaluation as ev
-from brickrl.training.selection import VALIDATION_STARTS, choose, kept_so_far
+from brickrl.training.selection import VALIDATION_STARTS, choose
 from brickrl.training.study import snapshots, study
 from brickrl_sim.lightroom import load_room
 from brickrl_sim.lightroom.gym import LightRoomEnv
@@ -98,7 +98,7 @@ def throughput() -> list[list[str]]:
 
 SETS = [(range(1, 17), 1), (range(101, 117), 2)]  # (learner seeds, room seed: training starts and noise)
 EVERY = 500  # brickrl train's --dump-every: a candidate table every 50 s of robot time
-BUDGETS = (3000, 6000, 10000, 20000, 30000)
+BUDGETS = (3000, 6000, 12000, 20000, 30000)  # 12,000: 20 robot-minutes
 RULES = {"tony": [fp.QLEARN, fp.SARSA, fp.SEED], "seeker": [fp.QLEARN, fp.SARSA]}
 
 
@@ -113,24 +113,22 @@ def _med(values: list[float | None]) -> str:
 
 
 def learning() -> tuple[list[list[str]], list[list[str]], list[list[str]], list[str]]:
-    """The tables `brickrl train` keeps, across seed sets and room seeds,
-    on test starts that chose nothing, beside the baselines."""
+    """What training leaves on the brick, across seed sets and room seeds, on
+    test starts that chose nothing, beside the baselines: the final table
+    frozen and still learning first; the table model selection would keep
+    (chosen on the simulator's validation starts) after, with its cost."""
     room = load_room(ROOM)
     base = ev.baseline_scores(room, EVAL_STARTS, ev.TEST_SEED)
-    brait = base["Braitenberg"]
+    brait, hand = base["Braitenberg"], base["hand-written"]
+
+    def baseline(name: str, s: ev.Score) -> list[str]:
+        t = "-" if s.median_time is None else f"{s.median_time:.1f} s"
+        return [name, f"{s.success_rate:.0%}", "-", "-", "-", "-", "-", _med([s.median_all]), t, "-", "-"]
+
     rows = [
-        [
-            "Braitenberg (hand-coded)",
-            "-",
-            "-",
-            f"{brait.success_rate:.0%}",
-            "-",
-            "-",
-            _med([brait.median_all]),
-            f"{brait.median_time:.1f} s",
-            "-",
-        ],
-        ["random", "-", "-", f"{base['random'].success_rate:.0%}", "-", "-", "never", "-", "-"],
+        baseline("hand-written (light seeking, bump and turn)", hand),
+        baseline("Braitenberg (crossed wiring)", brait),
+        baseline("random", base["random"]),
     ]
     budget_rows = []
     for task_name, rules in RULES.items():
@@ -138,67 +136,65 @@ def learning() -> tuple[list[list[str]], list[list[str]], list[list[str]], list[
         for algo in rules:
             p = params(algo)
             rasa = ev.tabula_rasa(task, p, room, EVAL_STARTS, ev.TEST_SEED)
-            rows.append(
-                [
-                    f"{task_name}, {fp.ALGO_NAMES[algo]}: tabula rasa (empty table learning online)",
-                    "-",
-                    "-",
-                    f"{rasa.success_rate:.0%}",
-                    "-",
-                    "-",
-                    _med([rasa.median_all]),
-                    "-" if rasa.median_time is None else f"{rasa.median_time:.1f} s",
-                    "-",
-                ]
-            )
+            rows.append(baseline(f"{task_name}, {fp.ALGO_NAMES[algo]}: empty table learning online", rasa))
             for seeds, world in SETS:
                 label = f"{task_name}, {fp.ALGO_NAMES[algo]}, seeds {seeds[0]}-{seeds[-1]}, room seed {world}"
                 runs = study(
                     task, p, room, list(seeds), TRAIN_STEPS, EVERY, world_seed=world, test_starts=EVAL_STARTS
                 )
-                kept = np.array([r.chosen.success_rate for r in runs])
                 final = np.array([r.final.success_rate for r in runs])
-                bar = brait.success_rate * (0.9 if task_name == "tony" else 1.0)
+                finals = np.stack([r.tables[-1] for r in runs])
+                still = np.array(
+                    [
+                        s.success_rate
+                        for s in ev.learning_scores(finals, task, p, room, EVAL_STARTS, ev.TEST_SEED)
+                    ]
+                )
+                kept = np.array([r.chosen.success_rate for r in runs])
+                val_hours = np.median(
+                    [sum(c.mean_time * c.starts for c in r.choice.candidates) / 3600 for r in runs]  # type: ignore[union-attr]
+                )
+                med = float(np.median(final))
                 rows.append(
                     [
                         label,
-                        _pct(kept),
                         _pct(final),
-                        f"{(kept >= 0.9 * brait.success_rate).sum()} of {len(runs)}",
-                        f"{(kept > brait.success_rate).sum()} of {len(runs)}",
-                        f"{np.median(kept) / rasa.success_rate:.2f} x" if rasa.success_rate else "-",
-                        _med([r.chosen.median_all for r in runs]),
-                        _med([r.chosen.median_time for r in runs]),
-                        f"{TRAIN_STEPS:,}",
+                        _pct(still),
+                        f"{(final >= 0.95).sum()} of {len(runs)}",
+                        _ratio(med, hand.success_rate),
+                        _ratio(med, brait.success_rate),
+                        _ratio(med, rasa.success_rate),
+                        _med([r.final.median_all for r in runs]),
+                        _med([r.final.median_time for r in runs]),
+                        _pct(kept),
+                        f"{val_hours:.0f} h",
                     ]
                 )
-                reach = []
-                for b in BUDGETS:
-                    sofar = [kept_so_far(r.choice.candidates, r.steps, r.curve)[b // EVERY - 1] for r in runs]
-                    reach.append(sum(s.success_rate >= bar for s in sofar))
-                first = next((b for b, n in zip(BUDGETS, reach, strict=True) if n >= 15), None)
-                budget_rows.append(
-                    [
-                        label,
-                        "90% of Braitenberg" if task_name == "tony" else "beats Braitenberg",
-                        *[f"{n}" for n in reach],
-                        "-" if first is None else f"{first * room.robot.period / 60:.1f} min",
-                    ]
-                )
+                reach = [sum(r.curve[b // EVERY - 1].success_rate >= 0.95 for r in runs) for b in BUDGETS]
+                budget_rows.append([label, *[f"{n}" for n in reach]])
     same_rows, same_note = same_bytes(room)
     notes = [
-        f"Test starts: {EVAL_STARTS} (start seed {ev.TEST_SEED}), never used to choose anything; "
-        f"the kept table is chosen among a snapshot every {EVERY} steps on {VALIDATION_STARTS} "
-        f"validation starts (seed "
-        f"{ev.VALIDATION_SEED}), as `brickrl train` does; room '{ROOM}', {room.time_limit:.0f} s limit.",
+        f"Test starts: {EVAL_STARTS} (start seed {ev.TEST_SEED}), never used to choose anything; room "
+        f"'{ROOM}', {room.time_limit:.0f} s limit; {TRAIN_STEPS:,} training steps "
+        f"({TRAIN_STEPS * room.robot.period / 60:.0f} robot-minutes), a table dumped every {EVERY}.",
+        "Final table: the one the brick ends with, frozen (the brick's greedy mode) and still learning "
+        "(a fresh copy per start, learning as the brick runs it). Ratios: the median final table's "
+        "success over each baseline's.",
+        f"Kept table: what model selection would hand on (`brickrl train --select`): the dump that does "
+        f"best frozen on {VALIDATION_STARTS} validation starts (seed {ev.VALIDATION_SEED}); its "
+        "cost is the robot time of those validation runs for one seed (median over seeds), which a "
+        "brick in a real room would have to drive.",
         "Success columns: median over 16 seeds (10th-90th percentile, minimum). Median times: the "
         "median over seeds of each table's median time to the light, over all test starts (a miss "
-        "counts as never) and "
-        "over the starts that found it.",
+        "counts as never) and over the starts that found it.",
         "Rules use alpha 115/256, epsilon 38/256, gamma 115/128 (the seed rule: 1), stochastic rounding.",
         same_note,
     ]
     return rows, budget_rows, same_rows, notes
+
+
+def _ratio(v: float, of: float) -> str:
+    return f"{v / of:.2f} x" if of else "-"
 
 
 def same_bytes(room) -> tuple[list[list[str]], str]:  # type: ignore[no-untyped-def]
@@ -238,14 +234,16 @@ def same_bytes(room) -> tuple[list[list[str]], str]:  # type: ignore[no-untyped-
 THROUGHPUT_HEAD = ["path", "robots", "steps/s", "target"]
 LEARN_HEAD = [
     "learner",
-    "kept table, frozen",
-    "last table, frozen",
-    "seeds at 90% of Braitenberg",
-    "seeds beating Braitenberg",
-    "kept / tabula rasa",
+    "final table, frozen",
+    "final table, still learning",
+    "seeds at 95% frozen",
+    "final / hand-written",
+    "final / Braitenberg",
+    "final / empty learner",
     "median time, all starts",
     "median time, found",
-    "training steps",
+    "kept table (model selection)",
+    "its validation, robot time",
 ]
-BUDGET_HEAD = ["learner", "bar", *[f"{b:,} steps" for b in BUDGETS], "robot time to 15 of 16"]
+BUDGET_HEAD = ["learner", *[f"{b:,} steps" for b in BUDGETS]]
 SAME_HEAD = ["path (seed 1, tony, Q-learning)", "kept step", "test success", "kept table CRC-16"]

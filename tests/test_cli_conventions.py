@@ -123,11 +123,12 @@ def test_train_json_is_one_document_with_the_figures_and_paths(
     doc = json.loads(got.out)  # stdout holds the document and nothing else
     assert Path(doc["log"]).exists() and Path(doc["learning_curve"]).exists()
     assert doc["steps_total"] == 1000 and doc["steps_per_second"] > 0 and doc["train_seconds"] > 0
-    kept = next(k for k in doc["test"] if k.startswith("kept table (step"))
-    assert 0 <= doc["test"][kept]["success_rate"] <= 1
-    assert {"Braitenberg (crossed wiring)", "random"} <= set(doc["test"])
-    assert doc["scores"]["kept"] == doc["test"][kept] and 0 <= doc["scores"]["random"]["success_rate"] <= 1
-    assert doc["chosen"]["validation"]["starts"] > 0
+    final = next(k for k in doc["test"] if k.startswith("final table (step 1000)"))
+    assert 0 <= doc["test"][final]["success_rate"] <= 1
+    assert {"Braitenberg (crossed wiring)", "random", "final table, still learning"} <= set(doc["test"])
+    assert doc["scores"]["final"] == doc["test"][final] and 0 <= doc["scores"]["random"]["success_rate"] <= 1
+    assert doc["chosen"] is None and "kept" not in doc["scores"]  # no model selection unless asked
+    assert doc["selection_cost"]["runs"] == doc["candidates"] * 100 and not doc["selection_cost"]["measured"]
     assert "training" in got.err, "the text went to stderr"
 
 
@@ -170,7 +171,7 @@ def test_runs_started_in_the_same_second_get_their_own_folders_and_logs(
     assert len(runs) == 2
     for r in runs:
         assert r.name.endswith(tuple("0123456789abcdef")) and "Z-" in r.name  # UTC, then the unique part
-        assert len(read_log(r / "tables.qlog").records) == 3  # two candidates and the kept table: its own
+        assert len(read_log(r / "tables.qlog").records) == 3  # two candidates and the final table: its own
     with pytest.raises(FileExistsError, match="not appending"):
         TableLog(runs[0] / "tables.qlog", create=True)
 

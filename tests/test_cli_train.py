@@ -82,7 +82,8 @@ def test_the_emulator_takes_its_candidates_at_the_steps_asked_and_runs_again_byt
     emu = _light_run(tmp_path / "emu", "emulator")
     records = read_log(emu).records
     assert [r.step for r in records[:-1]] == [700, 1400, 2100, 2800, 3000]
-    assert records[-1].meta["source"].startswith("chosen:emulator")
+    assert records[-1].meta["source"].startswith("final:emulator")  # no --select: the table it ends with
+    assert records[-1].table == records[-2].table and records[-1].step == 3000
     for backend in ("in-process", "mirror"):
         other = read_log(_light_run(tmp_path / backend, backend)).records
         assert [(r.step, r.table) for r in other] == [(r.step, r.table) for r in records], backend

@@ -124,7 +124,7 @@ def test_upload_of_a_kept_seeker_table_switches_the_task_and_acts_greedily(tmp_p
     assert main([*argv, "--curve-seeds", "0", "--eval-starts", "20", "--out", str(tmp_path), "--quiet"]) == 0
     log = str(next(tmp_path.iterdir()) / "tables.qlog")
     kept = load(log)
-    assert (kept.n_states, kept.n_actions) == (72, 9) and kept.meta["stats"]["chosen"]
+    assert (kept.n_states, kept.n_actions) == (72, 9) and kept.meta["stats"]["test"]
     with brick_on_pty() as (brick, pty):
         capsys.readouterr()
         assert main(["upload", log, "--channel", pty, "--fd"]) == 1

@@ -50,7 +50,18 @@ def test_choose_refuses_the_test_starts(small_runs) -> None:  # type: ignore[no-
 def _train(tmp: Path, name: str) -> tuple[dict, Path]:
     out = tmp / name
     argv = ["train", "--backend", "mirror", "--room", "small", "--steps", "3000", "--dump-every", "500"]
-    argv += ["--curve-seeds", "0", "--eval-starts", "40", "--seed", "4", "--out", str(out), "--quiet"]
+    argv += [
+        "--curve-seeds",
+        "0",
+        "--eval-starts",
+        "40",
+        "--seed",
+        "4",
+        "--out",
+        str(out),
+        "--quiet",
+        "--select",
+    ]
     assert main(argv) == 0
     run = next(out.iterdir())
     return json.loads((run / "evaluation.json").read_text()), run / "tables.qlog"

@@ -148,6 +148,12 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument(
         "--eval-starts", type=ca.positive_int, default=200, help="test starts every reported figure uses"
     )
+    t.add_argument(
+        "--select",
+        action="store_true",
+        help="also keep the candidate that does best on the simulator's validation starts (model selection: "
+        "a simulator's luxury, its robot time printed); default: the table the brick ends with",
+    )
     _rate_args(t, light_only=False)
     t.add_argument("--episodes", type=ca.positive_int, default=500, help="episodes (cliff only)")
     t.add_argument(

@@ -204,8 +204,9 @@ def learning_curve(records: list[Record], out: Path, title: str | None = None) -
 
 def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
     """Held-out greedy success and median time to the light against robot
-    minutes: this run, the band across the other seeds (median and
-    10-90%), the baselines as lines, the kept table marked."""
+    minutes: this run's table at each dump, the band across the other seeds
+    (median and 10-90%), the baselines as lines; with model selection, the
+    table kept so far and the kept one marked."""
     minutes = np.asarray(report["minutes"])
 
     def series(key: str, what: str) -> list[float]:
@@ -219,22 +220,24 @@ def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
         bt = np.asarray(
             [[np.nan if v is None else v for v in row] for row in band["median_all"]], dtype=float
         )
-        label = f"table kept so far, {len(band['seeds'])} other seeds: median, 10-90%"
+        what = band.get("what", "table kept so far")
+        label = f"{what}, {len(band['seeds'])} other seeds: median, 10-90%"
         for a, v in ((ax, bs), (ax2, bt)):
             with np.errstate(all="ignore"):
                 lo, mid, hi = np.nanpercentile(v, [10, 50, 90], axis=0)
             a.fill_between(bm, lo, hi, color="tab:blue", alpha=0.2, label=label)
             a.plot(bm, mid, color="tab:blue", lw=1.5)
     seed = report["params"]["seed"]
-    ax.plot(minutes, series("curve", "success_rate"), color="gray", lw=0.8, marker=".", label="each snapshot")
-    ax2.plot(minutes, series("curve", "median_all"), color="gray", lw=0.8, marker=".")
-    success = series("kept_curve", "success_rate")
-    med = series("kept_curve", "median_all")
-    ax.plot(minutes, success, color="black", lw=2, label=f"table kept so far (seed {seed})")
-    ax2.plot(minutes, med, color="black", lw=2)
-    k = report["chosen"]["index"]
-    ax.plot(minutes[k], success[-1], "r*", ms=14, label="kept table (chosen on validation starts)")
-    ax2.plot(minutes[k], med[-1], "r*", ms=14)
+    success = series("curve", "success_rate")
+    ax.plot(minutes, success, color="black", lw=2, marker=".", label=f"table at that step (seed {seed})")
+    ax2.plot(minutes, series("curve", "median_all"), color="black", lw=2, marker=".")
+    if report.get("kept_curve"):
+        ax.plot(
+            minutes, series("kept_curve", "success_rate"), color="tab:red", lw=1, label="table kept so far"
+        )
+        ax2.plot(minutes, series("kept_curve", "median_all"), color="tab:red", lw=1)
+        k = report["chosen"]["index"]
+        ax.plot(minutes[k], success[k], "r*", ms=14, label="kept table (chosen on validation starts)")
     styles = {"Braitenberg": "tab:green", "hand-written": "tab:olive", "random": "tab:gray"}
     for name, colour in styles.items():
         b = report["baselines"][name]

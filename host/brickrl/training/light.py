@@ -1,11 +1,13 @@
 """`brickrl train` in the light room: the Tony Tank learns to find the
 light, as the real firmware in the emulator (default), the same C code
-in-process, or the Python mirror. Training keeps a candidate table every
---dump-every steps; the table kept is the candidate that does best frozen
-on the validation starts; everything reported is measured on test starts
-that chose nothing, beside the baselines, and the learning curve shows
-held-out success against robot minutes, with the spread across
---curve-seeds other seeds."""
+in-process, or the Python mirror. Training dumps the table every
+--dump-every steps; what it reports first is the table the brick ends
+with, frozen and still learning, as a brick in a real room would have it.
+Choosing a candidate on the simulator's validation starts (--select) is a
+simulator's luxury: it is reported beside, with the robot time it would
+cost. Every figure is measured on test starts that chose nothing, beside
+the baselines; the learning curve shows held-out success against robot
+minutes, with the spread across --curve-seeds other seeds."""
 
 from __future__ import annotations
 
@@ -35,7 +37,7 @@ from brickrl.tasks.brains import CBrain, MirrorBrain
 from brickrl.tasks.episodes import Tracker, train
 from brickrl.tasks.registry import TaskSpec, task_named
 from brickrl.training import evaluation as ev
-from brickrl.training.selection import choose, kept_so_far
+from brickrl.training.selection import VALIDATION_STARTS, Choice, choose, kept_so_far
 from brickrl.training.study import SeedRun, study
 from brickrl_sim.lightroom import Room, load_room
 
@@ -57,6 +59,7 @@ class LightSettings:
     quiet: bool = False
     json: bool = False
     room_seed: int | None = None  # the room's draws; None: the room file's seed, else the learner's
+    select: bool = False  # also choose a candidate on the validation starts (model selection)
 
     @property
     def seed(self) -> int:
@@ -139,12 +142,15 @@ def train_light(args: LightSettings, console: Console) -> int:
     console.print(f"trained {args.steps} steps in {secs:.1f} s ({args.steps / secs:,.0f} steps/s)")
     report = _report(args, console, room, task, params, steps, tables)
     chosen = report["chosen"]
+    # The log's last record is the table the run hands on: the final one,
+    # or with --select the chosen one; either with its test figures.
+    index, kind = (chosen["index"], "chosen") if chosen else (len(tables) - 1, "final")
     with TableLog(log_path, wall_clock=False) as log:
         log.append(
-            tables[chosen["index"]],
+            tables[index],
             (task.n_states, task.n_actions),
-            chosen["step"],
-            f"chosen:{args.backend}:{room.name}",
+            steps[index],
+            f"{kind}:{args.backend}:{room.name}",
             pdict,
             stats={"chosen": chosen, "test": report["test"]},
         )
@@ -152,10 +158,10 @@ def train_light(args: LightSettings, console: Console) -> int:
     curve = out_dir / "learning-curve.png"
     selection_curve(report, curve)
     where = escape(str(log_path))
-    console.print(f"table log: {where} (its last record is the kept table)")
+    console.print(f"table log: {where} (its last record is the {'chosen' if chosen else 'final'} table)")
     console.print(f"learning curve: {escape(str(curve))}")
     console.print(f"look at the table: brickrl inspect {where}")
-    console.print(f"put it on a brick, to act on it as chosen: brickrl upload {where} --channel ... --greedy")
+    console.print(f"put it on a brick, to act on it as it is: brickrl upload {where} --channel ... --greedy")
     if args.json:
         emit(
             {
@@ -234,17 +240,20 @@ def _report(  # type: ignore[no-untyped-def]
     args: LightSettings, console: Console, room: Room, task: TaskSpec, params: fp.Params, steps, tables
 ) -> dict:
     q = np.array([np.frombuffer(t, dtype=np.int8) for t in tables]).reshape(-1, task.n_states, task.n_actions)
-    choice = choose(q, steps, task, room)
     n_test = args.eval_starts
     curve = ev.greedy_scores(q, task, room, n_test, ev.TEST_SEED)
-    kept, final = curve[choice.index], curve[-1]
-    learning = ev.learning_scores(q[choice.index], task, params, room, n_test, ev.TEST_SEED)[0]
+    final = curve[-1]
+    learning = ev.learning_scores(q[-1], task, params, room, n_test, ev.TEST_SEED)[0]
+    choice = choose(q, steps, task, room) if args.select else None
     rasa = ev.tabula_rasa(task, params, room, n_test, ev.TEST_SEED)
     base = ev.baseline_scores(room, n_test, ev.TEST_SEED)
     rows = [
-        (f"kept table (step {choice.step}), frozen", kept),
-        ("kept table, still learning", learning),
-        (f"last table (step {steps[-1]}), frozen", final),
+        (f"final table (step {steps[-1]}), frozen", final),
+        ("final table, still learning", learning),
+    ]
+    if choice is not None:
+        rows.append((f"kept table (step {choice.step}, chosen on validation), frozen", curve[choice.index]))
+    rows += [
         ("tabula rasa: an empty table learning online", rasa),
         ("Braitenberg (crossed wiring)", base["Braitenberg"]),
         ("hand-written: seek the light, bump and turn", base["hand-written"]),
@@ -252,15 +261,14 @@ def _report(  # type: ignore[no-untyped-def]
     ]
     t = Table(
         title=f"{n_test} test starts (seed {ev.TEST_SEED}, never used to choose), "
-        f"{room.time_limit:.0f} s limit; "
-        f"kept table chosen from {len(steps)} candidates on {choice.validation.starts} validation starts "
-        f"({choice.validation.success_rate:.0%} there)"
+        f"{room.time_limit:.0f} s limit; the final table is the one the brick ends with"
     )
     fill_scores(t, rows, room)
     console.print(t)
-    brait = base["Braitenberg"].success_rate
+    cost = selection_cost(len(steps), room, choice)
+    console.print(cost["line"])
     ratios = {
-        name: kept.success_rate / s.success_rate if s.success_rate else None
+        name: final.success_rate / s.success_rate if s.success_rate else None
         for name, s in (
             ("Braitenberg", base["Braitenberg"]),
             ("hand-written", base["hand-written"]),
@@ -269,10 +277,11 @@ def _report(  # type: ignore[no-untyped-def]
         )
     }
     console.print(
-        "kept table's success over: "
+        "final table's success over: "
         + ", ".join(f"{k} {v:.0%}" if v is not None else f"{k} - (0%)" for k, v in ratios.items())
-        + " (the seed's task's goal: 90% of Braitenberg)"
     )
+    names = ["final", "final_learning", *(["kept"] if choice else [])]
+    names += ["tabula_rasa", "braitenberg", "hand_written", "random"]
     report = {
         "room": room.name,
         "task": task.name,
@@ -282,22 +291,19 @@ def _report(  # type: ignore[no-untyped-def]
         "steps": list(steps),
         "minutes": [s * room.robot.period / 60 for s in steps],
         "curve": [s.as_dict() for s in curve],
-        "kept_curve": [s.as_dict() for s in kept_so_far(choice.candidates, steps, curve)],
-        "chosen": {"index": choice.index, "step": choice.step, "validation": choice.validation.as_dict()},
+        "kept_curve": [s.as_dict() for s in kept_so_far(choice.candidates, steps, curve)] if choice else None,
+        "chosen": (
+            {"index": choice.index, "step": choice.step, "validation": choice.validation.as_dict()}
+            if choice
+            else None
+        ),
+        "selection_cost": {k: v for k, v in cost.items() if k != "line"},
         "test": {name: s.as_dict() for name, s in rows},
         # the same rows under names that do not change with the step (for scripts)
-        "scores": {
-            k: s.as_dict()
-            for k, (_, s) in zip(
-                ("kept", "kept_learning", "last", "tabula_rasa", "braitenberg", "hand_written", "random"),
-                rows,
-                strict=True,
-            )
-        },
+        "scores": {k: s.as_dict() for k, (_, s) in zip(names, rows, strict=True)},
         "baselines": {k: v.as_dict() for k, v in base.items()},
-        "kept_over": ratios,
+        "final_over": ratios,
         "tabula_rasa": rasa.as_dict(),
-        "kept_over_braitenberg": kept.success_rate / brait if brait else None,
         "test_starts": n_test,
         "test_seed": ev.TEST_SEED,
         "time_limit_s": room.time_limit,
@@ -306,48 +312,82 @@ def _report(  # type: ignore[no-untyped-def]
         "spread": None,
     }
     if args.curve_seeds:
-        seeds = list(range(args.seed + 1, args.seed + 1 + args.curve_seeds))
-        console.print(
-            f"the spread: {len(seeds)} more seeds ({seeds[0]}..{seeds[-1]}) on the vectorised mirror"
-        )
-        runs = study(
-            task,
-            params,
-            room,
-            seeds,
-            args.steps,
-            args.dump_every,
-            world_seed=args.world_seed(room),
-            test_starts=n_test,
-        )
-        report["band"] = {
-            "seeds": seeds,
-            "steps": runs[0].steps,
-            "success": [[s.success_rate for s in _kept(r)] for r in runs],
-            "median_all": [[s.median_all for s in _kept(r)] for r in runs],
-            "chosen": [r.chosen.as_dict() for r in runs],
-        }
-        kept_all = ev.Spread.of([r.chosen.success_rate for r in runs])
-        final_all = ev.Spread.of([r.final.success_rate for r in runs])
-        good = sum(r.chosen.success_rate >= 0.9 * brait for r in runs)
-        hand = base["hand-written"].success_rate
-        last_at_hand = sum(r.final.success_rate >= hand for r in runs)
-        report["spread"] = {
-            "kept": kept_all,
-            "last": final_all,
-            "at_90pct_of_braitenberg": good,
-            "last_at_hand_written": last_at_hand,
-            "seeds": len(runs),
-        }
-        console.print(
-            f"across those seeds: kept table {kept_all.pct()}, {good} of {len(runs)} at 90% of "
-            f"Braitenberg or more; last table {final_all.pct()}, {last_at_hand} of {len(runs)} at the "
-            f"hand-written controller's {hand:.0%} or more"
-        )
+        report["band"], report["spread"] = _spread(args, console, room, task, params, base, rasa)
     return report
 
 
+def selection_cost(candidates: int, room: Room, choice: Choice | None) -> dict:  # type: ignore[type-arg]
+    """What choosing among the candidates on validation starts costs in robot
+    time: measured when the choice was made, else its bound (every run to
+    the time limit). A brick in a real room would have to drive it all."""
+    runs = candidates * VALIDATION_STARTS
+    if choice is not None:
+        secs = sum(c.mean_time * c.starts for c in choice.candidates)
+        line = (
+            f"model selection (--select): {candidates} candidates x {VALIDATION_STARTS} validation starts = "
+            f"{runs:,} runs, {secs / 3600:.1f} robot-hours of validation in the room; a brick in a real room "
+            "has no simulator to choose for it"
+        )
+    else:
+        secs = runs * room.time_limit
+        line = (
+            f"no model selection: choosing among the {candidates} candidates on {VALIDATION_STARTS} "
+            f"validation starts (--select) would take up to {secs / 3600:.0f} robot-hours of driving"
+        )
+    return {"runs": runs, "robot_hours": secs / 3600, "measured": choice is not None, "line": line}
+
+
+def _spread(  # type: ignore[no-untyped-def]
+    args: LightSettings, console: Console, room: Room, task: TaskSpec, params: fp.Params, base, rasa
+):
+    """The same training on --curve-seeds other seeds (the vectorised mirror):
+    the final table frozen and still learning, with their spread."""
+    seeds = list(range(args.seed + 1, args.seed + 1 + args.curve_seeds))
+    console.print(f"the spread: {len(seeds)} more seeds ({seeds[0]}..{seeds[-1]}) on the vectorised mirror")
+    runs = study(
+        task,
+        params,
+        room,
+        seeds,
+        args.steps,
+        args.dump_every,
+        world_seed=args.world_seed(room),
+        test_starts=args.eval_starts,
+        select=args.select,
+    )
+    finals = np.stack([r.tables[-1] for r in runs])
+    learning = ev.learning_scores(finals, task, params, room, args.eval_starts, ev.TEST_SEED)
+    per_seed = [_kept(r) if args.select else r.curve for r in runs]
+    band = {
+        "seeds": seeds,
+        "steps": runs[0].steps,
+        "what": "table kept so far" if args.select else "table at that step",
+        "success": [[s.success_rate for s in c] for c in per_seed],
+        "median_all": [[s.median_all for s in c] for c in per_seed],
+        "chosen": [r.chosen.as_dict() for r in runs] if args.select else None,
+    }
+    final_all = ev.Spread.of([r.final.success_rate for r in runs])
+    learning_all = ev.Spread.of([s.success_rate for s in learning])
+    hand = base["hand-written"].success_rate
+    spread = {
+        "final": final_all,
+        "final_learning": learning_all,
+        "final_at_hand_written": sum(r.final.success_rate >= hand for r in runs),
+        "final_over_empty_learner": final_all.median / rasa.success_rate if rasa.success_rate else None,
+        "kept": ev.Spread.of([r.chosen.success_rate for r in runs]) if args.select else None,
+        "seeds": len(runs),
+    }
+    console.print(
+        f"across those seeds: final table {final_all.pct()}, still learning {learning_all.pct()}; "
+        f"{spread['final_at_hand_written']} of {len(runs)} final tables at the hand-written controller's "
+        f"{hand:.0%} or more"
+        + (f"; kept table (chosen on validation) {spread['kept'].pct()}" if args.select else "")
+    )
+    return band, spread
+
+
 def _kept(r: SeedRun) -> list[ev.Score]:
+    assert r.choice is not None
     return kept_so_far(r.choice.candidates, r.steps, r.curve)
 
 

@@ -26,11 +26,13 @@ class SeedRun:
     seed: int
     steps: list[int]  # the snapshots' training steps
     tables: npt.NDArray[np.int8]  # (snapshots, states, actions)
-    choice: Choice
+    choice: Choice | None  # None: trained without model selection
     curve: list[ev.Score]  # every snapshot, frozen, on the test starts
 
     @property
     def chosen(self) -> ev.Score:
+        if self.choice is None:
+            raise ValueError(f"seed {self.seed} was trained without model selection")
         return self.curve[self.choice.index]
 
     @property
@@ -76,16 +78,21 @@ def study(
     test_starts: int = 200,
     val_starts: int = VALIDATION_STARTS,
     backend: str = "mirror",
+    select: bool = True,
 ) -> list[SeedRun]:
+    """select: also choose each seed's table on the validation starts (the
+    costly part: every snapshot of every seed run on them)."""
     at, tables = snapshots(task, params, room, seeds, steps, every, world_seed, backend)
     n, k = tables.shape[:2]
     flat = tables.reshape(n * k, task.n_states, task.n_actions)
-    val = ev.greedy_scores(flat, task, room, val_starts, ev.VALIDATION_SEED)
+    val = ev.greedy_scores(flat, task, room, val_starts, ev.VALIDATION_SEED) if select else None
     test = ev.greedy_scores(flat, task, room, test_starts, ev.TEST_SEED)
     runs = []
     for i, seed in enumerate(seeds):
-        mine = val[i * k : (i + 1) * k]
-        best = best_index(mine, at)
-        choice = Choice(best, at[best], mine[best], mine)
+        choice = None
+        if val is not None:
+            mine = val[i * k : (i + 1) * k]
+            best = best_index(mine, at)
+            choice = Choice(best, at[best], mine[best], mine)
         runs.append(SeedRun(int(seed), at, tables[i], choice, test[i * k : (i + 1) * k]))
     return runs
