@@ -65,6 +65,18 @@ CHANGES = {
         ),
         None,
     ),
+    "Telemetry.reward made unsigned": (
+        _edit((" SG_ reward : 48|8@1- (1,0) [-128|127]", " SG_ reward : 48|8@1+ (1,0) [0|255]")),
+        "TELEMETRY_signed_signals_differ_from_the_code",
+    ),
+    "SetParams.alpha made signed": (
+        _edit((" SG_ alpha : 32|8@1+ (1,0) [0|255]", " SG_ alpha : 32|8@1- (1,0) [-128|127]")),
+        "SET_PARAMS_signed_signals_differ_from_the_code",
+    ),
+    "a Control op given one value twice": (
+        _edit(('VAL_ 257 op 0 "start" 1 "stop"', 'VAL_ 257 op 0 "start" 0 "stop"')),
+        "VAL_ 257 op: the value 0 is given twice",
+    ),
     "SetNode moved from 260 to 0x1A4": (
         _edit(("BO_ 260 SetNode:", "BO_ 420 SetNode:"), ("CM_ BO_ 260 ", "CM_ BO_ 420 ")),
         None,
@@ -133,7 +145,11 @@ def test_a_dbc_change_follows_or_fails_the_build_clearly(tmp_path: Path, change:
     if complaint is not None:
         assert built.returncode != 0, f"{change}: built, but the brick's code cannot follow it"
         assert complaint in built.stderr, built.stderr[-2000:]
-        assert "brick_link.c" in built.stderr, built.stderr[-2000:]
+        # where: the brick's code that cannot follow, or the DBC's own line
+        line = next(n for n, t in enumerate(text.splitlines(), 1) if t.startswith("VAL_ 257 "))
+        assert "brick_link.c" in built.stderr or f"brickrl.dbc:{line}:" in built.stderr, built.stderr[-2000:]
+        if "reward made unsigned" in change:
+            assert "TELEMETRY_REWARD_is_signed_in_the_code_not_in_the_dbc" in built.stderr
         return
     assert built.returncode == 0, built.stderr[-3000:]
     env = os.environ | {"BRICKRL_DBC": str(dbc), "BRICKRL_BUILD": str(tmp_path)}

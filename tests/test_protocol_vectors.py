@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+from pathlib import Path
 
 import pytest
 from cantools.database.can.c_source import camel_to_snake_case
@@ -252,6 +253,25 @@ def test_gen_refuses_signals_the_brick_cannot_carry(signal: str, complaint: str)
     dbc = f'VERSION ""\nBU_: HOST BRICK\nBO_ 256 M: 8 HOST\n {signal}\n'
     with pytest.raises(SystemExit, match=complaint):
         gen.header(cantools.database.load_string(dbc, "dbc"))
+    # given the text, the complaint names the signal's line
+    with pytest.raises(SystemExit, match=f"^brickrl.dbc:4: M.x: .*{complaint}"):
+        gen.header(cantools.database.load_string(dbc, "dbc"), dbc)
+
+
+def test_gen_refuses_a_choice_given_twice_naming_its_line(tmp_path: Path) -> None:
+    from protocol import gen
+
+    text = (ROOT / "protocol" / "brickrl.dbc").read_text()
+    for old, new, what in (
+        ('VAL_ 261 dir 0 "upload" 1 "dump"', 'VAL_ 261 dir 0 "upload" 1 "upload"', "the name upload"),
+        ('VAL_ 261 dir 0 "upload" 1 "dump"', 'VAL_ 261 dir 1 "upload" 1 "dump"', "the value 1"),
+    ):
+        dbc = tmp_path / "twice.dbc"
+        dbc.write_text(text.replace(old, new))
+        line = next(n for n, t in enumerate(text.splitlines(), 1) if t.startswith("VAL_ 261 "))
+        with pytest.raises(SystemExit, match=f"twice.dbc:{line}: VAL_ 261 dir: {what} is given twice"):
+            gen.generate(tmp_path / "out", dbc)
+        assert not (tmp_path / "out" / "brickrl_msgs.h").exists()
 
 
 def test_generated_constants_follow_the_dbc() -> None:

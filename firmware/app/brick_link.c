@@ -18,26 +18,28 @@ typedef char xfer_fits_isotp[(XFER_SIZE <= ISOTP_MAX) ? 1 : -1];
 /* The DBC's MaxTableCells names the largest table a brick holds: this one's. */
 typedef char largest_table_is_the_dbcs[(TONY_APP_CELLS == PROTO_MAX_TABLE_CELLS || !TONY_APP_HAS_SEEK) ? 1 : -1];
 
-/* Every signal of these is written or read below. */
-MESSAGE_HAS(ACK, 5);
-MESSAGE_HAS(ERROR, 3);
-MESSAGE_HAS(PING, 3);
-MESSAGE_HAS(PONG, 11);
-MESSAGE_HAS(CONTROL, 3);
-MESSAGE_HAS(SET_PARAMS, 8);
-MESSAGE_HAS(SET_SEED, 3);
-MESSAGE_HAS(SET_NODE, 3);
-MESSAGE_HAS(TELEMETRY, 6);
-MESSAGE_HAS(SENSORS, 7);
-MESSAGE_HAS(STATUS, 6);
-MESSAGE_HAS(TABLE_HEADER, 7);
-MESSAGE_HAS(XFER_BEGIN, 6);
-MESSAGE_HAS(UP_CHUNK, 3);
-MESSAGE_HAS(XFER_CHECK, 2);
-MESSAGE_HAS(XFER_RESEND, 5);
-MESSAGE_HAS(XFER_STATE, 4);
-MESSAGE_HAS(DOWN_CHUNK, 3);
-MESSAGE_HAS(PAIR, 2);
+/* Every signal of these is written or read below; only Telemetry.reward is
+ * signed (the app's qs8 last_reward), every other one unsigned. */
+MESSAGE_HAS(ACK, 5, 0);
+MESSAGE_HAS(ERROR, 3, 0);
+MESSAGE_HAS(PING, 3, 0);
+MESSAGE_HAS(PONG, 11, 0);
+MESSAGE_HAS(CONTROL, 3, 0);
+MESSAGE_HAS(SET_PARAMS, 8, 0);
+MESSAGE_HAS(SET_SEED, 3, 0);
+MESSAGE_HAS(SET_NODE, 3, 0);
+MESSAGE_HAS(TELEMETRY, 6, 1);
+MESSAGE_HAS(SENSORS, 7, 0);
+MESSAGE_HAS(STATUS, 6, 0);
+MESSAGE_HAS(TABLE_HEADER, 7, 0);
+MESSAGE_HAS(XFER_BEGIN, 6, 0);
+MESSAGE_HAS(UP_CHUNK, 3, 0);
+MESSAGE_HAS(XFER_CHECK, 2, 0);
+MESSAGE_HAS(XFER_RESEND, 5, 0);
+MESSAGE_HAS(XFER_STATE, 4, 0);
+MESSAGE_HAS(DOWN_CHUNK, 3, 0);
+MESSAGE_HAS(PAIR, 2, 0);
+SIGNED_IN_CODE(TELEMETRY, REWARD);
 /* A chunk frame is its header, then the chunk's bytes. */
 typedef char chunk_heads_match[(LENGTH(UP_CHUNK) == LENGTH(DOWN_CHUNK) && AT(UP_CHUNK, INDEX) == AT(DOWN_CHUNK, INDEX)) ? 1 : -1];
 #define CHUNK_HEAD LENGTH(UP_CHUNK)

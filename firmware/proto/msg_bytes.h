@@ -28,9 +28,14 @@
 /* A field under a byte, in its place in the byte AT(M, S): OR the fields
  * that share a byte together. */
 #define BITS(M, S, v) ((qu8)(((v) & BRICKRL_MSGS_##M##_##S##_MASK) << BRICKRL_MSGS_##M##_##S##_SHIFT))
-/* The signals the code below a MESSAGE_HAS line reads or writes: a DBC that
- * gains or loses one fails the build until the code follows. */
-#define MESSAGE_HAS(M, n) typedef char M##_code_follows_the_dbc[(BRICKRL_MSGS_##M##_SIGNALS == (n)) ? 1 : -1]
+/* The n signals the code below a MESSAGE_HAS line reads or writes, k of
+ * them kept in signed types (each named by a SIGNED_IN_CODE line): a DBC
+ * that gains or loses a signal, or makes one signed or unsigned, fails the
+ * build naming the message (and the signal) until the code follows. */
+#define MESSAGE_HAS(M, n, k)                                                                               \
+    typedef char M##_code_follows_the_dbc[(BRICKRL_MSGS_##M##_SIGNALS == (n)) ? 1 : -1];                  \
+    typedef char M##_signed_signals_differ_from_the_code[(BRICKRL_MSGS_##M##_SIGNED_SIGNALS == (k)) ? 1 : -1]
+#define SIGNED_IN_CODE(M, S) typedef char M##_##S##_is_signed_in_the_code_not_in_the_dbc[BRICKRL_MSGS_##M##_##S##_SIGNED ? 1 : -1]
 #define FRAME_ID(M) BRICKRL_MSGS_##M##_FRAME_ID
 
 void msg_put(qu8 *p, qu32 v, qu8 n);
