@@ -140,8 +140,10 @@ ALPHAS19 = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.99)
 
 
 def walk19() -> tuple[list, list[str]]:
-    """The shape of Sutton and Barto's Figure 12.3: TD(lambda), accumulating
-    traces, RMS error over the first 10 episodes, across lambda and alpha."""
+    """The shape of Sutton and Barto's Figure 12.6 (2nd ed.): online TD(lambda),
+    accumulating traces, RMS error over the first 10 episodes, across lambda
+    and alpha. (Figure 12.3 is another method on the same walk, the offline
+    lambda-return algorithm, which is not implemented here.)"""
     w, eps_n = rw.WALK19, 10
     truth = w.true_values()
     grid_i = np.zeros((len(LAMBDAS), len(ALPHAS19)))
@@ -192,8 +194,9 @@ def walk19() -> tuple[list, list[str]]:
     ]
     return [
         (
-            "Random walk, 19 states (the shape of Sutton and Barto's Figure 12.3): best RMS error over "
-            "the first 10 episodes, by lambda",
+            "Random walk, 19 states, online TD(lambda) (the shape of Sutton and Barto's Figure 12.6; "
+            "their Figure 12.3 is the offline lambda-return): best RMS error over the first 10 episodes, "
+            "by lambda",
             ["lambda", "int8: best RMS at alpha", "float64: best RMS at alpha"],
             rows,
         )

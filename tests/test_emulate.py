@@ -87,5 +87,5 @@ def test_brickrl_emulate_prints_the_channel_run_and_monitor_use(tmp_path: Path, 
     finally:
         proc.send_signal(signal.SIGINT)
         rest, err = proc.communicate(timeout=20)
-    assert proc.returncode == 0, err
+    assert proc.returncode == 130, err  # stopped by Ctrl-C's signal, as a shell expects
     assert "stopped after" in rest

@@ -1,5 +1,5 @@
 """The random walk (Sutton and Barto, Example 6.2; the 19-state walk of
-Example 7.1 and Figure 12.3) and its float64 learners.
+Example 7.1 and Figures 12.3 and 12.6) and its float64 learners.
 
 States 0..n-1, the start in the middle (n // 2), each step left or right
 with probability 1/2; stepping off the left end pays r_left, off the right

@@ -347,6 +347,18 @@ static void service_link(int wait_ms)
     }
 }
 
+/* The simulator's end of the sensor pipe closed (its process ended, asked
+ * or not): a brick that is not running never reads the pipe, and would
+ * otherwise sit listening on its link for good. */
+static int simulator_gone(void)
+{
+    struct pollfd p;
+    p.fd = sim_in;
+    p.events = POLLIN;
+    p.revents = 0;
+    return poll(&p, 1, 0) > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL));
+}
+
 /* A step, when one is due, with the simulator's readings; else the link's
  * timers only. */
 static void step_or_poll(void)
@@ -549,7 +561,7 @@ int main(int argc, char **argv)
     tx_free_us = t0_us;
     last_wall = wall_ms();
     for (;;) {
-        if (stopping)
+        if (stopping || (!blink.running && simulator_gone()))
             finish(0);
         sync_clock();
         service_link(0);

@@ -133,8 +133,17 @@ class Emulator:
         if pair_open:
             cmd += ["--pair-open"]
         self._stats: dict[str, int] | None = None
+        # Its own session: Ctrl-C at a terminal reaches this process, which
+        # stops the brick itself, in order (its link closed first, so no
+        # reader thread meets a dead pty). If this process dies unasked,
+        # brick_emu sees its sensor pipe close and exits.
         self.proc = subprocess.Popen(
-            cmd, pass_fds=(req_w, resp_r), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+            cmd,
+            pass_fds=(req_w, resp_r),
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
         )
         os.close(req_w)
         os.close(resp_r)

@@ -19,6 +19,7 @@ from brickrl.core import fixedpoint as fp
 from brickrl.protocol import defs
 from brickrl.protocol.client import BrickClient, ProtocolError
 from brickrl.rundir import new_run_dir
+from brickrl.stops import Terminated, exit_code
 from brickrl.tables.tablelog import TableLog
 from brickrl.tasks.registry import task_for_shape
 
@@ -55,12 +56,14 @@ def run_brick(args: RunSettings, console: Console, bus: can.BusABC) -> int:
         out = new_run_dir(args.out, "brick")
         log_path = out / "tables.qlog"
         with TableLog(log_path, create=True) as log:
-            _run(args, console, brick, log, pong, params, pdict, source)
+            code = _run(args, console, brick, log, pong, params, pdict, source)
     console.print(f"look at the table: brickrl inspect {log_path}", markup=False)
-    return 0
+    return code
 
 
-def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) -> None:  # type: ignore[no-untyped-def]
+def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) -> int:  # type: ignore[no-untyped-def]
+    """0, or the exit code of the signal (Ctrl-C, SIGTERM) that stopped it:
+    the brick is stopped and its table logged either way."""
     # the brick keeps the task it has (SetParams with another would empty its table)
     task = task_for_shape(pong["n_states"], pong["n_actions"], f"node {args.node}")
     console.print(
@@ -92,6 +95,7 @@ def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) ->
     ) as bar:
         job = bar.add_task("run", total=args.steps, info="")
         heard = time.monotonic()
+        code = 0
         try:
             while step < args.steps:
                 try:
@@ -119,8 +123,10 @@ def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) ->
                 if time.monotonic() >= next_dump:
                     dump_to_log()
                     next_dump = time.monotonic() + args.dump_every
-        except KeyboardInterrupt:
-            console.print("stopped by the user")
+        except (KeyboardInterrupt, Terminated) as e:
+            code = exit_code(e)
     brick.control("stop")
     last = dump_to_log()
-    console.print(f"brick stopped at step {last}; table log: {log.path}", markup=False)
+    what = "stopped" if code else "brick stopped"
+    console.print(f"{what} at step {last}; the log is whole: {log.path}", markup=False)
+    return code

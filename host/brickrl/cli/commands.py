@@ -9,6 +9,7 @@ from pathlib import Path
 
 from rich.console import Console
 
+from brickrl import stops
 from brickrl.brick.keys import default_key_file, key_for_emulator, load_key
 from brickrl.jsonout import emit
 from brickrl.tables.tablelog import read_log
@@ -329,27 +330,28 @@ def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
         key=key,
         pair_open=args.pair_open,
     )
+    code = 0
     with emu:
-        link = escape(emu.link)
-        # The channel alone on the first line, for scripts: `head -1 | cut -d' ' -f2`.
-        console.print(f"channel {link}")
-        console.print(
-            f"an emulated brick (node {args.node}, seed {args.seed}) in room '{escape(room.name)}', "
-            f"{'LNP' if args.lnp else 'stream'} framing, paired with the key in {escape(str(key_path))}; "
-            "Ctrl-C stops it. Talk to it with:\n"
-            f"  brickrl monitor --interface {iface} --channel {link} --fd\n"
-            f"  brickrl run --interface {iface} --channel {link} --fd --steps 3000\n"
-            f"  brickrl upload TABLE --interface {iface} --channel {link} --fd"
-        )
-        sys.stdout.flush()
-        end = None if args.duration is None else time.monotonic() + args.duration
-        try:
+        try:  # a signal from here on stops the brick in order, whatever was printed
+            link = escape(emu.link)
+            # The channel alone on the first line, for scripts: `head -1 | cut -d' ' -f2`.
+            console.print(f"channel {link}")
+            console.print(
+                f"an emulated brick (node {args.node}, seed {args.seed}) in room '{escape(room.name)}', "
+                f"{'LNP' if args.lnp else 'stream'} framing, paired with the key in {escape(str(key_path))}; "
+                "Ctrl-C stops it. Talk to it with:\n"
+                f"  brickrl monitor --interface {iface} --channel {link} --fd\n"
+                f"  brickrl run --interface {iface} --channel {link} --fd --steps 3000\n"
+                f"  brickrl upload TABLE --interface {iface} --channel {link} --fd"
+            )
+            sys.stdout.flush()
+            end = None if args.duration is None else time.monotonic() + args.duration
             while end is None or time.monotonic() < end:
                 if emu.proc.poll() is not None:
                     err = emu.proc.stderr.read() if emu.proc.stderr else ""
                     raise RuntimeError(f"brick_emu exited ({emu.proc.returncode}): {err.strip()}")
                 time.sleep(0.2)
-        except KeyboardInterrupt:
-            pass
+        except (KeyboardInterrupt, stops.Terminated) as e:
+            code = stops.exit_code(e)
     console.print(f"stopped after {emu.stats().get('steps', 0)} control steps")
-    return 0
+    return code

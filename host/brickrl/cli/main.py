@@ -4,12 +4,14 @@ tables; watch a running brick."""
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import textwrap
+import threading
 
 from rich.console import Console
 
-from brickrl import __version__
+from brickrl import __version__, stops
 from brickrl.cli import args as ca
 from brickrl.cli import settings
 from brickrl.cli.commands import (
@@ -279,6 +281,16 @@ def _console(to_stderr: bool) -> Console:
 
 
 def main(argv: list[str] | None = None) -> int:
+    if threading.current_thread() is not threading.main_thread():
+        return _main(argv)
+    previous = signal.signal(signal.SIGTERM, stops.on_sigterm)  # SIGTERM unwinds like Ctrl-C
+    try:
+        return _main(argv)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _main(argv: list[str] | None) -> int:
     ap = _parser()
     try:
         args = ap.parse_args(argv)
@@ -326,8 +338,12 @@ def main(argv: list[str] | None = None) -> int:
     except RuntimeError as e:  # ProtocolError and bus failures
         print(f"brickrl {args.cmd}: {e}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        return 130
+    except stops.Stopped as e:
+        print(f"brickrl {args.cmd}: {e.line}", file=sys.stderr)
+        return e.code
+    except (KeyboardInterrupt, stops.Terminated) as e:
+        print(f"brickrl {args.cmd}: stopped", file=sys.stderr)
+        return stops.exit_code(e)
 
 
 if __name__ == "__main__":

@@ -88,6 +88,24 @@ class TelemetryQueue(queue.Queue):  # type: ignore[type-arg]
         return {"kind": self.names[can_id], **sig}
 
 
+class _Heard(can.Listener):
+    """The client's ears on the Notifier: frames to the client, and a read
+    that failed (a pty whose brick died, a serial adapter pulled) to the
+    client as well, not as a traceback from the Notifier's thread."""
+
+    def __init__(self, on_message: Any, on_error: Any) -> None:
+        self._on_message, self._on_error = on_message, on_error
+
+    def on_message_received(self, msg: can.Message) -> None:
+        self._on_message(msg)
+
+    def on_error(self, exc: Exception) -> None:
+        self._on_error(exc)
+
+
+_LINK_DOWN = can.Message(arbitration_id=0)  # wakes whoever waits for a reply: the link failed
+
+
 class BrickClient:
     """One brick (node) on a bus. Every command waits for its Ack and is
     retried when none comes; refusals raise ProtocolError with the reason."""
@@ -164,7 +182,8 @@ class BrickClient:
         self._answers, self._ack_answers = self._bind_ids()
         self._lengths = {m.frame_id: m.length for m in defs.db().messages}
         self.telemetry = TelemetryQueue(self._tele, maxsize=100_000)
-        self.notifier = can.Notifier(bus, [self._on_message], timeout=0.01)
+        self.link_error: Exception | None = None  # the bus read that failed, if one did
+        self.notifier = can.Notifier(bus, [_Heard(self._on_message, self._on_link_error)], timeout=0.01)
         self._open_isotp()
 
     def _open_isotp(self) -> None:
@@ -300,16 +319,36 @@ class BrickClient:
         if self.auth is not None and not self.auth.synced:
             self.ping(budget)
 
+    def _on_link_error(self, exc: Exception) -> None:
+        self.link_error = exc
+        self._replies.put(_LINK_DOWN)
+
+    def check_link(self) -> None:
+        """ProtocolError at once when the bus failed under the client (no
+        reply can come any more: waiting out the retries would only hang)."""
+        if self.link_error is not None:
+            raise ProtocolError(f"the link to node {self.node} failed: {self.link_error}")
+
+    def _reply(self, timeout: float) -> can.Message | None:
+        self.check_link()
+        try:
+            msg = self._replies.get(timeout=timeout)
+        except queue.Empty:
+            return None
+        if msg is _LINK_DOWN:
+            self._replies.put(msg)  # for every later wait too
+            self.check_link()
+        return msg
+
     def _wait(
         self, reply: str, seq: int | set[int], cmd: int | None, timeout: float
     ) -> dict[str, int] | None:
         seqs = seq if isinstance(seq, set) else {seq}
         deadline = time.monotonic() + timeout
         want = defs.frame_id(reply)
+        self.check_link()
         while (left := deadline - time.monotonic()) > 0:
-            try:
-                msg = self._replies.get(timeout=left)
-            except queue.Empty:
+            if (msg := self._reply(left)) is None:
                 return None
             if msg.arbitration_id != want:
                 continue
@@ -324,9 +363,7 @@ class BrickClient:
         deadline = time.monotonic() + timeout
         check = defs.frame_id("XferCheck") & 0xFF
         while (left := deadline - time.monotonic()) > 0:
-            try:
-                msg = self._replies.get(timeout=left)
-            except queue.Empty:
+            if (msg := self._reply(left)) is None:
                 return None
             sig = defs.db().decode_message(msg.arbitration_id, msg.data, decode_choices=False)
             kind = defs.db().get_message_by_frame_id(msg.arbitration_id).name

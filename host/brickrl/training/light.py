@@ -31,6 +31,7 @@ from brickrl.paths import MissingBuild, host_binary
 from brickrl.protocol.cbrick import lib as brick_lib
 from brickrl.protocol.client import BrickClient
 from brickrl.rundir import new_run_dir
+from brickrl.stops import Stopped, Terminated, exit_code
 from brickrl.tables.plots import selection_curve
 from brickrl.tables.tablelog import TableLog
 from brickrl.tasks.brains import CBrain, MirrorBrain
@@ -126,21 +127,28 @@ def train_light(args: LightSettings, console: Console) -> int:
     t0 = time.monotonic()
     steps: list[int] = []
     tables: list[bytes] = []
-    with TableLog(log_path, create=True, wall_clock=False) as log, _progress(console, args.quiet) as bar:
-        job = bar.add_task("training", total=args.steps, info="")
+    try:
+        with TableLog(log_path, create=True, wall_clock=False) as log, _progress(console, args.quiet) as bar:
+            job = bar.add_task("training", total=args.steps, info="")
 
-        def keep(table: bytes, step: int, source: str, stats: dict[str, float | None]) -> None:
-            steps.append(step)
-            tables.append(table)
-            log.append(table, (task.n_states, task.n_actions), step, source, pdict, stats=stats)
+            def keep(table: bytes, step: int, source: str, stats: dict[str, float | None]) -> None:
+                steps.append(step)
+                tables.append(table)
+                log.append(table, (task.n_states, task.n_actions), step, source, pdict, stats=stats)
 
-        if args.backend == "emulator":
-            _train_emulator(args, room, task, params, keep, bar, job)
-        else:
-            _train_in_process(args, room, task, params, keep, bar, job)
-    secs = time.monotonic() - t0
-    console.print(f"trained {args.steps} steps in {secs:.1f} s ({args.steps / secs:,.0f} steps/s)")
-    report = _report(args, console, room, task, params, steps, tables)
+            if args.backend == "emulator":
+                _train_emulator(args, room, task, params, keep, bar, job)
+            else:
+                _train_in_process(args, room, task, params, keep, bar, job)
+        secs = time.monotonic() - t0
+        console.print(f"trained {args.steps} steps in {secs:.1f} s ({args.steps / secs:,.0f} steps/s)")
+        report = _report(args, console, room, task, params, steps, tables)
+    except (KeyboardInterrupt, Terminated) as e:  # every `with` above has closed what it opened
+        where = f"at step {steps[-1]}" if steps else "before the first table"
+        done = "while evaluating; " if len(steps) and steps[-1] == args.steps else ""
+        raise Stopped(
+            f"stopped {done}{where}; the log is whole ({len(steps)} tables): {log_path}", exit_code(e)
+        ) from None
     chosen = report["chosen"]
     # The log's last record is the table the run hands on: the final one,
     # or with --select the chosen one; either with its test figures.
@@ -216,6 +224,10 @@ def _train_emulator(  # type: ignore[no-untyped-def]
                     done = emu.finished.wait(0.01)  # the brick runs ~7,000 steps a second
                     if emu.error is not None:
                         raise RuntimeError(f"the simulator stopped at step {emu.tracker.steps}: {emu.error}")
+                    if emu.proc.poll() is not None:  # died: no dump will ever come
+                        raise RuntimeError(
+                            f"the emulated brick exited ({emu.proc.returncode}) at step {emu.tracker.steps}"
+                        )
                     tr = emu.tracker
                     n = tr.steps - last_steps
                     light = (emu.light_sum - last_light) / n if n else 0.0
