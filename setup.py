@@ -77,7 +77,9 @@ class BuildNative(build_ext):
             inc = [f"-I{FIRMWARE / d}" for d in ("core", "hal", "app", "proto", "port/host", "port/rcx")]
             # No -Werror and no sanitizers: an installed tool must build with
             # whatever compiler the user has; `make host` keeps the strict build.
-            flags = ["-std=c99", "-O2", "-Wall", *inc, f"-I{gen}"]
+            # -s: stripped, as a published wheel's programs are (symbols are
+            # for the checkout's debug builds)
+            flags = ["-std=c99", "-O2", "-Wall", "-s", *inc, f"-I{gen}"]
             jobs = [
                 ("brick_emu", v["EMU_SRC"], []),
                 ("libbrick.so", v["BRICK_LIB_SRC"], ["-fPIC", "-shared"]),
@@ -120,6 +122,30 @@ class PlatformWheel(bdist_wheel):
     def get_tag(self) -> tuple[str, str, str]:
         _, _, plat = super().get_tag()
         return "py3", "none", plat
+
+    def run(self) -> None:
+        super().run()
+        repair(Path(self.dist_dir))
+
+
+def repair(dist: Path) -> None:
+    """auditwheel repair: linux_x86_64 cannot be published; the manylinux tag
+    auditwheel finds (the glibc our programs need, nothing else outside
+    libc) can. The repaired wheel replaces the original, so the build
+    backend hands on that one."""
+    for wheel in dist.glob("brickrl-*-linux_*.whl"):
+        try:
+            import auditwheel  # noqa: F401  (a build requirement)
+        except ImportError:
+            print("brickrl: auditwheel is missing, the wheel keeps its linux tag", flush=True)
+            return
+        with tempfile.TemporaryDirectory(prefix="brickrl-wheel-") as out:
+            subprocess.run(
+                [sys.executable, "-m", "auditwheel", "repair", "--wheel-dir", out, str(wheel)], check=True
+            )
+            (fixed,) = Path(out).glob("*.whl")
+            shutil.move(str(fixed), dist / fixed.name)
+        wheel.unlink()
 
 
 PACKAGES = find_packages("host") + ["brickrl_sim", *("brickrl_sim." + p for p in find_packages("sim"))]

@@ -21,7 +21,7 @@ from brickrl.protocol.loopback import open_link
 from brickrl.protocol.traffic import decode_log
 
 
-@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf"])
+@pytest.mark.parametrize("suffix", [".log", ".asc", ".blf", ".trc", ".csv"])
 @pytest.mark.parametrize("kind", ["pty", "lnp"])
 def test_a_pty_links_traffic_log_reads_back_in_every_format(tmp_path: Path, kind: str, suffix: str) -> None:
     log = tmp_path / f"traffic{suffix}"
@@ -32,6 +32,10 @@ def test_a_pty_links_traffic_log_reads_back_in_every_format(tmp_path: Path, kind
     assert " " not in channel and channel.startswith("/dev/")
     msgs = list(can.LogReader(str(log)))
     names = {m.frame_id: m.name for m in defs.db().messages}
+    if suffix == ".csv":  # python-can's .csv keeps no direction: every frame reads back as heard
+        assert {"Ping", "Control", "Pong", "Ack"} <= {names.get(m.arbitration_id) for m in msgs}
+        for m in msgs:
+            m.is_rx = names.get(m.arbitration_id) not in ("Ping", "Control")
     sent = [m for m in msgs if not m.is_rx]
     got = [m for m in msgs if m.is_rx]
     said = [names[m.arbitration_id] for m in sent]
@@ -41,7 +45,7 @@ def test_a_pty_links_traffic_log_reads_back_in_every_format(tmp_path: Path, kind
     ]  # retries once
     assert "Pong" in [names.get(m.arbitration_id) for m in got]
     assert "Ack" in [names.get(m.arbitration_id) for m in got]
-    if suffix == ".log":  # .asc and .blf keep channels as numbers
+    if suffix == ".log":  # .asc, .blf and .trc keep channels as numbers, .csv none
         assert {str(m.channel) for m in msgs} == {channel}
     if suffix == ".log":  # .asc and .blf keep times relative to the log's start
         assert all(m.timestamp > 1e9 for m in msgs)
@@ -142,3 +146,15 @@ def test_frames_a_byte_link_cannot_carry_are_refused(msg: can.Message, what: str
         assert bus.recv(0.05) is None  # nothing went out in its place
     finally:
         bus.shutdown()
+
+
+def test_byte_buses_report_their_state_as_python_can_defines_it() -> None:
+    with open_link("pty") as link:
+        bus = link.bus  # the link's wrapper: it passes the real bus's state on
+        assert bus.state == can.BusState.ACTIVE
+        bus.state = can.BusState.ACTIVE
+        with pytest.raises(can.CanOperationError, match="always ACTIVE; it cannot be PASSIVE"):
+            bus.state = can.BusState.PASSIVE
+        with pytest.raises(NotImplementedError):  # python-can's word for "poll recv()"
+            bus.fileno()
+        link.client.ping()  # still a working bus

@@ -113,6 +113,38 @@ def test_wheel_carries_the_dbc_rooms_and_c_pieces(installed: tuple[Path, Path, d
     assert (emu.external_attr >> 16) & 0o111, "brick_emu must be executable"
 
 
+def _section_names(elf: bytes) -> set[str]:
+    """An ELF64 little-endian file's section names (enough to see .symtab)."""
+    assert elf[:6] == b"\x7fELF\x02\x01", "not an ELF64 little-endian file"
+    shoff = int.from_bytes(elf[0x28:0x30], "little")
+    size, count, names_at = (int.from_bytes(elf[o : o + 2], "little") for o in (0x3A, 0x3C, 0x3E))
+    heads = [elf[shoff + i * size : shoff + (i + 1) * size] for i in range(count)]
+    table = heads[names_at]
+    strings = elf[int.from_bytes(table[0x18:0x20], "little") :]
+    return {strings[int.from_bytes(h[0:4], "little") :].split(b"\0", 1)[0].decode() for h in heads}
+
+
+def test_the_wheel_could_be_published(installed: tuple[Path, Path, dict[str, str], Path]) -> None:
+    """A manylinux tag (auditwheel repair in the build), full metadata, the
+    licence, stripped programs."""
+    dist = installed[3]
+    (wheel,) = dist.glob("brickrl-*.whl")
+    assert "-py3-none-manylinux_" in wheel.name and wheel.name.endswith("_x86_64.whl"), wheel.name
+    with zipfile.ZipFile(wheel) as z:
+        meta = z.read("brickrl-0.1.0.dist-info/METADATA").decode()
+        names = z.namelist()
+        natives = {n: z.read(n) for n in names if n.startswith("brickrl/_native/")}
+    need = ("License-Expression: MIT", "Description-Content-Type: text/markdown", "Requires-Python: >=3.11")
+    for line in need:
+        assert line in meta, line
+    assert "Classifier: Operating System :: POSIX :: Linux" in meta and "Keywords: lego" in meta
+    assert "## Five minutes" in meta, "the README is the long description"
+    assert "brickrl-0.1.0.dist-info/licenses/LICENSE" in names
+    assert set(natives) >= {"brickrl/_native/brick_emu", "brickrl/_native/libbrick.so"}
+    for name, elf in natives.items():
+        assert ".symtab" not in _section_names(elf), f"{name} is not stripped"
+
+
 def test_installed_brickrl_trains_on_defaults(installed: tuple[Path, Path, dict[str, str], Path]) -> None:
     bin_, work, env, _ = installed
     brickrl = str(bin_ / "brickrl")

@@ -184,8 +184,26 @@ class ByteStreamBus(can.BusABC):
                 time.sleep(0.0005)
 
     def fileno(self) -> int:
-        # python-can's Notifier only tolerates NotImplementedError here
+        # No selectable tells when a frame waits: frames are cut from the
+        # byte stream here, and one read may hold several (the rest wait in
+        # _pending while the port's fd is quiet), so an event loop woken by
+        # the port would leave them there. python-can's Notifier takes
+        # NotImplementedError for "poll recv() instead", which is right.
         raise NotImplementedError
+
+    @property
+    def state(self) -> can.BusState:
+        """Always ACTIVE: a byte link has no error-passive state, and it both
+        sends and receives (python-can's BusState)."""
+        return can.BusState.ACTIVE
+
+    @state.setter
+    def state(self, new_state: can.BusState) -> None:
+        if new_state != can.BusState.ACTIVE:
+            raise can.CanOperationError(
+                f"{self.channel_info}: a byte link is always {can.BusState.ACTIVE.name}; "
+                f"it cannot be {getattr(new_state, 'name', new_state)} (no listen-only mode)"
+            )
 
     def shutdown(self) -> None:
         super().shutdown()

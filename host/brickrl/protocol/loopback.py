@@ -52,6 +52,14 @@ class _CountingBus(can.BusABC):
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         return self.inner.recv(timeout), False
 
+    @property
+    def state(self) -> can.BusState:
+        return self.inner.state  # the wrapped bus's, as python-can defines it
+
+    @state.setter
+    def state(self, new_state: can.BusState) -> None:
+        self.inner.state = new_state
+
     def shutdown(self) -> None:
         super().shutdown()
         self.inner.shutdown()

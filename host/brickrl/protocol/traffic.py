@@ -1,5 +1,6 @@
 """Traffic logs in python-can's standard formats (candump .log, .asc, .blf,
-chosen by the file's suffix), and their decoding with the protocol's DBC."""
+.trc, .csv, chosen by the file's suffix), and their decoding with the
+protocol's DBC."""
 
 from __future__ import annotations
 
@@ -16,6 +17,40 @@ import can
 from . import defs
 
 
+class TrcWriter(can.TRCWriter):
+    """python-can's TRC writer (PEAK's format, version 2.1), which drops CAN
+    FD frames ("not implemented"), with them: type FD and the DLC code, as
+    python-can's TRCReader and PEAK's tools read them."""
+
+    FORMAT_FD = "{msgnr:>7} {time:13.3f} FD {channel:>2} {id:>8} {dir:>2} -  {dlc:<4} {data}"
+
+    def on_message_received(self, msg: can.Message) -> None:
+        if not msg.is_fd:
+            super().on_message_received(msg)
+            return
+        if self.first_timestamp is None:
+            self.first_timestamp = msg.timestamp
+        number = can.util.channel2int(msg.channel)
+        line = self.FORMAT_FD.format(
+            msgnr=self.msgnr,
+            time=(msg.timestamp - self.first_timestamp) * 1000,
+            channel=self.channel if number is None else number + 1,  # as the writer numbers them
+            id=f"{msg.arbitration_id:07X}" if msg.is_extended_id else f"{msg.arbitration_id:04X}",
+            dir="Rx" if msg.is_rx else "Tx",
+            dlc=can.util.len2dlc(len(msg.data)),
+            data=" ".join(f"{b:02X}" for b in msg.data),
+        )
+        self.msgnr += 1
+        self.log_event(line, msg.timestamp)
+
+
+def traffic_logger(path: Path | str) -> can.Listener:
+    """python-can's logger for the suffix, with FD frames kept in .trc too."""
+    if str(path).lower().endswith(".trc"):
+        return TrcWriter(str(path))
+    return can.Logger(str(path))
+
+
 class TeeBus(can.BusABC):
     """A bus that writes every frame it sends or receives to a log: each
     with its direction, the time it went or came, and the inner bus's
@@ -23,7 +58,7 @@ class TeeBus(can.BusABC):
 
     def __init__(self, inner: can.BusABC, path: Path | str | can.Listener) -> None:
         self.inner = inner
-        self.logger = path if isinstance(path, can.Listener) else can.Logger(str(path))
+        self.logger = path if isinstance(path, can.Listener) else traffic_logger(path)
         self.channel = str(getattr(inner, "channel", None) or "bus").replace(" ", "_")
         super().__init__(channel=self.channel)
         self.channel_info = getattr(inner, "channel_info", self.channel)
@@ -53,6 +88,14 @@ class TeeBus(can.BusABC):
             with self._order:
                 self.logger.on_message_received(msg)
         return msg, False
+
+    @property
+    def state(self) -> can.BusState:
+        return self.inner.state  # the wrapped bus's, as python-can defines it
+
+    @state.setter
+    def state(self, new_state: can.BusState) -> None:
+        self.inner.state = new_state
 
     def shutdown(self) -> None:
         super().shutdown()
