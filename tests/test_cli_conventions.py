@@ -195,3 +195,13 @@ def test_plots_are_named_after_their_runs_and_show_unvisited_states(tmp_path: Pa
     assert never[37:47].all() and not never[36], "the cliff's cells are never visited, the start is"
     title = title_of(snap, "Q-table")
     assert logs[0].parent.name in title and "alpha 128/256 = 0.50" in title and "qlearn" in title
+
+
+def test_output_to_a_file_carries_no_progress_bar(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Without --quiet, to a pipe or file (pytest's capture is one): the
+    lines, and no frozen last frame of a progress bar among them."""
+    fast = [a for a in FAST if a != "--quiet"]
+    assert main(["train", "--steps", "1000", *fast, "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "trained 1000 steps" in out and "final table (step 1000)" in out
+    assert "/1000 steps" not in out, out  # the bar's "completed/total steps" column

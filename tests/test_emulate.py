@@ -83,6 +83,9 @@ def test_brickrl_emulate_prints_the_channel_run_and_monitor_use(tmp_path: Path, 
         capsys.readouterr()
         assert main(["monitor", "--channel", channel, "--fd", "--duration", "2.5", "--plain"]) == 0
         assert "status" in capsys.readouterr().out
+        # to a pipe or file (here: pytest's capture) lines come without --plain
+        assert main(["monitor", "--channel", channel, "--fd", "--duration", "2.5"]) == 0
+        assert "status: steps" in capsys.readouterr().out
         assert proc.poll() is None
     finally:
         proc.send_signal(signal.SIGINT)

@@ -91,7 +91,7 @@ def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) ->
         TextColumn("{task.fields[info]}"),
         TimeElapsedColumn(),
         console=console,
-        disable=args.quiet,
+        disable=args.quiet or not console.is_terminal,  # a bar's last frame is no line for a file
     ) as bar:
         job = bar.add_task("run", total=args.steps, info="")
         heard = time.monotonic()

@@ -159,7 +159,8 @@ def cmd_monitor(args: argparse.Namespace, console: Console) -> int:
     try:
         with BrickClient(bus, node=args.node, fd=args.fd, key=load_key(args.key_file)) as brick:
             brick.ping()
-            heard = run(brick, console, args.duration, args.dump_every, args.plain)
+            # a pipe or a file gets lines by itself: a live screen there prints nothing
+            heard = run(brick, console, args.duration, args.dump_every, args.plain or not console.is_terminal)
     finally:
         bus.shutdown()
     if heard.nothing:

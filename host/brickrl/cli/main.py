@@ -244,7 +244,9 @@ def _parser() -> argparse.ArgumentParser:
     _link_args(p)
     p.add_argument("--duration", type=ca.positive_float, help="stop after this many seconds")
     p.add_argument("--dump-every", type=ca.positive_float, default=2.0, help="seconds between table dumps")
-    p.add_argument("--plain", action="store_true", help="lines instead of a live screen")
+    p.add_argument(
+        "--plain", action="store_true", help="lines instead of a live screen (always, to a pipe or file)"
+    )
     p = _cmd(sub, "emulate", "an emulated brick in the simulated room, on a pty or a TCP port, until Ctrl-C")
     p.add_argument(
         "--tcp",

@@ -57,7 +57,7 @@ def train_cliff(args: CliffSettings, console: Console) -> int:
         TextColumn("{task.fields[info]}"),
         TimeElapsedColumn(),
         console=console,
-        disable=not console.is_terminal and args.quiet,
+        disable=args.quiet or not console.is_terminal,  # a bar's last frame is no line for a file
     ) as bar:
         job = bar.add_task("episodes", total=args.episodes, info="")
         for ep in range(args.episodes):

@@ -82,7 +82,7 @@ def _progress(console: Console, quiet: bool) -> Progress:
         TextColumn("{task.fields[info]}"),
         TimeElapsedColumn(),
         console=console,
-        disable=quiet,
+        disable=quiet or not console.is_terminal,  # a bar's last frame is no line for a file
     )
 
 
