@@ -10,6 +10,7 @@ import shutil
 from importlib.metadata import version
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from brickrl import paths, rundir
@@ -205,3 +206,20 @@ def test_output_to_a_file_carries_no_progress_bar(tmp_path: Path, capsys: pytest
     out = capsys.readouterr().out
     assert "trained 1000 steps" in out and "final table (step 1000)" in out
     assert "/1000 steps" not in out, out  # the bar's "completed/total steps" column
+
+
+def test_inspect_marks_rows_never_updated_and_says_when_there_are_no_visits(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["train", "--steps", "500", "--dump-every", "500", *FAST, "--out", str(tmp_path)]) == 0
+    (log,) = tmp_path.glob("*/tables.qlog")
+    capsys.readouterr()
+    assert main(["inspect", str(log)]) == 0
+    out = capsys.readouterr().out
+    q = np.frombuffer(read_log(log).records[-1].table, dtype=np.int8).reshape(24, 9)
+    zero = int((~q.any(axis=1)).sum())
+    assert zero > 0 and out.count("- (never)") == zero + 1  # each such row, and the note
+    assert f"{zero} rows still all 0, never updated" in out and "no visit counts" in out
+    assert main(["inspect", str(log), "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert sum(st["never_updated"] for st in doc["states"]) == zero

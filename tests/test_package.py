@@ -133,7 +133,7 @@ def test_the_wheel_could_be_published(installed: tuple[Path, Path, dict[str, str
     with zipfile.ZipFile(wheel) as z:
         meta = z.read("brickrl-0.1.0.dist-info/METADATA").decode()
         names = z.namelist()
-        natives = {n: z.read(n) for n in names if n.startswith("brickrl/_native/")}
+        natives = {n: z.read(n) for n in names if n.startswith("brickrl/_native/") and not n.endswith("/")}
     need = ("License-Expression: MIT", "Description-Content-Type: text/markdown", "Requires-Python: >=3.11")
     for line in need:
         assert line in meta, line
@@ -193,7 +193,7 @@ def test_installed_c_libraries_serve_the_other_backends(
     brickrl = str(bin_ / "brickrl")
     argv = ["train", "--backend", "in-process", "--room", "small", "--steps", "1000", "--curve-seeds", "0"]
     doc = json.loads(_run([brickrl, *argv, "--eval-starts", "20", "--out", "ip", "--json"], work, env).stdout)
-    assert Path(work / doc["log"]).exists() and 0 <= doc["scores"]["kept"]["success_rate"] <= 1
+    assert Path(work / doc["log"]).exists() and 0 <= doc["scores"]["final"]["success_rate"] <= 1
     # the C core through libqcore.so (the cliff exits 1 when its greedy path misses the goal)
     p = subprocess.run(
         [brickrl, "train", "--task", "cliff", "--episodes", "150", "--out", "cliff", "--quiet"],

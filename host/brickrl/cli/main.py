@@ -173,7 +173,12 @@ def _parser() -> argparse.ArgumentParser:
     )
     t.add_argument("--quiet", action="store_true", help="no progress bar")
     _json_arg(t)
-    p = _cmd(sub, "inspect", "a table with state and action names, greedy actions, visits")
+    p = _cmd(
+        sub,
+        "inspect",
+        "a table with state and action names and greedy actions (visit counts when the log carries them; "
+        "rows never updated marked)",
+    )
     p.add_argument("file", help=".qlog (PATH:STEP for a record), .json, .npy or .csv")
     _pick_args(p)
     _json_arg(p)

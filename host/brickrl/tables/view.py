@@ -53,12 +53,24 @@ def inspect(s: Snapshot) -> str:
     cols = "".join(f"{a:>5}" for a in range(s.n_actions))
     vis_head = f"{'visits':>8}" if visits else ""
     lines.append(f"{'state':<{width}}{vis_head}  {'greedy':<14}{cols}")
+    untouched = 0
     for i in range(s.n_states):
-        g = s.action_name(int(best[i])) + ("*" if ties[i] else "")
+        if not q[i].any() and not (visits and visits[i]):
+            g = "- (never)"  # an all-zero row: no update ever reached it, not a nine-way tie
+            untouched += 1
+        else:
+            g = s.action_name(int(best[i])) + ("*" if ties[i] else "")
         v = f"{visits[i]:>8}" if visits else ""
         lines.append(f"{names[i]:<{width}}{v}  {g:<14}" + "".join(f"{int(x):>5}" for x in q[i]))
     lines.append("")
     lines.append("* the best value is shared: the brick breaks such ties at random")
+    if untouched:
+        lines.append(
+            f"- (never): {untouched} rows still all 0, never updated (most likely never visited); "
+            "the brick's greedy mode takes action 0 there"
+        )
+    if not visits:
+        lines.append("(no visit counts: this log's records carry none)")
     return "\n".join(lines) + "\n"
 
 
@@ -126,6 +138,7 @@ def inspect_doc(s: Snapshot) -> dict[str, Any]:
                 "greedy": int(best[i]),
                 "greedy_name": s.action_name(int(best[i])),
                 "tied": bool(ties[i]),
+                "never_updated": bool(not q[i].any() and not (visits and visits[i])),
                 "q": [int(x) for x in q[i]],
             }
             for i in range(s.n_states)
