@@ -86,7 +86,8 @@ def test_pictures(tmp_path: Path) -> None:
     assert main(["plot", "tests/data/tony.qlog", "--out", str(tmp_path)]) == 0
     _not_blank(tmp_path / "tony-heatmap.png", 500, 500)
     _not_blank(tmp_path / "tony-policy.png", 500, 500)
-    _not_blank(tmp_path / "tony-curve.png", 600, 300)
+    _not_blank(tmp_path / "tony-while-training.png", 600, 300)
+    assert not (tmp_path / "tony-curve.png").exists()
 
 
 def test_training_run_leaves_a_log_a_table_and_a_curve(tmp_path: Path) -> None:

@@ -78,7 +78,7 @@ def cmd_export(args: argparse.Namespace, console: Console) -> int:
 def cmd_plot(args: argparse.Namespace, console: Console) -> int:
     from rich.markup import escape
 
-    from brickrl.tables.plots import heatmap, learning_curve, plot_name, policy
+    from brickrl.tables.plots import heatmap, plot_name, policy, training_record
     from brickrl.tables.snapshot import load
 
     snap = load(args.file, args.step, args.salvage)
@@ -91,10 +91,12 @@ def cmd_plot(args: argparse.Namespace, console: Console) -> int:
     heatmap(snap, out / made[0])
     policy(snap, out / made[1])
     log_file = args.file.rsplit(":", 1)[0] if ":" in args.file else args.file
-    if log_file.endswith(".qlog") and learning_curve(
-        read_log(log_file).records, out / f"{name}-curve.png", title=name
+    # what the records say of training (exploring): named apart from the
+    # learning curve train draws on held-out starts (learning-curve.png)
+    if log_file.endswith(".qlog") and training_record(
+        read_log(log_file).records, out / f"{name}-while-training.png", title=name
     ):
-        made.append(f"{name}-curve.png")
+        made.append(f"{name}-while-training.png")
     console.print(f"written to {escape(str(out))}: {escape(', '.join(made))}")
     return 0
 

@@ -173,9 +173,12 @@ def policy(s: Snapshot, out: Path) -> None:
     _save(fig, out)
 
 
-def learning_curve(records: list[Record], out: Path, title: str | None = None) -> bool:
-    """Reward and success rate over steps from the records' stats; False
-    when the records carry none."""
+def training_record(records: list[Record], out: Path, title: str | None = None) -> bool:
+    """What the log's records say of training itself: the mean light the
+    robot saw (or the mean reward) and its success while exploring, against
+    training steps. Not the learning curve (`train`'s learning-curve.png:
+    held-out test starts, frozen tables); False when the records carry no
+    stats."""
     pts = [(r.step, r.meta["stats"]) for r in records if isinstance(r.meta.get("stats"), dict)]
     if not pts:
         return False
@@ -185,18 +188,24 @@ def learning_curve(records: list[Record], out: Path, title: str | None = None) -
     success = [p[1].get("success") for p in pts]
     fig, ax = plt.subplots(figsize=(7, 4))
     ax.plot(steps, [np.nan if v is None else v for v in values], color="tab:blue", marker=".")
-    ax.set_xlabel("training steps")
-    ax.set_ylabel("mean light seen" if key == "light" else "mean reward", color="tab:blue")
+    ax.set_xlabel("training steps (10 a second of robot time)")
+    ax.set_ylabel(
+        "mean light seen (sensor units, 0-100)" if key == "light" else "mean reward (core units)",
+        color="tab:blue",
+    )
     if any(v is not None for v in success):
         ax2 = ax.twinx()
-        ax2.plot(steps, [np.nan if v is None else v for v in success], color="tab:green", marker=".")
-        ax2.set_ylabel("success rate", color="tab:green")
-        ax2.set_ylim(0, 1.05)
+        pct = [np.nan if v is None else 100 * v for v in success]
+        ax2.plot(steps, pct, color="tab:green", marker=".")
+        ax2.set_ylabel("success while exploring (%)", color="tab:green")
+        ax2.set_ylim(0, 105)
     rule = rule_text(
         next((r.meta["params"] for r in records if isinstance(r.meta.get("params"), dict)), None)
     )
     room = next((r for r in (_room_of(rec.meta) for rec in reversed(records)) if r), None)
-    head = f"learning curve: {title or 'table log'}" + (f", room '{room}'" if room else "")
+    head = f"while training (exploring, not held out): {title or 'table log'}" + (
+        f", room '{room}'" if room else ""
+    )
     ax.set_title(head + (f"\n{rule}" if rule else ""), fontsize=9)
     _save(fig, out)
     return True
@@ -212,11 +221,11 @@ def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
     def series(key: str, what: str) -> list[float]:
         return [np.nan if c[what] is None else c[what] for c in report[key]]
 
-    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(8, 7), sharex=True)
+    fig, (ax, ax2) = plt.subplots(2, 1, figsize=(11, 7), sharex=True)
     band = report.get("band")
     if band:
         bm = np.asarray(band["steps"]) * (minutes[0] / report["steps"][0])
-        bs = np.asarray(band["success"], dtype=float)
+        bs = 100 * np.asarray(band["success"], dtype=float)
         bt = np.asarray(
             [[np.nan if v is None else v for v in row] for row in band["median_all"]], dtype=float
         )
@@ -228,12 +237,16 @@ def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
             a.fill_between(bm, lo, hi, color="tab:blue", alpha=0.2, label=label)
             a.plot(bm, mid, color="tab:blue", lw=1.5)
     seed = report["params"]["seed"]
-    success = series("curve", "success_rate")
+    success = [100 * v for v in series("curve", "success_rate")]
     ax.plot(minutes, success, color="black", lw=2, marker=".", label=f"table at that step (seed {seed})")
     ax2.plot(minutes, series("curve", "median_all"), color="black", lw=2, marker=".")
     if report.get("kept_curve"):
         ax.plot(
-            minutes, series("kept_curve", "success_rate"), color="tab:red", lw=1, label="table kept so far"
+            minutes,
+            [100 * v for v in series("kept_curve", "success_rate")],
+            color="tab:red",
+            lw=1,
+            label="table kept so far",
         )
         ax2.plot(minutes, series("kept_curve", "median_all"), color="tab:red", lw=1)
         k = report["chosen"]["index"]
@@ -241,17 +254,16 @@ def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
     styles = {"Braitenberg": "tab:green", "hand-written": "tab:olive", "random": "tab:gray"}
     for name, colour in styles.items():
         b = report["baselines"][name]
-        ax.axhline(b["success_rate"], color=colour, ls="--", label=name)
+        ax.axhline(100 * b["success_rate"], color=colour, ls="--", label=name)
         if b["median_all"] is not None:
             ax2.axhline(b["median_all"], color=colour, ls="--")
     rasa = report["tabula_rasa"]
-    ax.axhline(
-        rasa["success_rate"], color="tab:orange", ls=":", label="tabula rasa (empty table learning online)"
-    )
+    label = "tabula rasa (empty table learning online)"
+    ax.axhline(100 * rasa["success_rate"], color="tab:orange", ls=":", label=label)
     if rasa["median_all"] is not None:
         ax2.axhline(rasa["median_all"], color="tab:orange", ls=":")
-    ax.set_ylim(0, 1.05)
-    ax.set_ylabel("greedy success, test starts")
+    ax.set_ylim(0, 105)
+    ax.set_ylabel("success on the test starts,\nfrozen (%)")
     ax2.set_ylabel("median time to the light (s)\n(all starts; a miss = never)")
     ax2.set_xlabel("robot minutes of training (10 steps a second)")
     p = report["params"]
@@ -262,5 +274,6 @@ def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
         f"gamma {p['gamma']}/128, epsilon {p['epsilon']}/256",
         fontsize=9,
     )
-    ax.legend(fontsize=7, loc="lower right")
+    # beside the axes, never over the data
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1), frameon=False)
     _save(fig, out)

@@ -110,10 +110,11 @@ def train_cliff(args: CliffSettings, console: Console) -> int:
     )
     verdict = f"reaches the goal in {len(path) - 1} steps" if reached else "does not reach the goal"
     console.print(f"greedy policy: {verdict} (shortest path: 13)")
-    from brickrl.tables.plots import learning_curve
+    from brickrl.tables.plots import training_record
 
     curve = out_dir / "learning-curve.png"
-    learning_curve(read_log(out_dir / "tables.qlog").records, curve, title=f"{out_dir.name}, cliff walking")
+    # the cliff's learning curve is its online return, as the book draws it
+    training_record(read_log(out_dir / "tables.qlog").records, curve, title=f"{out_dir.name}, cliff walking")
     # paths are printed as they are: "[/]" in --out is no markup
     made = f"table written to {dump}; snapshots in {out_dir / 'tables.qlog'}; curve in {curve}"
     console.print(made, markup=False)
