@@ -189,7 +189,7 @@ def test_plots_are_named_after_their_runs_and_show_unvisited_states(tmp_path: Pa
         assert main(["plot", str(log), "--out", str(tmp_path / "plots")]) == 0
     made = sorted(p.name for p in (tmp_path / "plots").iterdir())
     assert made == sorted(
-        f"{log.parent.name}-{k}.png" for log in logs for k in ("heatmap", "policy", "curve")
+        f"{log.parent.name}-{k}.png" for log in logs for k in ("heatmap", "policy", "while-training")
     )
     snap = load(str(logs[0]))
     never = _unvisited(snap)
