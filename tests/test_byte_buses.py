@@ -158,3 +158,91 @@ def test_byte_buses_report_their_state_as_python_can_defines_it() -> None:
         with pytest.raises(NotImplementedError):  # python-can's word for "poll recv()"
             bus.fileno()
         link.client.ping()  # still a working bus
+
+
+def test_cantools_reads_the_traffic_exactly_as_the_docs_show(tmp_path: Path) -> None:
+    """docs/protocol.md's two cantools lines, run as they stand there (from
+    the checkout's root, the log on stdin) on a log of signed traffic."""
+    doc = (ROOT / "docs" / "protocol.md").read_text()
+    lines = [ln.strip().split("  #")[0].strip() for ln in doc.splitlines() if "python -m cantools" in ln]
+    assert lines == [
+        "python -m cantools dump protocol/brickrl.dbc",
+        "python -m cantools decode --no-strict protocol/brickrl.dbc < traffic.log",
+    ]
+    log = tmp_path / "traffic.log"
+    with open_link("pty", log=log) as link:
+        link.client.ping()
+        link.client.control("stop")
+        link.client.dump_table()
+    for line in lines:
+        cmd = line.split(" < ")[0].split()
+        cmd[0] = sys.executable
+        feed = log.read_text() if " < " in line else None
+        p = subprocess.run(cmd, input=feed, capture_output=True, text=True, cwd=ROOT, timeout=120)
+        assert p.returncode == 0, p.stderr
+        if feed is None:
+            assert "Ack" in p.stdout and "SetParams" in p.stdout
+        else:
+            out = p.stdout
+            assert "Ping(" in out and "Pong(" in out and "status: ok" in out and "DownChunk(" in out
+            assert "Wrong data size" not in out and "Traceback" not in p.stderr
+
+
+def test_every_frame_of_a_session_has_a_can_fd_length_and_asc_reads_it_quietly(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    """Commands, answers, telemetry, an upload and a dump (chunks, the last
+    one padded), on the stream and LNP links: every frame 0-8, 12, 16, 20,
+    24, 32, 48 or 64 bytes; python-can's .asc reader says nothing about it."""
+    import logging
+
+    from brickrl.protocol.framing import is_fd_length
+
+    for kind in ("pty", "lnp"):
+        log = tmp_path / f"{kind}.asc"
+        with open_link(kind, log=log) as link:
+            c = link.client
+            c.ping()
+            c.control("start")
+            table = bytes((i * 5) & 0xFF for i in range(24 * 9))
+            c.control("stop")
+            c.upload_table(table, 24, 9)
+            assert c.dump_table().table == table
+        with caplog.at_level(logging.DEBUG, logger="can"):
+            caplog.clear()
+            msgs = list(can.LogReader(str(log)))
+        assert not [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING]
+        names = {m.frame_id: m.name for m in defs.db().messages}
+        kinds = {names.get(m.arbitration_id) for m in msgs}
+        assert {"UpChunk", "DownChunk", "Ack", "Pong"} <= kinds, kinds
+        bad = [(names.get(m.arbitration_id), len(m.data)) for m in msgs if not is_fd_length(len(m.data))]
+        assert not bad, bad
+
+
+def test_a_frame_of_no_can_fd_length_is_refused_unanswered_both_ways(tmp_path: Path) -> None:
+    """The brick leaves a signed Ping of 11 bytes (3 + the trailer: no CAN FD
+    length) unanswered and counts it; the same Ping padded to 12 is
+    answered. The host refuses a brick's frame of 15 bytes."""
+    import time
+
+    with open_link("pty") as link:
+        c, b = link.client, link.brick
+        c.ping()
+        ping = defs.frame_id("Ping")
+        pong = defs.frame_id("Pong")
+        assert c.auth is not None
+        before = b.errors()
+        head = {"node": 1, "seq": 77, "host_version": defs.PROTOCOL_VERSION}
+        short = defs.db().encode_message("Ping", head)[:3]
+        link.bus.send(
+            can.Message(arbitration_id=ping, data=c.auth.sign(ping, short), is_fd=True, is_extended_id=False)
+        )
+        time.sleep(0.5)
+        assert b.errors() == before + 1
+        assert not [m for m in list(c._replies.queue) if m.arbitration_id == pong and m.data[1] == 77]
+        refused = c.refused
+        c._on_message(
+            can.Message(arbitration_id=pong, data=bytes([1]) + bytes(14), is_fd=True, is_extended_id=False)
+        )
+        assert c.refused == refused + 1
+        assert c.ping()["node"] == 1  # the link is as it was

@@ -41,9 +41,9 @@ def _begin_upload(brick: CBrick, seq: int, size: int, chunk: int) -> None:
     assert acks and acks[-1]["status"] == "ok"
 
 
-def _chunk(brick: CBrick, seq: int, i: int, data: bytes) -> None:
+def _chunk(brick: CBrick, seq: int, i: int, data: bytes, pad: bool = True) -> None:
     head = db.encode_message("UpChunk", {"node": 1, "seq": seq, "index": i})
-    brick.rx_frame(defs.frame_id("UpChunk"), head + data)
+    brick.rx_frame(defs.frame_id("UpChunk"), head + data, pad=pad)
 
 
 def _check(brick: CBrick, seq: int) -> dict:
@@ -146,7 +146,9 @@ def test_chunks_that_do_not_belong_are_ignored() -> None:
     payload = _sealed(brick, pack_table(bytes(216), 24, 9, seq=4))
     _begin_upload(brick, 4, len(payload), 30)
     _chunk(brick, 9, 0, payload[:30])  # another transfer's
-    _chunk(brick, 4, 0, payload[:29])  # one byte short
+    # one byte short, as it comes (padded, it would be the chunk with a 0 last:
+    # the brick takes a chunk's length from the transfer)
+    _chunk(brick, 4, 0, payload[:29], pad=False)
     _chunk(brick, 4, 200, payload[:30])  # past the end
     assert _check(brick, 4)["first"] == 0
     brick.rx_frame(*_frame("XferCheck", seq=77))

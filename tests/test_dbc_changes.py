@@ -34,7 +34,7 @@ def _edit(*pairs: tuple[str, str]) -> str:
 CHANGES = {
     "a signal added to Ack": (
         _edit(
-            ("BO_ 384 Ack: 5 BRICK", "BO_ 384 Ack: 6 BRICK"),
+            ("BO_ 384 Ack: 8 BRICK", "BO_ 384 Ack: 9 BRICK"),
             (
                 ' SG_ detail : 32|8@1+ (1,0) [0|255] "" HOST\n',
                 ' SG_ detail : 32|8@1+ (1,0) [0|255] "" HOST\n SG_ extra : 40|8@1+ (1,0) [0|255] "" HOST\n',
@@ -48,7 +48,7 @@ CHANGES = {
     ),
     "SetParams.alpha widened to 16 bits": (
         _edit(
-            ("BO_ 258 SetParams: 8 HOST", "BO_ 258 SetParams: 9 HOST"),
+            ("BO_ 258 SetParams: 8 HOST", "BO_ 258 SetParams: 12 HOST"),
             (' SG_ task : 56|8@1+ (1,0) [0|255] "" BRICK', ' SG_ task : 64|8@1+ (1,0) [0|255] "" BRICK'),
             (" SG_ epsilon : 48|8@1+", " SG_ epsilon : 56|8@1+"),
             (" SG_ gamma : 40|8@1+", " SG_ gamma : 48|8@1+"),
@@ -58,9 +58,8 @@ CHANGES = {
     ),
     "SetNode.new_node and Ack.detail widened to 16 bits": (
         _edit(
-            ("BO_ 260 SetNode: 3 HOST", "BO_ 260 SetNode: 4 HOST"),
+            # both fit the padding their messages have (SetNode 4 bytes, Ack 8)
             (" SG_ new_node : 16|8@1+ (1,0) [0|255]", " SG_ new_node : 16|16@1+ (1,0) [0|65535]"),
-            ("BO_ 384 Ack: 5 BRICK", "BO_ 384 Ack: 6 BRICK"),
             (" SG_ detail : 32|8@1+ (1,0) [0|255]", " SG_ detail : 32|16@1+ (1,0) [0|65535]"),
         ),
         None,

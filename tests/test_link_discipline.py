@@ -254,10 +254,10 @@ def test_the_unsolicited_air_budget_at_2400_baud() -> None:
         "Sensors": length["Sensors"] * 10 / defs.SENSORS_EVERY_STEPS,
     }
     share = sum(per_s.values()) * byte_ms / 1000
-    assert length == {"Telemetry": 24, "Status": 24, "Sensors": 23}
-    assert round(share * 100, 1) == 21.8
+    assert length == {"Telemetry": 24, "Status": 24, "Sensors": 24}
+    assert round(share * 100, 1) == 22.0
     readme = (defs.DBC_PATH.parent / "README.md").read_text()
-    assert "21.8%" in readme and "47.5 B" in readme
+    assert "(22.0%)" in readme and "48 B" in readme
 
 
 # ---- the emulator (build/host/brick_emu) on the wall clock ----

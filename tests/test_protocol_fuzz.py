@@ -146,7 +146,7 @@ def test_a_paired_brick_is_unmoved_by_malformed_signed_commands(cmds: list[tuple
     before = _state(b)
     frames = []
     for can_id, data in _malformed(cmds):
-        b.rx_frame(can_id, data)
+        b.rx_frame(can_id, data, pad=False)  # the bytes as they come (padding would complete them)
         # every answer signed by the brick for this host (to a frame too short
         # for a trailer, bound to nothing)
         frames += tx_frames(b, unbound_replies=True)
@@ -171,10 +171,17 @@ def test_the_fuzz_check_sees_the_bricks_acks() -> None:
 
 
 def test_the_signed_fuzz_check_sees_the_bricks_acks() -> None:
-    """And a paired brick that decodes a signed command cut short says so;
-    whole, the same command runs: the refusals above are the decoder's."""
+    """And a paired brick that decodes a signed command cut short (at a CAN
+    FD length: SetParams' first 4 bytes and the trailer, 12) says so; a
+    signed frame of no CAN FD length goes unanswered; whole, a command
+    runs: the refusals above are the decoder's."""
     b = CBrick(node=1, frame_len=64, host_key=KEY)
-    b.rx_frame(CONTROL, defs.db().encode_message("Control", {"node": 1, "seq": 4, "op": 0})[:-1])
+    rates = {"algo": 0, "rounding": 1, "alpha": 1, "gamma": 1, "epsilon": 1, "task": 0}
+    params = defs.db().encode_message("SetParams", {"node": 1, "seq": 4, **rates})
+    b.rx_frame(defs.frame_id("SetParams"), params[:4], pad=False)
+    errors = b.errors()
+    b.rx_frame(CONTROL, defs.db().encode_message("Control", {"node": 1, "seq": 6, "op": 0})[:3], pad=False)
+    assert b.errors() == errors + 1
     b.rx_frame(CONTROL, defs.db().encode_message("Control", {"node": 1, "seq": 5, "op": 0}))
     got = [defs.db().decode_message("Ack", d, decode_choices=False) for i, d in tx_frames(b) if i == ACK]
     assert [(a["seq"], a["status"]) for a in got] == [(4, defs.STATUS["bad_length"]), (5, defs.STATUS["ok"])]

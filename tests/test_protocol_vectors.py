@@ -30,7 +30,7 @@ BRICK_SENDS |= {"XferState", "DownChunk", "AuthTrailer"}
 def test_every_message_has_vectors() -> None:
     assert {v["name"] for v in VECTORS} == {m.name for m in defs.db().messages}
     assert {m.name for m in defs.db().messages} == BRICK_RECEIVES | BRICK_SENDS
-    assert ALL["protocol_version"] == defs.PROTOCOL_VERSION == 2
+    assert ALL["protocol_version"] == defs.PROTOCOL_VERSION == 3
     # signed vectors both ways, bound and unbound, and a signed table transfer
     assert {v["direction"] for v in SIGNED} == {auth.TO_BRICK, auth.TO_HOST}
     assert {v["bind"] != auth.UNBOUND.hex() for v in SIGNED} == {True, False}
@@ -307,3 +307,22 @@ def test_shared_choice_tables_are_written_once() -> None:
     assert defs.choices("Error", "code") == defs.choices("Ack", "status")
     assert defs.choices("Status", "mode") == defs.choices("Pong", "mode")
     assert text.count('"bad_crc"') == 1 and text.count('"greedy"') == 2  # Control.op's and Pong.mode's
+
+
+def test_every_frame_has_a_can_fd_length_signed_or_not() -> None:
+    """A message alone, or with its 8-byte trailer, is a CAN FD frame (0-8,
+    12, 16, 20, 24, 32, 48, 64): the DBC's lengths are chosen so (the bytes
+    after the last signal are padding); a Pair carries its key as well."""
+    from brickrl.protocol.framing import is_fd_length
+
+    trailer = defs.db().get_message_by_name("AuthTrailer").length
+    variable = {"UpChunk", "DownChunk", "TableHeader", "AuthTrailer"}  # chunks: the sizer picks FD lengths
+    for m in defs.db().messages:
+        if m.name in variable:
+            continue
+        extra = auth.KEY_BYTES if m.name == "Pair" else 0
+        assert is_fd_length(m.length + extra), m.name
+        assert is_fd_length(m.length + extra + trailer), f"{m.name}: {m.length} + {trailer}"
+    for v in SIGNED:
+        if "table" not in v["what"]:  # a signed table transfer travels in chunks
+            assert is_fd_length(len(bytes.fromhex(v["frame"]))), v["what"]

@@ -129,7 +129,7 @@ typedef char telemetry_block[(TELE_AT(STATE, 0) && TELE_AT(ACTION, 1) && TELE_AT
 #define SENS_AT(S, k) (AT(SENSORS, S) == 1 + (k) + BYTE_WIDE(SENSORS, S))
 #define SENSE_AT(f, k) (offsetof(tony_app, f) == offsetof(tony_app, last_sense) + (k))
 typedef char sensors_block[(SENS_AT(LIGHT_LEFT, 0) && SENS_AT(LIGHT_RIGHT, 1) && SENS_AT(FRONT, 2) && SENS_AT(REAR, 3) &&
-                            SENS_AT(MOTOR_A, 4) && SENS_AT(MOTOR_C, 5) && LENGTH(SENSORS) == 7 &&
+                            SENS_AT(MOTOR_A, 4) && SENS_AT(MOTOR_C, 5) && LENGTH(SENSORS) >= 7 &&
                             SENSE_AT(last_sense.light_left, 0) && SENSE_AT(last_sense.light_right, 1) &&
                             SENSE_AT(last_sense.front, 2) && SENSE_AT(last_sense.rear, 3) &&
                             SENSE_AT(motor_a, 4) && SENSE_AT(motor_c, 5)) ? 1 : -1];

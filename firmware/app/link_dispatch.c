@@ -245,5 +245,10 @@ void brick_rx(brick_link *b, const proto_frame *f)
     if (!for_me(b, f))
         return;
     host_turn(b); /* the host spoke to this brick */
+    /* a CAN FD length or nothing (protocol/README.md, "Frame lengths") */
+    if (!(f->len <= 8 || (f->len <= 24 && !(f->len & 3)) || f->len == 32 || f->len == 48 || f->len == 64)) {
+        b->errors++;
+        return;
+    }
     command(b, f);
 }

@@ -127,6 +127,9 @@ static proto_frame *reply(brick_link *b, qu8 reserve, qu8 seq)
 {
     proto_frame *f = tail(b, reserve);
     if (f) {
+        /* a message's bytes past its last signal are padding (to a CAN FD
+         * length with the trailer: brickrl.dbc), and padding is 0 */
+        memset(f->data, 0, sizeof f->data);
         f->data[0] = b->node;
         f->data[1] = seq;
     }

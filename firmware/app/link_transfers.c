@@ -107,8 +107,10 @@ static void pump_chunks(brick_link *b)
         PUT(buf, DOWN_CHUNK, INDEX, i);
         memcpy(buf + CHUNK_HEAD, BRICK_TX_BUF(b) + at, len);
         /* not signed one by one: the dump is, whole, bound to its request
-         * (a forged chunk can only make the host ask again) */
-        push(b, f, FRAME_ID(DOWN_CHUNK), (qu8)(CHUNK_HEAD + len), 0);
+         * (a forged chunk can only make the host ask again). Every chunk
+         * frame is a whole chunk's length, the host's chosen CAN FD one:
+         * the last one's data are followed by 0s (reply() zeroed it). */
+        push(b, f, FRAME_ID(DOWN_CHUNK), (qu8)(CHUNK_HEAD + b->down.chunk), 0);
     }
 }
 
@@ -165,10 +167,13 @@ static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
 {
     const qu8 *d = f->data;
     if (f->id == FRAME_ID(UP_CHUNK)) {
-        qu8 i = GET8(d, UP_CHUNK, INDEX), len = (qu8)(flen - CHUNK_HEAD);
+        qu8 i = GET8(d, UP_CHUNK, INDEX), len = chunks_len(&b->up, i);
         qu32 bits;
-        /* (a finished upload's chunks find up inactive: chunks_got refuses them) */
-        if (flen < CHUNK_HEAD || seq != b->up.seq || !chunks_got(&b->up, i, len))
+        /* The chunk's length is the transfer's: the last chunk's frame is
+         * padded to a CAN FD length after it (signed: the tag covers the
+         * padding). A finished upload's chunks find up inactive: chunks_got
+         * refuses them. */
+        if (flen < CHUNK_HEAD + len || seq != b->up.seq || !chunks_got(&b->up, i, len))
             return;
         memcpy(BRICK_RX_BUF(b) + chunks_at(&b->up, i), d + CHUNK_HEAD, len);
         if (chunks_missing(&b->up, &bits) == b->up.n) {

@@ -20,7 +20,8 @@ import can
 from brickrl.paths import host_binary
 
 from . import defs
-from .auth import UNBOUND, HostAuth
+from .auth import TRAILER, UNBOUND, HostAuth
+from .framing import fd_length
 
 
 def _isotp(can_id: int) -> bool:
@@ -126,8 +127,16 @@ class CBrick:
         DBC's TelemetryEverySteps, as the emulator's --telemetry-every."""
         self.so.bs_set_telemetry_every(steps)
 
-    def rx_frame(self, can_id: int, data: bytes) -> None:
-        if self.host is not None and not _isotp(can_id):
+    def rx_frame(self, can_id: int, data: bytes, pad: bool = True) -> None:
+        """A frame from the host, signed with host_key if there is one and,
+        as every host does, padded to a CAN FD length with 0 (before the
+        trailer when signed); pad=False: the bytes exactly as given."""
+        signed = self.host is not None and not _isotp(can_id)
+        if pad and not _isotp(can_id):
+            t = TRAILER if signed else 0
+            data = data + bytes(fd_length(len(data) + t) - t - len(data))
+        if signed:
+            assert self.host is not None
             data = self.host.sign(can_id, data)
         self.so.bs_rx_frame(can_id, data, len(data))
 

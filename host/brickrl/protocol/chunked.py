@@ -30,6 +30,7 @@ from . import defs
 from .airtime import LinkTiming
 from .auth import HostAuth
 from .errors import ProtocolError
+from .framing import is_fd_length
 
 
 class BrickClient(Protocol):
@@ -75,6 +76,7 @@ class ChunkSizer:
 
     max_chunk: int
     overhead: int  # bytes a chunk frame carries besides its data: header and framing
+    frame_head: int = 0  # a chunk frame's data bytes besides the chunk: header and trailer (0: any length)
     weight: float = 0.0
     errors: float = 0.0
 
@@ -122,14 +124,18 @@ class ChunkSizer:
         (as much, unless the frame length limits it)."""
         e, h = self.byte_error, self.overhead - spare
         top = self.max_chunk + room
+        # only chunks whose frames have a CAN FD length (the last one's is
+        # padded up to the same length)
+        head = self.frame_head - spare
+        sizes = [c for c in range(MIN_CHUNK, top + 1) if not self.frame_head or is_fd_length(head + c)]
         if e <= 0:
-            return top
+            return sizes[-1]
         q = math.log1p(-e)
 
         def goodput(c: int) -> float:
             return c * math.exp(q * (c + h)) / (c + h + 2)
 
-        return max(range(MIN_CHUNK, top + 1), key=goodput)
+        return max(sizes, key=goodput)
 
 
 def _head(name: str, client: BrickClient, seq: int, **signals: int) -> bytes:
@@ -271,9 +277,9 @@ def upload(client: BrickClient, make_payload: Callable[[int], bytes], budget: fl
     raise ProtocolError(f"table upload to node {client.node} did not complete within {budget:.0f} s")
 
 
-def _count(got: dict[int, bytes], chunk: int, trailer: int) -> int | None:
-    """The transfer's chunk count, once its header (in the first chunks) is
-    in; trailer: the signature's bytes after the CRC (0 unsigned)."""
+def _size(got: dict[int, bytes], trailer: int) -> int | None:
+    """The transfer's length in bytes, once its header (in the first chunks)
+    is in; trailer: the signature's bytes after the CRC (0 unsigned)."""
     head, i = b"", 0
     while len(head) < defs.HEADER_LEN and i in got:
         head += got[i]
@@ -281,7 +287,7 @@ def _count(got: dict[int, bytes], chunk: int, trailer: int) -> int | None:
     if len(head) < defs.HEADER_LEN:
         return None
     sig = defs.db().decode_message("TableHeader", head[: defs.HEADER_LEN], decode_choices=False)
-    return -(-(defs.HEADER_LEN + int(sig["n_states"]) * int(sig["n_actions"]) + 2 + trailer) // chunk)
+    return defs.HEADER_LEN + int(sig["n_states"]) * int(sig["n_actions"]) + 2 + trailer
 
 
 def dump(client: BrickClient, budget: float) -> bytes:
@@ -300,6 +306,7 @@ def dump(client: BrickClient, budget: float) -> bytes:
         _begin(client, seq, "dump", chunk, 0, deadline, copies)
         got: dict[int, bytes] = {}
         n: int | None = None
+        size: int | None = None
         asked: set[int] | None = None  # what the last XferResend asked for (None: everything)
         resend_len = defs.db().get_message_by_name("XferResend").length
         gap = client._reply_wait(resend_len, chunk + HEAD)
@@ -311,15 +318,16 @@ def dump(client: BrickClient, budget: float) -> bytes:
             except queue.Empty:
                 cseq = None
             if cseq == seq:
-                got[index] = data
-                n = n if n is not None else _count(got, chunk, client._trailer)
+                got[index] = data[:chunk]  # a frame's 0s after its chunk are padding
+                size = size if size is not None else _size(got, client._trailer)
+                n = None if size is None else -(-size // chunk)
                 if n is None or len(got) < n:
                     continue
             elif cseq is not None:
                 continue  # an older transfer's chunk
-            if n is not None and all(i in got for i in range(n)):
+            if n is not None and size is not None and all(i in got for i in range(n)):
                 sizer.observe(len(asked) if asked is not None else n, 0, chunk - spare, copies)
-                return b"".join(got[i] for i in range(n))
+                return b"".join(got[i] for i in range(n))[:size]
             # the line went quiet with chunks missing: ask for them again
             span = range(n) if n is not None else range(max(got, default=0) + WINDOW + 1)
             missing = [i for i in span if i not in got]

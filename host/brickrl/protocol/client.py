@@ -17,7 +17,7 @@ from cantools.database.errors import EncodeError
 from . import auth, chunked, defs
 from .airtime import LinkTiming, backoff
 from .errors import ProtocolError
-from .framing import crc16
+from .framing import crc16, fd_length, is_fd_length
 
 
 @dataclass(frozen=True)
@@ -155,7 +155,7 @@ class BrickClient:
         # a signed frame's body leaves room for the trailer in the 64 bytes a frame may have
         frame = 64 if fd else 8
         body = min(frame, 64 - auth.TRAILER)
-        self.chunk_sizer = chunked.ChunkSizer(body - head, head + framing + auth.TRAILER)
+        self.chunk_sizer = chunked.ChunkSizer(body - head, head + framing + auth.TRAILER, head + auth.TRAILER)
         # a dump's chunk frames carry no trailer: their data may take its room
         self.dump_room = (frame - body) if key is not None else 0
         self._chunk_frames: queue.Queue[tuple[int, int, bytes]] = queue.Queue()
@@ -250,6 +250,9 @@ class BrickClient:
     def _on_message(self, msg: can.Message) -> None:
         if msg.is_error_frame or not msg.data or msg.data[0] != self.node:
             return
+        if not is_fd_length(len(msg.data)):  # no brick sends it: a damaged or foreign frame
+            self.refused += 1
+            return
         if msg.arbitration_id == self._pong and len(msg.data) > self._pong_seq:
             self._check_twin(msg.data[self._pong_seq])  # signed or not: a brick with another key counts
         if self.auth is not None or self._pairing is not None:
@@ -307,7 +310,14 @@ class BrickClient:
         """One frame, signed when this host has a key (each call with a new
         counter, copies too: the brick takes a counter once); signed=False:
         a transfer query (XferCheck, XferResend), which changes nothing."""
-        data = self.auth.sign(can_id, body, counter) if self.auth is not None and signed else body
+        # a CAN FD length, padded with 0: before the trailer when signed
+        # (the brick takes the chunk's length from the transfer, a command's
+        # from its message), at the end when not
+        if self.auth is not None and signed:
+            body = body + bytes(fd_length(len(body) + auth.TRAILER) - auth.TRAILER - len(body))
+            data = self.auth.sign(can_id, body, counter)
+        else:
+            data = body + bytes(fd_length(len(body)) - len(body))
         self.bus.send(
             can.Message(arbitration_id=can_id, data=data, is_extended_id=False, is_fd=len(data) > 8)
         )

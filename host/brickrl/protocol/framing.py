@@ -23,6 +23,24 @@ STREAM_PIECE_MAX = 5 + MAX_DATA + 1  # encoded len, id, data, crc
 LNP_PAYLOAD_MAX = 4 + MAX_DATA + 1
 
 
+FD_LENGTHS = (12, 16, 20, 24, 32, 48, 64)  # CAN FD data lengths above 8
+
+
+def fd_length(n: int) -> int:
+    """The CAN FD length a frame of n data bytes goes out at: n up to 8,
+    else the next of FD_LENGTHS (the brick's frame_fd_len)."""
+    if n <= 8:
+        return n
+    for k in FD_LENGTHS:
+        if n <= k:
+            return k
+    raise ValueError(f"{n} data bytes: a CAN FD frame holds at most {MAX_DATA}")
+
+
+def is_fd_length(n: int) -> bool:
+    return n <= 8 or n in FD_LENGTHS
+
+
 def crc16(data: bytes) -> int:
     return binascii.crc_hqx(data, 0xFFFF)
 
