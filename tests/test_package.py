@@ -7,9 +7,11 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import tarfile
+import time
 import zipfile
 from pathlib import Path
 
@@ -205,3 +207,71 @@ def test_installed_c_libraries_serve_the_other_backends(
     )
     assert p.returncode in (0, 1) and "with the C core" in p.stdout, p.stderr
     assert list((work / "cliff").glob("cliff-*/table.json"))
+
+
+@pytest.mark.parametrize("sig, code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_installed_train_and_emulate_stop_cleanly(
+    installed: tuple[Path, Path, dict[str, str], Path], sig: int, code: int
+) -> None:
+    """The installed brickrl, stopped as a terminal or a service manager
+    stops it: one line, the signal's exit code, no brick_emu left, no
+    temporary key folder left (tests/test_stops.py does the same on the
+    checkout)."""
+    from tests.test_stops import _emu_of, _gone
+
+    bin_, work, env, _ = installed
+    env = env | {"HOME": str(work / f"home-{sig}")}
+    out = work / f"stops-{sig}"
+    argv = ["train", "--room", "small", "--steps", "400000", "--curve-seeds", "0", "--out", str(out)]
+    argv.append("--quiet")
+    for args, last in ((argv, "brickrl train: stopped at step "), (["emulate"], "stopped after ")):
+        p = subprocess.Popen(
+            [str(bin_ / "brickrl"), *args],
+            cwd=work,
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+        )
+        emu, key_dir = _emu_of(p.pid)
+        deadline = time.monotonic() + 60
+        while args[0] == "train" and not list(out.glob("*/tables.qlog")) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(1.0)  # under way: the brick learning, or serving its link
+        os.killpg(p.pid, sig)
+        so, se = p.communicate(timeout=30)
+        assert p.returncode == code, se
+        assert "Traceback" not in se, se
+        assert (se if args[0] == "train" else so).strip().splitlines()[-1].startswith(last), (so, se)
+        assert _gone(emu), f"{args[0]}: brick_emu left running"
+        assert not key_dir.exists(), f"{args[0]}: its temporary key folder was left"
+
+
+def test_installed_cantools_decodes_a_log_the_installed_package_wrote(
+    installed: tuple[Path, Path, dict[str, str], Path],
+) -> None:
+    bin_, work, env, _ = installed
+    code = (
+        "from pathlib import Path\n"
+        "from brickrl.protocol import defs\n"
+        "from brickrl.protocol.loopback import open_link\n"
+        "with open_link('pty', log=Path('traffic.log')) as link:\n"
+        "    link.client.ping(); link.client.control('stop'); link.client.dump_table()\n"
+        "print(defs.DBC_PATH)\n"
+    )
+    dbc = _run([str(bin_ / "python"), "-c", code], work, env).stdout.strip().splitlines()[-1]
+    assert str(ROOT) not in dbc and "site-packages" in dbc, dbc
+    log = (work / "traffic.log").read_text()
+    out = subprocess.run(
+        [str(bin_ / "python"), "-m", "cantools", "decode", "--no-strict", dbc],
+        input=log,
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert out.returncode == 0, out.stderr
+    assert "Pong(" in out.stdout and "status: ok" in out.stdout and "DownChunk(" in out.stdout
+    assert "Wrong data size" not in out.stdout
