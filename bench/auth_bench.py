@@ -5,7 +5,7 @@
   signed, from the encoder.
 - A 216-byte table dump over IR at 2400 baud: the frames of one dump
   worked out from the protocol's rules for both (unsigned: 61-byte chunks,
-  no trailers; signed: the request and its Ack signed, the dump signed
+  64-byte frames, the last padded, no trailers; signed: the request and its Ack signed, the dump signed
   whole, its 61-byte chunk frames not one by one), and the signed one measured on the real C brick over the
   LNP loopback (bench.protocol_bench), which must agree.
 - The MAC on the RCX build: code size of core/mac.o and app/auth.o
@@ -56,7 +56,7 @@ def dump_bytes(signed: bool) -> tuple[int, int]:
     left = blob
     while left:
         n = min(chunk, left)
-        wire += lnp("DownChunk", HEAD + n)
+        wire += lnp("DownChunk", HEAD + chunk)  # the last one padded to the same CAN FD length
         frames += 1
         left -= n
     return frames, wire
