@@ -19,7 +19,7 @@ import can
 
 from .cbrick import CBrick, attach_bus, attach_fd
 from .client import BrickClient
-from .traffic import TeeBus
+from .traffic import TeeBus, Wrapper
 
 KINDS = ["vcan", "vcan-fd", "pty", "pty-fd", "lnp", "lnp-fd", "tcp-fd"]
 _channels = itertools.count()
@@ -33,7 +33,7 @@ class Link:
     counters: dict[str, int]
 
 
-class _CountingBus(can.BusABC):
+class _CountingBus(Wrapper):
     """Wraps a python-can bus to count frames and data bytes sent."""
 
     def __init__(self, inner: can.BusABC, counters: dict[str, int]) -> None:
@@ -51,14 +51,6 @@ class _CountingBus(can.BusABC):
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         return self.inner.recv(timeout), False
-
-    @property
-    def state(self) -> can.BusState:
-        return self.inner.state  # the wrapped bus's, as python-can defines it
-
-    @state.setter
-    def state(self, new_state: can.BusState) -> None:
-        self.inner.state = new_state
 
     def shutdown(self) -> None:
         super().shutdown()

@@ -51,7 +51,21 @@ def traffic_logger(path: Path | str) -> can.Listener:
     return can.Logger(str(path))
 
 
-class TeeBus(can.BusABC):
+class Wrapper(can.BusABC):
+    """A bus around another (`inner`): its state is the inner bus's."""
+
+    inner: can.BusABC
+
+    @property
+    def state(self) -> can.BusState:
+        return self.inner.state  # as python-can defines it
+
+    @state.setter
+    def state(self, new_state: can.BusState) -> None:
+        self.inner.state = new_state
+
+
+class TeeBus(Wrapper):
     """A bus that writes every frame it sends or receives to a log: each
     with its direction, the time it went or came, and the inner bus's
     channel."""
@@ -88,14 +102,6 @@ class TeeBus(can.BusABC):
             with self._order:
                 self.logger.on_message_received(msg)
         return msg, False
-
-    @property
-    def state(self) -> can.BusState:
-        return self.inner.state  # the wrapped bus's, as python-can defines it
-
-    @state.setter
-    def state(self, new_state: can.BusState) -> None:
-        self.inner.state = new_state
 
     def shutdown(self) -> None:
         super().shutdown()
