@@ -92,3 +92,25 @@ def test_brickrl_emulate_prints_the_channel_run_and_monitor_use(tmp_path: Path, 
         rest, err = proc.communicate(timeout=20)
     assert proc.returncode == 130, err  # stopped by Ctrl-C's signal, as a shell expects
     assert "stopped after" in rest
+
+
+def test_run_ends_when_the_brick_stops_by_itself(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """A brick that stops on its own (its button, its step limit: here the
+    simulator's) ends `run` at once with the step it stopped at, not a run
+    that waits for steps that will never come."""
+    from brickrl.protocol import auth
+
+    key = tmp_path / "brick.key"
+    with Emulator(load_room("small"), 300, realtime=True) as emu:
+        assert emu.key is not None
+        auth.write_key(key, emu.key)
+        argv = ["run", "--channel", emu.link, "--fd", "--key-file", str(key), "--steps", "100000"]
+        t0 = time.monotonic()
+        code = main([*argv, "--dump-every", "60", "--out", str(tmp_path / "runs")])
+        took = time.monotonic() - t0
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    assert "brick stopped at step 300;" in out, out
+    assert took < 300 * 0.1 + 4, f"{took:.1f} s"  # 300 steps of 100 ms, then at once
+    (log,) = (tmp_path / "runs").glob("brick-*/tables.qlog")
+    assert read_log(log).records[-1].step == 300

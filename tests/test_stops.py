@@ -9,6 +9,7 @@ runs a foreground job), so a signal reaches it as it would from a terminal."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -131,6 +132,64 @@ def test_a_brick_that_dies_ends_train_at_once_in_one_line(tmp_path: Path) -> Non
     assert last.startswith("brickrl train: the emulated brick exited (-9) at step"), err
     assert took < 2.5, f"{took:.1f} s to notice"
     assert not key_dir.exists()
+
+
+@pytest.mark.parametrize("after", [1, 3])
+def test_a_brick_gone_silent_ends_train_within_2_s_in_one_line(tmp_path: Path, after: int) -> None:
+    """SIGSTOP: the brick neither dies nor answers (a hung program, a
+    brick out of range). Stopped after 1 and after 3 logged tables, so the
+    stop lands while it runs or while the host holds it for a dump."""
+    argv = ["train", "--room", "small", "--steps", "400000", "--dump-every", "500"]
+    p = _start([*argv, "--curve-seeds", "0", "--out", str(tmp_path / "runs"), "--quiet"], tmp_path)
+    emu, key_dir = _emu_of(p.pid)
+    _wait_for_log(tmp_path, after)
+    os.kill(emu, signal.SIGSTOP)
+    t0 = time.monotonic()
+    try:
+        _, err = p.communicate(timeout=60)
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(emu, signal.SIGCONT)
+    took = time.monotonic() - t0
+    assert p.returncode == 1, err
+    assert "Traceback" not in err, err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("brickrl train: ") and "silent" in last, err
+    assert took < 2.5, f"{took:.1f} s to notice"
+    assert _gone(emu), "the stopped brick_emu was left behind"
+    assert not key_dir.exists()
+
+
+def test_run_ends_within_2_s_when_its_brick_goes_silent(tmp_path: Path) -> None:
+    """`brickrl run` against `brickrl emulate` over TCP, as against a brick
+    on a serial port: a learning brick that stops answering ends the run.
+    --realtime, as a brick runs: on simulated time the brick sends
+    hundreds of Telemetry frames a second, a backlog no real link carries,
+    which the host reads for a while after the brick has stopped."""
+    key = tmp_path / "brick.key"
+    emulate = _start(["emulate", "--tcp", "0", "--key-file", str(key), "--realtime"], tmp_path)
+    emu, _ = _emu_of(emulate.pid)
+    assert emulate.stdout is not None
+    channel = emulate.stdout.readline().split()[1]
+    argv = ["run", "--channel", channel, "--fd", "--key-file", str(key), "--steps", "10000000"]
+    run = _start([*argv, "--dump-every", "1", "--out", str(tmp_path / "runs"), "--quiet"], tmp_path)
+    try:
+        _wait_for_log(tmp_path, 2)
+        os.kill(emu, signal.SIGSTOP)
+        t0 = time.monotonic()
+        _, err = run.communicate(timeout=60)
+        took = time.monotonic() - t0
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(emu, signal.SIGCONT)
+        run.kill()
+        emulate.send_signal(signal.SIGINT)
+        emulate.communicate(timeout=30)
+    assert run.returncode == 1, err
+    assert "Traceback" not in err, err
+    last = err.strip().splitlines()[-1]
+    assert last.startswith("brickrl run: node 1 went silent"), err
+    assert took < 2.5, f"{took:.1f} s to notice: {err}"
 
 
 def test_brick_emu_exits_when_its_host_is_killed_outright(tmp_path: Path) -> None:

@@ -58,8 +58,9 @@ def test_rcx_program_fits_what_brickos_leaves_it(rcx_build) -> None:  # type: ig
     b = bm.check(rcx_build / "tonyq.lx", [_sender_stack()])
     assert not b.problems(), b
     # the keyed build carries 16 B of key and the code that installs it: 42 B
-    # more (measured: make rcx RCX_KEY_FILE=..., then make sizes' budget)
-    assert b.free_running - 48 >= bm.MARGIN, b
+    # more (measured: make rcx RCX_KEY_FILE=..., then make sizes' budget; the
+    # keyed build's own budget is checked in test_rcx_key_file_...)
+    assert b.free_running - 42 >= bm.MARGIN, b
     assert not bm.check(rcx_build / "tonyql.lx", []).problems()  # the Q(lambda) program: no sender task
 
 

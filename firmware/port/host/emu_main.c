@@ -241,7 +241,8 @@ static int sim_step(void)
     }
     pending_len = 0;
     if (!strcmp(line, "stop")) {
-        blink.running = 0;
+        blink.running = 0; /* not brick_control's stop: its motor command would move the simulation */
+        blink.next_status = (qu16)hal_now_ms(); /* told at once, as a stop on the brick's button is */
         return 0;
     }
     if (sscanf(line, "%u %u %u %u %u", &l, &r, &f, &b, &fresh) != 5) {

@@ -40,6 +40,7 @@ static void on_buttons(void)
     qu8 ev = rcx_buttons_poll(&buttons, (qu8)dkey, (qu16)hal_now_ms());
     if (ev & RCX_EV_PAUSE) {
         control(link.running ? OP(STOP) : OP(START));
+        link.next_status = (qu16)hal_now_ms(); /* a host watching is told at once, not in 2 s */
         if (!link.running)
             control(OP(SAVE));
     }

@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import contextlib
 import os
+import signal
 import subprocess
 import tempfile
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -96,6 +98,7 @@ class Emulator:
         self.finished = threading.Event()
         self.error: Exception | None = None  # what stopped the simulator, if anything did
         self.light_sum = 0.0
+        self.last_request = time.monotonic()  # wall clock: a watchdog on a process, not simulation
         req_r, req_w = os.pipe()  # brick -> simulator
         resp_r, resp_w = os.pipe()  # simulator -> brick
         cmd = [
@@ -178,6 +181,7 @@ class Emulator:
                         return
                     buf += chunk
                 line, buf = buf.split(b"\n", 1)
+                self.last_request = time.monotonic()
                 if line == b"S":
                     if tr.steps >= self.target:
                         self._resp.write(b"stop\n")
@@ -214,6 +218,8 @@ class Emulator:
     def close(self) -> None:
         if self.proc.poll() is None:
             self.proc.terminate()  # brick_emu prints its stats line and exits
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.proc.pid, signal.SIGCONT)  # a stopped one (SIGSTOP) too, not in 2 s
         try:
             self.proc.wait(2)
         except subprocess.TimeoutExpired:

@@ -23,9 +23,11 @@ from brickrl.stops import Terminated, exit_code
 from brickrl.tables.tablelog import TableLog
 from brickrl.tasks.registry import task_for_shape
 
-# Five Status periods (the DBC's StatusPeriodMs) without a Status or any
-# telemetry: the brick is gone.
-SILENCE = 5 * defs.STATUS_PERIOD_MS / 1000
+# Nothing heard for this long: the brick is gone (dead, hung, out of range).
+# A learning brick sends Telemetry every TelemetryEverySteps steps (1 s);
+# a stopped one only its Status, every StatusPeriodMs.
+SILENCE_RUNNING = 1.5
+SILENCE_STOPPED = 1.25 * defs.STATUS_PERIOD_MS / 1000
 
 
 @dataclass(frozen=True)
@@ -50,7 +52,12 @@ def run_brick(args: RunSettings, console: Console, bus: can.BusABC) -> int:
     pdict = params.as_dict()
     source = f"brick:node{args.node}@{args.channel}"
     with BrickClient(
-        bus, node=args.node, fd=args.fd, timeout=args.timeout, key=load_key(args.key_file)
+        bus,
+        node=args.node,
+        fd=args.fd,
+        timeout=args.timeout,
+        key=load_key(args.key_file),
+        silent_after=SILENCE_STOPPED,  # a dump or a command to a brick gone silent: seconds, not 60
     ) as brick:
         pong = brick.ping()  # before anything is created: a silent brick leaves no empty run behind
         out = new_run_dir(args.out, "brick")
@@ -94,20 +101,22 @@ def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) ->
         disable=args.quiet or not console.is_terminal,  # a bar's last frame is no line for a file
     ) as bar:
         job = bar.add_task("run", total=args.steps, info="")
-        heard = time.monotonic()
-        code = 0
+        code, quiet_limit = 0, SILENCE_STOPPED
         try:
             while step < args.steps:
                 try:
                     m = brick.telemetry.get(timeout=0.2)
                 except queue.Empty:
                     m = None
-                if m:
-                    heard = time.monotonic()
-                elif time.monotonic() - heard > SILENCE:
+                if m and m["kind"] == "Telemetry":
+                    quiet_limit = brick.silent_after = SILENCE_RUNNING  # it learns: it speaks every second
+                if m and m["kind"] == "Status" and not m["running"] and quiet_limit == SILENCE_RUNNING:
+                    break  # stopped on the brick (its button, its own limit): the run is over
+                quiet = time.monotonic() - (brick.last_heard() or 0)
+                if quiet > quiet_limit:
                     raise ProtocolError(
-                        f"node {args.node} sent nothing for {SILENCE:.0f} s (no telemetry, no status) "
-                        f"after step {step}: out of range of the tower, switched off or stopped?"
+                        f"node {args.node} went silent after step {step}: nothing heard for {quiet:.1f} s "
+                        "(no telemetry, no status): out of range of the tower, switched off or hung?"
                     )
                 if m and m["kind"] == "Status":
                     step = max(step, int(m["steps"]))
@@ -125,6 +134,7 @@ def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) ->
                     next_dump = time.monotonic() + args.dump_every
         except (KeyboardInterrupt, Terminated) as e:
             code = exit_code(e)
+    brick.silent_after = SILENCE_STOPPED
     brick.control("stop")
     last = dump_to_log()
     what = "stopped" if code else "brick stopped"

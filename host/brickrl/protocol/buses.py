@@ -65,6 +65,8 @@ class ByteStreamBus(can.BusABC):
         self._max_wait = max_wait
         self._rng = random.Random(lbt_seed)
         self._last_rx = 0.0  # when the last byte (anyone's) arrived
+        self.talk_end = 0.0  # half duplex: when this end's last byte will be off the air
+        self.heard_at = 0.0  # when the last byte not our own echo arrived (a live peer, damaged or not)
         self._tx_lock = threading.Lock()
         self.waited = 0.0  # seconds spent waiting for a quiet line, for benchmarks
         self.channel_info = f"{'LNP' if lnp else 'stream'} framing on {channel}"
@@ -82,6 +84,8 @@ class ByteStreamBus(can.BusABC):
         if self._echo is not None:
             self._echo += data
         self._last_tx = time.monotonic()
+        if self.timing.half_duplex:  # when this end's bytes are off the air, the other may answer
+            self.talk_end = max(self.talk_end, self._last_tx) + len(data) * self.timing.byte_time
 
     def _wait_quiet(self) -> None:
         """Half duplex: start only when nobody has sent a byte for the
@@ -162,6 +166,8 @@ class ByteStreamBus(can.BusABC):
             if data:
                 self._last_rx = time.monotonic()
             data = self._drop_echo(data)
+            if data:
+                self.heard_at = time.monotonic()
             frames = self._deframer.feed(data)
             if not data and time.monotonic() - self._last_rx > self.timing.quiet:
                 frames += self._deframer.idle()  # quiet: a frame still "under way" never ends

@@ -16,7 +16,7 @@ from cantools.database.errors import EncodeError
 
 from . import auth, chunked, defs
 from .airtime import LinkTiming, backoff
-from .errors import ProtocolError
+from .errors import BrickSilent, ProtocolError
 from .framing import crc16, fd_length, is_fd_length
 
 
@@ -121,13 +121,18 @@ class BrickClient:
         transfers: str = "auto",
         transfer_budget: float = 60.0,
         key: bytes | None = None,
+        silent_after: float | None = None,
     ) -> None:
         """transfers: "isotp", "chunks" (chunked.py: selective repeat), or
         "auto": chunks on a byte link (a bus that tells its timing), ISO-TP
         on CAN. transfer_budget: seconds a table transfer may take in all.
         key: the brick's pairing key (auth.py): every frame is signed with
         it and only the brick's answers to this host's frames are taken;
-        without one the host can only Ping and pair."""
+        without one the host can only Ping and pair.
+        silent_after: once the brick has been heard, a wait raises
+        BrickSilent when nothing (no frame of its, no byte on a byte link)
+        has come for this many seconds (longer than the brick's heartbeat
+        in the state it is in); None: only the retries bound a wait."""
         if transfers not in ("auto", "isotp", "chunks"):
             raise ValueError(f"transfers {transfers!r}: auto, isotp or chunks")
         if not 0 <= node <= defs.MAX_NODE:
@@ -183,6 +188,8 @@ class BrickClient:
         self._lengths = {m.frame_id: m.length for m in defs.db().messages}
         self.telemetry = TelemetryQueue(self._tele, maxsize=100_000)
         self.link_error: Exception | None = None  # the bus read that failed, if one did
+        self.silent_after = silent_after
+        self._heard_at: float | None = None  # the last frame from this node
         self.notifier = can.Notifier(bus, [_Heard(self._on_message, self._on_link_error)], timeout=0.01)
         self._open_isotp()
 
@@ -250,6 +257,7 @@ class BrickClient:
     def _on_message(self, msg: can.Message) -> None:
         if msg.is_error_frame or not msg.data or msg.data[0] != self.node:
             return
+        self._heard_at = time.monotonic()  # a damaged or badly signed frame is a live brick too
         if not is_fd_length(len(msg.data)):  # no brick sends it: a damaged or foreign frame
             self.refused += 1
             return
@@ -339,12 +347,40 @@ class BrickClient:
         if self.link_error is not None:
             raise ProtocolError(f"the link to node {self.node} failed: {self.link_error}")
 
+    def last_heard(self) -> float | None:
+        """time.monotonic() of the last frame from this node (or byte on a byte link)."""
+        byte = getattr(self.bus, "heard_at", None)  # a byte link hears damaged frames' bytes too
+        times = [t for t in (self._heard_at, byte) if t]
+        return max(times) if times else None
+
+    def _check_silence(self) -> None:
+        """BrickSilent once the brick, heard before, has said nothing at all
+        for silent_after while this host waits on it: longer than its
+        heartbeat (Status, Telemetry), so a live brick would have spoken,
+        even one whose reply was lost (that is a retry's business)."""
+        heard = self.last_heard()
+        if self.silent_after is None or heard is None:
+            return  # never heard: the retries' own message says more
+        # half duplex: the brick cannot speak while this host's bytes are on the air
+        since = max(heard, getattr(self.bus, "talk_end", 0.0))
+        quiet = time.monotonic() - since
+        if quiet >= self.silent_after:
+            raise BrickSilent(
+                f"node {self.node} went silent: nothing heard from it for {quiet:.1f} s, "
+                "asked and unanswered: hung, switched off or out of range?"
+            )
+
     def _reply(self, timeout: float) -> can.Message | None:
         self.check_link()
-        try:
-            msg = self._replies.get(timeout=timeout)
-        except queue.Empty:
-            return None
+        end = time.monotonic() + timeout
+        while True:  # in slices, so a brick gone silent is seen within one
+            try:
+                msg = self._replies.get(timeout=max(0.0, min(end - time.monotonic(), 0.1)))
+                break
+            except queue.Empty:
+                self._check_silence()
+                if time.monotonic() >= end:
+                    return None
         if msg is _LINK_DOWN:
             self._replies.put(msg)  # for every later wait too
             self.check_link()

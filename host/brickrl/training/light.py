@@ -42,6 +42,10 @@ from brickrl.training.selection import VALIDATION_STARTS, Choice, choose, kept_s
 from brickrl.training.study import SeedRun, study
 from brickrl_sim.lightroom import Room, load_room
 
+# An emulated brick that stops answering (stopped, hung) ends the run within
+# this many seconds of wall time, in one line.
+SILENT_S = 2.0
+
 
 @dataclass(frozen=True)
 class LightSettings:
@@ -215,7 +219,11 @@ def _train_emulator(  # type: ignore[no-untyped-def]
     with Emulator(room, args.steps, seed=args.world_seed(room), hold_every=args.dump_every) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
-            with BrickClient(bus, node=1, fd=True, timeout=2.0, key=emu.key) as brick:
+            # a pty answers in microseconds: short waits, so that a brick gone
+            # silent (stopped, hung) ends the run within SILENT_S, not a hang
+            with BrickClient(
+                bus, node=1, fd=True, timeout=SILENT_S / 4, key=emu.key, silent_after=SILENT_S / 2
+            ) as brick:
                 brick.ping()
                 start_learning(brick, params, task.id)
                 source = f"emulator:{room.name}"
@@ -227,6 +235,12 @@ def _train_emulator(  # type: ignore[no-untyped-def]
                     if emu.proc.poll() is not None:  # died: no dump will ever come
                         raise RuntimeError(
                             f"the emulated brick exited ({emu.proc.returncode}) at step {emu.tracker.steps}"
+                        )
+                    quiet = time.monotonic() - emu.last_request
+                    if not (done or emu.held.is_set()) and quiet > SILENT_S * 0.75:
+                        raise RuntimeError(
+                            f"the emulated brick went silent at step {emu.tracker.steps}: no sensor "
+                            f"request for {quiet:.1f} s (stopped or hung)"
                         )
                     tr = emu.tracker
                     n = tr.steps - last_steps
@@ -244,6 +258,7 @@ def _train_emulator(  # type: ignore[no-untyped-def]
                             return
                         emu.held.clear()
                         brick.control("start")
+                        emu.last_request = time.monotonic()  # the watchdog counts from the start
         finally:
             bus.shutdown()
 
