@@ -165,10 +165,11 @@ def test_cantools_reads_the_traffic_exactly_as_the_docs_show(tmp_path: Path) -> 
     the checkout's root, the log on stdin) on a log of signed traffic."""
     doc = (ROOT / "docs" / "protocol.md").read_text()
     lines = [ln.strip().split("  #")[0].strip() for ln in doc.splitlines() if "python -m cantools" in ln]
-    assert lines == [
+    assert lines[:2] == [
         "python -m cantools dump protocol/brickrl.dbc",
         "python -m cantools decode --no-strict protocol/brickrl.dbc < traffic.log",
     ]
+    lines = lines[:2]  # monitor: the next test
     log = tmp_path / "traffic.log"
     with open_link("pty", log=log) as link:
         link.client.ping()
@@ -186,6 +187,60 @@ def test_cantools_reads_the_traffic_exactly_as_the_docs_show(tmp_path: Path) -> 
             out = p.stdout
             assert "Ping(" in out and "Pong(" in out and "status: ok" in out and "DownChunk(" in out
             assert "Wrong data size" not in out and "Traceback" not in p.stderr
+
+
+def _in_a_terminal(argv: list[str], seconds: float) -> tuple[int, str]:
+    """argv run on a pty of 40 x 120 for `seconds`, then `q` typed: its exit
+    status and the screen's text (escape sequences blanked)."""
+    import pty
+    import re
+    import select
+    import time
+
+    pid, fd = pty.fork()
+    if pid == 0:  # the child: a curses program needs a terminal it can size
+        os.chdir(ROOT)
+        os.execve(argv[0], argv, os.environ | {"TERM": "xterm", "LINES": "40", "COLUMNS": "120"})
+    screen = b""
+
+    def read_for(t: float) -> None:
+        nonlocal screen
+        end = time.monotonic() + t
+        while time.monotonic() < end:
+            if select.select([fd], [], [], 0.1)[0]:
+                try:
+                    screen += os.read(fd, 65536)
+                except OSError:  # the child closed its terminal
+                    return
+
+    try:
+        read_for(seconds)
+        os.write(fd, b"q")
+        read_for(2)
+    finally:
+        _, status = os.waitpid(pid, 0)
+        os.close(fd)
+    return os.waitstatus_to_exitcode(status), re.sub(rb"\x1b[\[(][0-9;?]*[a-zA-Z]?", b" ", screen).decode(
+        errors="replace"
+    )
+
+
+def test_cantools_monitor_shows_a_brick_live_as_the_docs_show(tmp_path: Path) -> None:
+    """docs/protocol.md's monitor line, CHANNEL an emulated brick's TCP
+    port, in a terminal: the brick's signed Status decoded on the screen."""
+    from brickrl.brick.emulator import Emulator
+    from brickrl_sim.lightroom import load_room
+
+    doc = (ROOT / "docs" / "protocol.md").read_text()
+    (line,) = [ln.strip().split("  #")[0].strip() for ln in doc.splitlines() if "cantools monitor" in ln]
+    assert line == "python -m cantools monitor -i brickrl-stream -c CHANNEL --fd protocol/brickrl.dbc"
+    with Emulator(load_room("small"), 1000, tcp=True, realtime=True) as emu:
+        argv = line.replace("CHANNEL", emu.link).split()
+        argv[0] = sys.executable
+        code, screen = _in_a_terminal(argv, 5)
+    assert code == 0, screen
+    assert "Status( node: 1, running: 0" in screen, screen
+    assert "Traceback" not in screen and "Error" not in screen.replace("Errors: 0", ""), screen
 
 
 def test_every_frame_of_a_session_has_a_can_fd_length_and_asc_reads_it_quietly(
