@@ -212,6 +212,8 @@ def _forgeries(node: int) -> list[tuple[str, int, bytes]]:
         ("Control", db.encode_message("Control", dict(node=node, seq=9, op=defs.OPS["start"]))),
         ("SetNode", db.encode_message("SetNode", dict(node=node, seq=9, new_node=9))),
         ("SetSeed", db.encode_message("SetSeed", dict(node=node, seq=9, seed=7))),
+        ("XferCheck", db.encode_message("XferCheck", dict(node=node, seq=9))),
+        ("XferResend", db.encode_message("XferResend", dict(node=node, seq=9, first=0, bits=0xFFFFFFFF, copies=4))),
         (
             "XferBegin",
             db.encode_message("XferBegin", dict(node=node, seq=9, dir=0, chunk=40, size=236, copies=1)),
@@ -264,25 +266,17 @@ def test_a_brick_obeys_only_its_own_host(medium: str) -> None:
         for node in (1, 2):
             for _what, fid, data in _forgeries(node):
                 _send(room.attacker, fid, data)
-                sent[node] += fid != defs.frame_id("UpChunk")
+                sent[node] += 1
                 time.sleep(0.003)
         time.sleep(0.5)
         assert [state(b) for b in room.bricks] == before, "a forged frame changed a brick"
 
         for i, node in enumerate((1, 2)):
             acks = room.replies(node)[heard[i] :]
-            refused = [a for a in acks if a["status"] in REFUSED]
-            # (a replayed XferCheck, a query, gets a finished upload's answer again: it changes nothing)
-            said_ok = [a for a in acks if a["status"] == 0 and a["cmd"] != defs.UPLOAD_CMD]
-            assert not said_ok, f"node {node} said ok to an attacker"
-            # each command answered with its reason; chunks and copies in the error count
-            assert len(refused) >= sent[node]
-            assert (room.bricks[i].errors() - errors[i]) % 256 >= len(refused)
-            assert {a["status"] for a in refused} >= {
-                defs.STATUS["unsigned"],
-                defs.STATUS["bad_tag"],
-                defs.STATUS["stale"],
-            }
+            # refused in silence: no answer spends the brick's air on an attacker
+            assert acks == [], f"node {node} answered an attacker: {acks}"
+            # and counted, for its owner to see (chunks and copies too)
+            assert (room.bricks[i].errors() - errors[i]) % 256 >= sent[node]
 
         # the hosts go on, each with its own answers
         for host in room.hosts:
@@ -295,8 +289,8 @@ def test_a_brick_obeys_only_its_own_host(medium: str) -> None:
 def test_a_host_never_takes_another_hosts_answers(medium: str) -> None:
     """Host A commands brick 1 while host B, paired with brick 2, sends
     brick 1 commands with the same sequence numbers: brick 1 refuses B's
-    (signed with A's key, bound to B's frames), A takes none of those
-    refusals, and B is told its brick did not answer."""
+    in silence (counted in its Status errors), A goes on undisturbed, and B
+    is told its brick did not answer."""
     with ROOMS[medium]() as room:
         host_a = room.hosts[0]
         stray = BrickClient(room.make_bus(), node=1, fd=True, key=KEY_B, timeout=0.2, retries=1)
@@ -317,6 +311,7 @@ def test_a_host_never_takes_another_hosts_answers(medium: str) -> None:
         assert stray.auth is not None
         stray.auth.synced = True  # it sends its commands, not Pings brick 1 would not answer it
         stray._seq = host_a._seq  # the same sequence numbers
+        errors_before = room.bricks[0].errors()
         threads = [threading.Thread(target=a_work), threading.Thread(target=b_work)]
         for t in threads:
             t.start()
@@ -325,8 +320,8 @@ def test_a_host_never_takes_another_hosts_answers(medium: str) -> None:
         stray.close()
         assert not errors, errors
         assert room.bricks[0].params()[2] == 30 + 19  # A's last alpha; none of B's
-        refusals = [a for a in room.replies(1) if a["status"] in REFUSED]
-        assert refusals  # brick 1 did answer B: with its refusal, which A never took
+        assert not [a for a in room.replies(1) if a["status"] in REFUSED]  # B got no answer
+        assert (room.bricks[0].errors() - errors_before) % 256 >= 6  # B's commands, counted
 
 
 def test_an_unpaired_brick_answers_ping_and_pairing_only() -> None:
@@ -337,8 +332,10 @@ def test_an_unpaired_brick_answers_ping_and_pairing_only() -> None:
         try:
             plain = BrickClient(room.make_bus(), node=3, fd=True, timeout=0.3, retries=1)
             assert plain.ping()["paired"] == 0
-            with pytest.raises(ProtocolError, match="not_paired"):
-                plain.set_params(0, 0, 40, 100, 20)
+            errors = brick.errors()
+            with pytest.raises(ProtocolError, match="only frames signed with its key"):
+                plain.set_params(0, 0, 40, 100, 20)  # refused in silence, and counted
+            assert brick.errors() == errors + 2  # both tries
             new = auth.new_key()
             with pytest.raises(ProtocolError, match="pair_closed"):
                 plain.pair(new)  # no hand on the brick
@@ -376,9 +373,10 @@ def test_counters_survive_a_restart() -> None:
     again = CBrick(node=1, frame_len=64, key=KEY_A, keep_store=True)
     assert again.paired()
     assert again.counters()[0] >= rx
+    errors = again.errors()
     for m in recorded:
         again.rx_frame(m.arbitration_id, bytes(m.data))
     assert again.params()[2] != 44
-    frames = again.tx_frames()
-    acks = [f for f in frames if f[0] == defs.frame_id("Ack")]
-    assert acks and all(f[1][3] == defs.STATUS["stale"] for f in acks)
+    # stale: refused in silence, and counted
+    assert not [f for f in again.tx_frames() if f[0] == defs.frame_id("Ack")]
+    assert again.errors() == errors + len(recorded) > errors

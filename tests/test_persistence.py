@@ -75,9 +75,11 @@ def test_table_params_node_and_pairing_survive_a_restart() -> None:
     learn = defs.db().encode_message("Control", {"node": 1, "seq": 5, "op": defs.OPS["learn"]})
     again.rx_frame(CONTROL, learn)
     assert _acks(again) == ["ok"]
-    # and what was signed before the restart is stale after it
+    # and what was signed before the restart is stale after it: refused in
+    # silence, counted in Status's errors
+    errors = again.errors()
     again.so.bs_rx_frame(CONTROL, recorded, len(recorded))
-    assert _acks(again) == ["stale"]
+    assert _acks(again) == [] and again.errors() == errors + 1
 
 
 def _reported(again: CBrick) -> list[str]:

@@ -157,7 +157,7 @@ def test_a_paired_brick_is_unmoved_by_malformed_signed_commands(cmds: list[tuple
 def test_the_fuzz_check_sees_the_bricks_acks() -> None:
     """The Ack id and layout above come from the DBC: a command cut short
     is answered by an Ack that says so (protovec's brick is not paired: it
-    decodes Ping alone, and refuses the rest unread)."""
+    decodes Ping alone, and refuses the rest unread, in silence)."""
     ping = defs.db().encode_message("Ping", {"node": 1, "seq": 4, "host_version": defs.PROTOCOL_VERSION})
     control = defs.db().encode_message("Control", {"node": 1, "seq": 5, "op": 0})
     script = f"brick {PING} {ping[:-1].hex()}\nbrick {CONTROL} {control.hex()}\n"
@@ -166,7 +166,6 @@ def test_the_fuzz_check_sees_the_bricks_acks() -> None:
     got = [defs.db().decode_message("Ack", bytes.fromhex(a.split()[2]), decode_choices=False) for a in acks]
     assert [(a["seq"], a["cmd"], a["status"]) for a in got] == [
         (4, PING & 0xFF, defs.STATUS["bad_length"]),
-        (5, CONTROL & 0xFF, defs.STATUS["not_paired"]),
     ]
 
 

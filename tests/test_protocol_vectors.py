@@ -30,7 +30,7 @@ BRICK_SENDS |= {"XferState", "DownChunk", "AuthTrailer"}
 def test_every_message_has_vectors() -> None:
     assert {v["name"] for v in VECTORS} == {m.name for m in defs.db().messages}
     assert {m.name for m in defs.db().messages} == BRICK_RECEIVES | BRICK_SENDS
-    assert ALL["protocol_version"] == defs.PROTOCOL_VERSION == 3
+    assert ALL["protocol_version"] == defs.PROTOCOL_VERSION == 4
     # signed vectors both ways, bound and unbound, and a signed table transfer
     assert {v["direction"] for v in SIGNED} == {auth.TO_BRICK, auth.TO_HOST}
     assert {v["bind"] != auth.UNBOUND.hex() for v in SIGNED} == {True, False}
@@ -108,8 +108,7 @@ def test_the_c_brick_takes_the_signed_vectors_and_signs_as_python_does() -> None
     b.tx_frames()
     assert not b.paired()
     b.rx_frame(params_v["id"], bytes.fromhex(params_v["frame"]))
-    [(i, d)] = _brick_frames(b)
-    assert i == fid("Ack") and defs.db().decode_message(i, d)["status"] == "not_paired"
+    assert _brick_frames(b) == [] and b.errors() == 1  # not_paired, refused in silence
 
     b.hand_on()
     b.rx_frame(pair_v["id"], bytes.fromhex(pair_v["frame"]))
@@ -123,9 +122,11 @@ def test_the_c_brick_takes_the_signed_vectors_and_signs_as_python_does() -> None
     damaged = bytearray.fromhex(params_v["frame"])
     damaged[-1] ^= 1
     b.rx_frame(params_v["id"], bytes(damaged))
-    [(i, d)] = _brick_frames(b)
-    assert _opened(key, i, d, bytes(damaged[-auth.TAG :]))["status"] == status["bad_tag"]
+    assert _brick_frames(b) == [] and b.errors() == 2  # bad_tag, in silence
     assert b.params() == before
+    b.rx_frame(params_v["id"], bytes.fromhex(params_v["frame"]))  # within the hold-off: not checked
+    assert _brick_frames(b) == [] and b.errors() == 3 and b.params() == before
+    b.so.bs_set_time(defs.AUTH_HOLDOFF_MS)
     b.rx_frame(params_v["id"], bytes.fromhex(params_v["frame"]))
     [(i, d)] = _brick_frames(b)
     assert b.params() == bytes([0, 0, 32, 115, 25])
@@ -137,8 +138,7 @@ def test_the_c_brick_takes_the_signed_vectors_and_signs_as_python_does() -> None
     assert d == auth.seal(key, ack_v["direction"], ack_v["id"], body, counter, bind)
     assert b.counters()[0] == params_v["counter"]
     b.rx_frame(params_v["id"], bytes.fromhex(params_v["frame"]))  # a replay: its counter is used
-    [(i, d)] = _brick_frames(b)
-    assert _opened(key, i, d, bind)["status"] == status["stale"]
+    assert _brick_frames(b) == [] and b.errors() == 4  # stale, in silence
 
     # the Ping: its counter a nonce, below the last taken, and answered
     b.rx_frame(ping_v["id"], bytes.fromhex(ping_v["frame"]))

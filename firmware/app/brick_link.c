@@ -178,6 +178,13 @@ void brick_poll(brick_link *b)
         PUT(buf, STATUS, TABLE_CRC_OK, b->store_ok);
         HOLD(b, UN_STATUS);
         b->next_status = (qu16)(now + PROTO_STATUS_PERIOD_MS);
+        /* A transfer's state ends with it: done, refused, or, here, when
+         * no frame of it came for XferIdleMs (a host that has what it
+         * wanted says nothing more). */
+        if (b->xfer_idle < PROTO_XFER_IDLE_MS / PROTO_STATUS_PERIOD_MS)
+            b->xfer_idle++;
+        else
+            b->up.active = b->down.active = 0;
         for (i = 0; i < sizeof b->heard[0]; i++) { /* the period over: [0] to [1], [0] emptied */
             b->heard[1][i] = b->heard[0][i];
             b->heard[0][i] = 0;

@@ -81,6 +81,7 @@ typedef struct {
     qu8 down_again;  /* rounds of the dump's last request to send, counting the one going out (0 or 1: no more) */
     qu8 down_first;  /* that request: first, bits (first 0xFF: every chunk) */
     qu32 down_bits;
+    qu8 xfer_idle;   /* Status periods since the last transfer frame: at XferIdleMs both transfers end */
     /* Node ids other bricks were heard on (their Status or Pong), bit n of
      * byte n / 8: [0] since the last Status went out, [1] the period
      * before, so SetNode can refuse an id that answers on the bus. */
@@ -92,6 +93,10 @@ typedef struct {
      * sets it: the emulator's --pair-open; the RCX takes no Pair), so Pair may set a key. */
     brick_auth auth;
     qu8 pair_open;
+#ifndef BRICK_AIR_BOUNDS_GUESSES
+    qu8 tag_hold;      /* 1: a tag failed, and no tag is checked before tag_hold_end */
+    qu16 tag_hold_end; /* 16-bit ms: AuthHoldoffMs is far below the wrap */
+#endif
     qu32 up_floor;           /* the host counter before the upload's XferBegin */
     proto_frame txq[BRICK_TXQ];
     qu8 tx_head, tx_count;

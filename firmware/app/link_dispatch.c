@@ -67,32 +67,37 @@ static int pair(brick_link *b, const proto_frame *f)
 #endif
 
 /* The frame's trailer checked: QC_OK and the body's length in *len, or
- * why it is refused. An unpaired brick takes Ping alone (and Pair); a
- * paired one answers an unsigned Ping too (with a Pong signed but bound
- * to nothing, which no host takes as an answer), and a signed Ping's
- * counter is a nonce, not checked. */
-/* Frames that change nothing the brick keeps: Ping and the transfer
- * queries (where is the upload, send these chunks again), taken signed or
- * not, their counters not checked. */
-#define QUERY(id) ((id) == FRAME_ID(PING) || (id) == FRAME_ID(XFER_CHECK) || (id) == FRAME_ID(XFER_RESEND))
-
+ * why it is refused. An unpaired brick takes Ping alone (and Pair, before
+ * this). A paired one takes only frames signed with its key and, but for
+ * Ping, fresh: the transfer queries too, or one unsigned XferResend would
+ * have it send a whole dump again. A Ping's counter is a nonce (a host
+ * that lost its counter learns the brick's from the Pong), so a replayed
+ * Ping is answered, with a Pong bound to a nonce no host is waiting for.
+ * After a bad tag no tag is checked for AuthHoldoffMs: guesses at a tag
+ * come no faster than that on any link (protocol/README.md, "Guessing").
+ * BRICK_AIR_BOUNDS_GUESSES (the RCX): its medium is slower than that
+ * already (a signed frame is over 60 ms of IR), so the code is left out. */
 static int authentic(brick_link *b, const proto_frame *f, qu8 *len)
 {
     qu16 body = f->len;
     qu32 ctr;
     int st;
-    qu8 query;
-    *len = f->len;
     memset(b->auth.bind, 0, AUTH_TAG);
-    if (!b->auth.paired)
+    if (!b->auth.paired) {
+        *len = f->len;
         return f->id == FRAME_ID(PING) ? QC_OK : ST(NOT_PAIRED);
+    }
+#ifndef BRICK_AIR_BOUNDS_GUESSES
+    if (b->tag_hold && !MS16_REACHED((qu16)hal_now_ms(), b->tag_hold_end))
+        return ST(BAD_TAG);
+#endif
     st = auth_open(&b->auth, f->id, f->data, &body, &ctr);
-    query = QUERY(f->id);
-    if (query && st == ST(UNSIGNED))
-        return QC_OK;
-    if (st == QC_OK)
-        *len = (qu8)body;
-    if (st || query)
+#ifndef BRICK_AIR_BOUNDS_GUESSES
+    b->tag_hold = (qu8)(st == ST(BAD_TAG));
+    b->tag_hold_end = (qu16)(hal_now_ms() + PROTO_AUTH_HOLDOFF_MS);
+#endif
+    *len = (qu8)body;
+    if (st || f->id == FRAME_ID(PING))
         return st;
     /* The upload's own trailer, made before its XferBegin, is above this;
      * a copy of the XferBegin of the upload under way keeps it. */
@@ -142,13 +147,11 @@ static void command(brick_link *b, const proto_frame *f)
         st = pair(b, f);
         goto answer;
     }
-    st = authentic(b, f, &len);
-    if (st) {
-        /* Refused and said why, unless no one could take the answer: a
-         * broadcast (another host's, for its own bricks) or a chunk. */
-        if (d[0] != PROTO_BROADCAST_NODE && f->id != FRAME_ID(UP_CHUNK))
-            goto answer;
-        b->errors++;
+    if (authentic(b, f, &len)) {
+        /* Refused in silence, counted in Status's errors: an answer would
+         * spend the brick's air on whoever sends bad frames, and tell a
+         * guesser how it fared. */
+        b->errors++; /* it wraps: a host watching takes the difference */
         return;
     }
     p = b->app->core.p;
@@ -228,7 +231,7 @@ void brick_rx(brick_link *b, const proto_frame *f)
             if (b->auth.paired)
                 finish_upload(b, b->tp.rx_len, 0);
             else
-                ack(b, SEQ_CMD(0, PROTO_UPLOAD_CMD), ST(NOT_PAIRED));
+                b->errors++; /* not_paired, in silence as every refusal of a frame's signature */
         } else if (ev == ISOTP_RX_ERROR) {
             memset(b->auth.bind, 0, AUTH_TAG);
             ack(b, SEQ_CMD(0, PROTO_UPLOAD_CMD), ST(BAD_LENGTH) | DETAIL(1));

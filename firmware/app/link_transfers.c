@@ -80,6 +80,14 @@ static int finish_upload(brick_link *b, qu16 n, qu8 chunked)
         memcpy(b->app->table, p + BRICK_XFER_HEAD, cn);
         qc_episode_start(&b->app->core); /* the old transition is not in this table */
     }
+#ifndef BRICK_NO_ISOTP
+    /* ISO-TP's frames are not signed: an upload whose own trailer fails
+     * came from no one this brick answers (refused in silence, counted) */
+    if (!chunked && (status == ST(UNSIGNED) || status == ST(BAD_TAG) || status == ST(STALE))) {
+        b->errors++;
+        return status;
+    }
+#endif
     ack(b, SEQ_CMD(seq, PROTO_UPLOAD_CMD), (qu16)status);
     return status;
 }
@@ -128,6 +136,7 @@ static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq)
     qu8 chunk = GET8(d, XFER_BEGIN, CHUNK);
     qu32 size = GET(d, XFER_BEGIN, SIZE);
     qu8 dump = GET8(d, XFER_BEGIN, DIR) == BRICKRL_MSGS_XFER_BEGIN_DIR_DUMP_CHOICE;
+    b->xfer_idle = 0;
     /* an upload's chunk frames carry a trailer, a dump's do not */
     if (PADDED(b) || chunk > (dump ? FRAME_MAX(b) : BODY_MAX(b)) - CHUNK_HEAD)
         return ST(BAD_LENGTH);
@@ -166,6 +175,7 @@ static void xfer_state(brick_link *b)
 static void xfer_frame(brick_link *b, const proto_frame *f, qu8 flen, qu8 seq)
 {
     const qu8 *d = f->data;
+    b->xfer_idle = 0;
     if (f->id == FRAME_ID(UP_CHUNK)) {
         qu8 i = GET8(d, UP_CHUNK, INDEX), len = chunks_len(&b->up, i);
         qu32 bits;

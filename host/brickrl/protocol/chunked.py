@@ -51,6 +51,7 @@ class BrickClient(Protocol):
     ) -> None: ...
     def _next_seq(self) -> int: ...
     def _sync(self, budget: float | None = None) -> None: ...
+    def resync(self, budget: float) -> bool: ...
     def _wait(
         self, reply: str, seq: int | set[int], cmd: int | None, timeout: float
     ) -> dict[str, int] | None: ...
@@ -182,11 +183,10 @@ def _framing(client: BrickClient) -> int:
 
 
 def _send(client: BrickClient, can_id: int, data: bytes) -> None:
-    """Signed, each copy with a counter of its own; the queries (XferCheck,
-    XferResend) are not: they change nothing, and an IR frame 8 bytes
-    shorter gets through a bad link far more often."""
-    query = can_id in (defs.frame_id("XferCheck"), defs.frame_id("XferResend"))
-    client.send_frame(can_id, data, signed=not query)
+    """Signed, each copy with a counter of its own, the queries (XferCheck,
+    XferResend) too: a paired brick acts on nothing unsigned (one unsigned
+    XferResend once had it send a whole dump again)."""
+    client.send_frame(can_id, data)
 
 
 def _begin(
@@ -210,17 +210,14 @@ def _begin(
         ack = client._wait("Ack", seq, cmd, wait)
         client.chunk_sizer.observe_frames(1, ack is None, trip, sends)
         if ack is None:
+            # perhaps refused in silence as stale: the brick restarted (RUN,
+            # or Off and On) and took up its counters from their stored
+            # floors, above this host's; learn them from a Ping, once
+            resynced = resynced or client.resync(max(0.0, min(deadline - time.monotonic(), 4 * wait)))
             continue
         name = defs.status_name(ack["status"])
         if name == "ok":
             return
-        if name == "stale" and client.auth is not None and not resynced:
-            # the brick restarted (RUN, or Off and On) and took up its
-            # counters from their stored floors, above this host's: learn
-            # them from a Ping and go on above them, once
-            client.auth.synced, resynced = False, True
-            client._sync(max(0.0, deadline - time.monotonic()))
-            continue
         if name != "busy":
             raise ProtocolError(client._refusal(f"the chunked {direction}", ack["status"]))
     raise ProtocolError(f"node {client.node} did not answer XferBegin ({direction}) within the budget")

@@ -231,7 +231,6 @@ class BrickClient:
         answers = {fid("Pong"): (fid("Ping"),)}
         acks = {m.frame_id & 0xFF: (m.frame_id,) for m in defs.db().messages if m.senders == ["HOST"]}
         acks[defs.UPLOAD_CMD] = (fid("TableHeader"),)  # the upload's Ack: bound to the upload
-        del acks[fid("XferCheck") & 0xFF]  # no_transfer, to an unsigned query: unasked, fresh
         return answers, acks
 
     def _authentic(self, can_id: int, data: bytes) -> bytes | None:
@@ -317,7 +316,7 @@ class BrickClient:
     def send_frame(self, can_id: int, body: bytes, counter: int | None = None, signed: bool = True) -> None:
         """One frame, signed when this host has a key (each call with a new
         counter, copies too: the brick takes a counter once); signed=False:
-        a transfer query (XferCheck, XferResend), which changes nothing."""
+        unsigned even with a key (tests: what an outsider sends)."""
         # a CAN FD length, padded with 0: before the trailer when signed
         # (the brick takes the chunk's length from the transfer, a command's
         # from its message), at the end when not
@@ -456,19 +455,38 @@ class BrickClient:
             seq = self._send(name, **signals)
             ack = self._wait("Ack", seq, cmd, wait)
             if ack is None:
-                continue
-            if ack["status"] == defs.STATUS["stale"] and self.auth is not None and not resynced:
-                self.auth.synced, resynced = False, True  # the brick took a higher counter since
-                self._sync()
+                resynced = resynced or self.resync(wait)
                 continue
             self._count(name, attempt + 1)
             if ack["status"] != defs.STATUS["ok"]:
                 raise ProtocolError(self._refusal(name, ack["status"]))
             return ack
-        raise ProtocolError(
-            f"node {self.node} did not answer {name} ({self.retries + 1} tries, "
-            f"{wait:.2g} s each): is the brick on and on this node id?"
+        why = (
+            "is the brick on and on this node id?"
+            if self.auth is not None
+            else "a brick takes only frames signed with its key, and this host has none "
+            "(--key-file, or `brickrl pair`)"
         )
+        raise ProtocolError(
+            f"node {self.node} did not answer {name} ({self.retries + 1} tries, {wait:.2g} s each): {why}"
+        )
+
+    def resync(self, budget: float) -> bool:
+        """After a frame went unanswered: a paired brick refuses a stale
+        counter in silence, as any bad frame (it may have restarted from
+        its stored floor, above this host's, or another host of the key
+        went higher), so learn its counter again from a Ping, within
+        budget. True when it was tried (once a command is enough)."""
+        if self.auth is None:
+            return False
+        self.auth.synced = False
+        try:
+            self._sync(budget)
+        except BrickSilent:
+            raise
+        except ProtocolError:
+            pass  # unanswered too: the command's own retries go on, and say so
+        return True
 
     def _refusal(self, what: str, status: int) -> str:
         name = defs.status_name(status)
