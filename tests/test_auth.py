@@ -213,7 +213,10 @@ def _forgeries(node: int) -> list[tuple[str, int, bytes]]:
         ("SetNode", db.encode_message("SetNode", dict(node=node, seq=9, new_node=9))),
         ("SetSeed", db.encode_message("SetSeed", dict(node=node, seq=9, seed=7))),
         ("XferCheck", db.encode_message("XferCheck", dict(node=node, seq=9))),
-        ("XferResend", db.encode_message("XferResend", dict(node=node, seq=9, first=0, bits=0xFFFFFFFF, copies=4))),
+        (
+            "XferResend",
+            db.encode_message("XferResend", dict(node=node, seq=9, first=0, bits=0xFFFFFFFF, copies=4)),
+        ),
         (
             "XferBegin",
             db.encode_message("XferBegin", dict(node=node, seq=9, dir=0, chunk=40, size=236, copies=1)),

@@ -10,8 +10,8 @@ host (CBrick(host_key=...) signs) and an outsider (raw bytes)."""
 from __future__ import annotations
 
 from brickrl.protocol import auth, defs
-from brickrl.protocol.framing import fd_length
 from brickrl.protocol.cbrick import CBrick
+from brickrl.protocol.framing import fd_length
 
 from .signing import KEY, raw_frames, tx_frames
 
@@ -34,7 +34,9 @@ def _outsider(b: CBrick, name: str, signed: bool = False, **signals: int) -> Non
     """A frame as an outsider sends it: unsigned, or signed with a key of its own."""
     fid, body = _body(name, **signals)
     body += bytes(fd_length(len(body) + (auth.TRAILER if signed else 0)) - len(body))
-    data = auth.seal(OUTSIDER, auth.TO_BRICK, fid, body[: len(body) - auth.TRAILER], 10**6) if signed else body
+    data = (
+        auth.seal(OUTSIDER, auth.TO_BRICK, fid, body[: len(body) - auth.TRAILER], 10**6) if signed else body
+    )
     b.so.bs_rx_frame(fid, data, len(data))
 
 
