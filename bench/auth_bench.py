@@ -28,6 +28,7 @@ from brickrl.paths import RCX_BUILD
 from brickrl.protocol import auth, defs
 from brickrl.protocol.framing import lnp_encode
 
+from . import flood_bench
 from .protocol_bench import rows as measured_rows
 
 OUT = Path(__file__).parent / "results" / "auth.md"
@@ -134,7 +135,7 @@ def main() -> None:
         "- unsigned: the same frames without their trailers. A dump's chunk frames are not signed one by one"
         " (the dump is, whole, bound to its request); an upload's are, so its chunks are 53 bytes, not 61.",
         f"- Made in {time.monotonic() - t0:.0f} s.",
-        "",
+        *flood_bench.sections(),
     ]
     OUT.write_text("\n".join(lines))
     print("\n".join(lines))

@@ -70,9 +70,6 @@ def test_bad_uploads_are_refused_and_the_live_table_is_kept(kind: str) -> None:
         # signed as the client signs a transfer (its tag remembered: the Ack is bound to it)
         signed = {status: c.auth.sign(defs.frame_id("TableHeader"), p) for status, p in cases.items()}
         # a whole, good table whose trailer carries a counter the brick has taken
-        taken = b.counters()[0]
-        stale = pack_table(bytes(216), 24, 9, seq=205)
-        signed["stale"] = c.auth.sign(defs.frame_id("TableHeader"), stale, counter=taken)
         for status, payload in signed.items():
             seq = payload[1]
             for _ in range(2):  # as the client does: a transfer lost on the way is sent again
@@ -83,6 +80,16 @@ def test_bad_uploads_are_refused_and_the_live_table_is_kept(kind: str) -> None:
             assert ack is not None, status
             assert defs.status_name(ack["status"]) == status
             assert b.table() == TABLE, f"{status} changed the live table"
+        # a whole, good table whose trailer carries a counter the brick has
+        # taken: ISO-TP's frames are not signed, so it came from no one the
+        # brick answers (a replay): refused in silence, counted
+        taken = b.counters()[0]
+        replay = pack_table(bytes(216), 24, 9, seq=205)
+        stale = c.auth.sign(defs.frame_id("TableHeader"), replay, counter=taken)
+        errors = b.errors()
+        c.stack.send(stale, send_timeout=3)
+        assert c._wait("Ack", 205, defs.UPLOAD_CMD, 1.0) is None
+        assert b.errors() == (errors + 1) % 256 and b.table() == TABLE
         with pytest.raises(ProtocolError, match="shape does not match"):
             c.upload_table(bytes(24 * 8), 24, 8)
 

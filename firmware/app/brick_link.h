@@ -96,6 +96,7 @@ typedef struct {
 #ifndef BRICK_AIR_BOUNDS_GUESSES
     qu8 tag_hold;      /* 1: a tag failed, and no tag is checked before tag_hold_end */
     qu16 tag_hold_end; /* 16-bit ms: AuthHoldoffMs is far below the wrap */
+    qu32 tags_checked; /* every tag of a frame checked (the emulator's stats: the guess rate) */
 #endif
     qu32 up_floor;           /* the host counter before the upload's XferBegin */
     proto_frame txq[BRICK_TXQ];

@@ -93,6 +93,7 @@ static int authentic(brick_link *b, const proto_frame *f, qu8 *len)
 #endif
     st = auth_open(&b->auth, f->id, f->data, &body, &ctr);
 #ifndef BRICK_AIR_BOUNDS_GUESSES
+    b->tags_checked++;
     b->tag_hold = (qu8)(st == ST(BAD_TAG));
     b->tag_hold_end = (qu16)(hal_now_ms() + PROTO_AUTH_HOLDOFF_MS);
 #endif

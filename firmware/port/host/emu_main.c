@@ -25,7 +25,7 @@
  * --store FILE keeps the brick's persistent memory in a file, as the RCX
  * keeps it across being switched off.
  * On SIGTERM, or when the simulator goes away, it prints one line and exits:
- *   stats steps N first_ms F last_ms L clock_ms C ms R frames K bytes B air_us A air_ms A' late_max_ms M
+ *   stats steps N first_ms F last_ms L clock_ms C ms R frames K bytes B air_us A air_ms A' late_max_ms M tags T
  * steps run, the brick clock at the first and the last of them and at the
  * end, the brick-clock time it was running, frames and bytes sent, the
  * transmitter's busy time in us and ms (0 without --air-baud), and the
@@ -112,9 +112,9 @@ static void on_term(int sig)
 static void finish(int code)
 {
     printf("stats steps %lu first_ms %lu last_ms %lu clock_ms %lu ms %lu frames %lu bytes %lu air_us %llu air_ms %llu "
-           "late_max_ms %lu\n",
+           "late_max_ms %lu tags %lu\n",
            stats.steps, stats.first_ms, stats.last_ms, (unsigned long)hal_now_ms(), stats.run_ms, stats.frames,
-           stats.bytes, stats.air_us, stats.air_us / 1000, stats.late_max_ms);
+           stats.bytes, stats.air_us, stats.air_us / 1000, stats.late_max_ms, (unsigned long)blink.tags_checked);
     fflush(stdout);
     exit(code);
 }
