@@ -15,15 +15,15 @@ it checked (brick_emu's stats) against the frames sent.
 
 from __future__ import annotations
 
-import os
 import platform
 import random
 import socket
 import statistics
 import threading
 import time
-import tty
 from datetime import date
+
+import can
 
 from bench.link_bench import ir_rig
 from brickrl.brick.emulator import Emulator
@@ -60,17 +60,22 @@ def flood(rate: float, kind: str, seed: int = 1) -> dict[str, float]:
         brick.ping()
         stop = threading.Event()
         sent = [0]
+        tower = rig.ir.add_tower()
 
         def outsider() -> None:
+            # a second tower whose host listens before it talks, as every
+            # brickrl host does: a jammer that does not is DoS no protocol stops
             rng = random.Random(seed)
-            fd = os.open(rig.ir.host_path, os.O_WRONLY | os.O_NOCTTY)  # writes only: the owner reads
-            tty.setraw(fd)
+            bus = can.Bus(interface="brickrl-lnp", channel=tower, lbt_seed=seed + 1)
+            ears = can.Notifier(bus, [], timeout=0.01)  # it hears the air, so it can wait for quiet
             try:
                 while not stop.wait(rng.uniform(0.5, 1.5) / rate):
-                    os.write(fd, lnp_encode(*bad_frame(kind, sent[0])))
+                    fid, data = bad_frame(kind, sent[0])
+                    bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False, is_fd=True))
                     sent[0] += 1
             finally:
-                os.close(fd)
+                ears.stop()
+                bus.shutdown()
 
         attacker = threading.Thread(target=outsider, daemon=True)
         if rate:
@@ -146,13 +151,15 @@ def sections() -> list[str]:
         f" {SECONDS:.0f} s, 0.1 s apart; an outsider on the same tower sends bad frames at the rate"
         " given (seeded jitter).",
         "",
-        "| bad frames | a second | their air | owner's commands | answered | within 1 s | median |",
-        "|---|---|---|---|---|---|---|",
+        "| bad frames | asked a second | sent a second | their air | owner's commands | answered |"
+        " within 1 s | median |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for kind, rate, r in rows:
-        share = rate * air.get(kind, 0.0)
+        got = r["bad_sent"] / SECONDS
+        share = got * air.get(kind, 0.0)
         lines.append(
-            f"| {kind} | {rate:g} | {share:.0%} | {r['commands']} | {r['answered']} | "
+            f"| {kind} | {rate:g} | {got:.1f} | {share:.0%} | {r['commands']} | {r['answered']} | "
             f"{r['within_1s'] / max(1, r['commands']):.0%} | {r['median']:.2f} s |"
         )
     per_s = g["sent"] / g["seconds"]

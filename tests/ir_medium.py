@@ -86,7 +86,8 @@ class IrMedium:
         tty.setraw(slave)
         self.host_path = os.ttyname(slave)
         self._slave = slave  # kept open so the pty survives the host's close
-        self._fds = [master, brick_fd]
+        self._fds = [master, brick_fd]  # then each add_tower()'s
+        self._towers: list[int] = []
         for fd in self._fds:
             os.set_blocking(fd, False)
         self._busy = [0.0, 0.0]  # when each side's transmitter is free again
@@ -123,7 +124,7 @@ class IrMedium:
         if not due:
             return
         self._air = [b for b in self._air if b.end > now]
-        out: list[bytearray] = [bytearray(), bytearray()]
+        out: list[bytearray] = [bytearray() for _ in self._fds]
         for b in due:
             other = [
                 o for o in (*due, *self._air) if o.side != b.side and o.start < b.end and b.start < o.end
@@ -134,9 +135,9 @@ class IrMedium:
             if b.lost:
                 continue
             value = self.rng.randrange(256) if b.garbled else b.value
-            for side in (HOST, BRICK):  # everyone hears it, the sender too
-                out[side].append(value)
-        for side in (HOST, BRICK):
+            for heard in out:  # everyone hears it, the sender too
+                heard.append(value)
+        for side in range(len(out)):
             if out[side]:
                 with contextlib.suppress(BlockingIOError, OSError):
                     os.write(self._fds[side], bytes(out[side]))
@@ -151,7 +152,7 @@ class IrMedium:
             except (OSError, ValueError):
                 return
             now = time.monotonic()
-            for side, fd in enumerate(self._fds):
+            for side, fd in enumerate(list(self._fds)):
                 if fd in ready:
                     try:
                         data = os.read(fd, 4096)
@@ -161,6 +162,20 @@ class IrMedium:
                         self._schedule(side, data, now)
             self._deliver(time.monotonic())
 
+    def add_tower(self) -> str:
+        """Another tower in the room (a second host, an outsider): a pty of
+        its own, whose bytes take the air like the others', collide with
+        them and are heard by all; its path, to open as the host's is."""
+        master, slave = os.openpty()
+        tty.setraw(slave)
+        os.set_blocking(master, False)
+        self._towers.append(slave)
+        for per_side in (self._busy, self._last_end, self.stats.bytes, self.stats.air):
+            per_side.append(0)
+        self._burst.append([0, -1, -1])
+        self._fds.append(master)  # last: the relay thread reads it from now on
+        return os.ttyname(slave)
+
     def air_share(self, seconds: float) -> tuple[float, float]:
         """Share of `seconds` each side spent transmitting."""
         return self.stats.air[HOST] / seconds, self.stats.air[BRICK] / seconds
@@ -168,7 +183,7 @@ class IrMedium:
     def close(self) -> None:
         self._stop.set()
         self._thread.join(1)
-        for fd in (self._fds[0], self._slave):
+        for fd in (self._fds[0], self._slave, *self._fds[2:], *self._towers):
             with contextlib.suppress(OSError):
                 os.close(fd)
 
