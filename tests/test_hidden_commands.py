@@ -170,3 +170,52 @@ def test_no_hidden_command_runs_whatever_byte_is_damaged(lnp: bool) -> None:
                 brick = _brick()
             tried += 1
     assert tried > 20_000
+
+
+def _placed(hidden: bytes) -> bytes:
+    """Table bytes that put an LNP packet on the wire byte for byte but its
+    F0s, as an attacker who chooses a table would: the LNP payload is COBS
+    with F0 kept out by XOR, and COBS copies a run of bytes without a zero
+    as it is, so the packet XOR F0 in the data comes out as the packet
+    itself, each F0 of it (a zero in the data) turned into a COBS code."""
+    return bytes(b ^ 0xF0 for b in hidden)
+
+
+def test_a_packet_placed_in_a_tables_bytes_never_runs_on_lnp() -> None:
+    """The placement above, then every byte of the carrying frames set to
+    F0 in turn (the one damaged byte that supplies the hidden packet's
+    start) and every byte flipped: the deframer drops a failed packet
+    whole, so what was placed inside it is never read (C and Python: the
+    brick here, tests/test_framing_agree.py for the two agreeing)."""
+    from brickrl.protocol.framing import Deframer
+
+    tried = 0
+    for what, can_id, data in HIDDEN:
+        host = HostAuth(KEY)
+        signed = _signed(host, can_id, data)
+        hidden = lnp_encode(can_id, signed)
+        fresh_from = host.counter if can_id != PAIR else 1 << 32
+        # inside one ISO-TP frame (the second carries payload bytes 62..124)
+        lead = 63 - defs.HEADER_LEN
+        table = (bytes([0x11]) * lead + _placed(hidden) + bytes([0x22]) * TABLE)[:TABLE]
+        payload = host.sign(defs.frame_id("TableHeader"), pack_table(table, 24, 9, seq=5))
+        carriers = b"".join(lnp_encode(i, d) for i, d in _segments(payload))
+        # the attack is real: the packet is on the wire but for its F0
+        assert hidden[1:] in carriers, what
+        brick = _brick()
+        before = _snapshot(brick)
+        for i in range(len(carriers)):
+            for damage in ("LNP start", "flip low bit"):
+                wire = bytearray(carriers)
+                DAMAGE[damage](wire, i)
+                assert (can_id, signed) not in Deframer(lnp=True).feed(bytes(wire)), (what, damage, i)
+                assert brick.counters()[0] < fresh_from
+                brick.feed(bytes(wire), True)
+                replies = _replies(brick)
+                assert not replies, f"{what} ran from a frame damaged ({damage} at {i}): {replies}"
+                now = _snapshot(brick)
+                if now != before:
+                    assert now[0] == table and now[1:] == before[1:], f"{what}: {damage} at {i}"
+                    brick = _brick()
+                tried += 1
+    assert tried > 5_000

@@ -40,7 +40,11 @@ static void parse(hunt_buf *h)
             return;
         if (lnp_checksum(h->buf, (qu8)(2 + len)) != h->buf[2 + len] ||
             !lnp_payload_decode(h->buf + 2, len, &f)) {
-            hunt_resync(h);
+            /* A whole candidate that fails is dropped whole: a packet
+             * placed inside its bytes (a table's data can hold one, less
+             * its F0, which one damaged byte then supplies) is not read. */
+            h->bad++;
+            hunt_drop(h, total);
             continue;
         }
         hunt_drop(h, total);

@@ -174,9 +174,12 @@ class Deframer:
             self._overlong = True
 
     def _feed_lnp(self, data: bytes) -> list[tuple[int, bytes]]:
-        """LNP packets: a packet that fails a check loses only its start
+        """LNP packets: a candidate whose length is impossible loses its start
         byte, and the hunt for the next F0 goes on among the bytes already
-        read (brickOS's receiver resynchronises the same way)."""
+        read; a whole candidate that fails its checks is dropped whole, so a
+        packet an attacker placed inside another's bytes is never read
+        (brickOS's own receiver, a byte-at-a-time state machine, does not
+        go back either)."""
         out: list[tuple[int, bytes]] = []
         self.buf += data
         b, pos, n = self.buf, 0, len(self.buf)
@@ -198,9 +201,9 @@ class Deframer:
                 break
             f = bytes(b[pos : pos + total])
             frame = lnp_payload_decode(f[2:-1]) if lnp_checksum(f[:-1]) == f[-1] else None
-            if frame is None:
+            if frame is None:  # dropped whole: no packet placed inside its bytes is read
                 self.bad += 1
-                pos += 1
+                pos += total
                 continue
             out.append(frame)
             pos += total
