@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import threading
 import tty
 from collections.abc import Iterator
 
@@ -59,6 +60,29 @@ def test_monitor_shows_steps_and_the_table(capsys) -> None:  # type: ignore[no-u
     every = defs.TELEMETRY_EVERY_STEPS
     assert len(steps) >= 2 and steps == list(range(0, every * len(steps), every)), out
     assert "table at step" in out
+
+
+def test_monitor_tells_its_owner_of_refused_frames(capsys) -> None:  # type: ignore[no-untyped-def]
+    """A paired brick refuses an outsider's frames in silence; its Status
+    counts them, and monitor says so."""
+    with brick_on_pty() as (brick, pty):
+        t = threading.Timer(2.5, lambda: _refuse_more(brick))  # after monitor's first Status
+        t.start()
+        try:
+            assert main(["monitor", "--channel", pty, "--fd", "--duration", "6", "--plain"]) == 0
+        finally:
+            t.cancel()
+        assert brick.so.bs_running() == 0  # not obeyed
+    out = capsys.readouterr().out
+    assert "refused 3 frames since the last status" in out, out
+
+
+def _refuse_more(brick: CBrick) -> None:
+    """Unsigned Controls, as an outsider's tower sends them."""
+    for seq in range(3):
+        with brick.lock:
+            data = defs.db().encode_message("Control", {"node": 1, "seq": seq, "op": 0})
+            brick.so.bs_rx_frame(defs.frame_id("Control"), data, len(data))
 
 
 def test_missing_port_is_one_clear_line(capsys) -> None:  # type: ignore[no-untyped-def]

@@ -40,6 +40,7 @@ def table_view(s: Snapshot, previous: bytes | None) -> Table:
 class Heard:
     telemetry: int = 0
     status: int = 0
+    refused: int = 0  # frames the brick refused (Status errors, counted up since the first Status)
     dumps: int = 0
     failed_dumps: int = 0
 
@@ -64,6 +65,7 @@ def run(
     snap: Snapshot | None = None
     prev: bytes | None = None
     next_dump = start
+    errors_at: int | None = None  # Status's errors (mod 256) when last heard
 
     def render() -> Group:
         head = Text(f"node {client.node}  ")
@@ -76,6 +78,8 @@ def run(
             )
         else:
             head.append("waiting for telemetry")
+        if heard.refused:
+            head.append(f"  refused {heard.refused} frames", style="bold red")
         parts: list[object] = [head]
         if snap is not None:
             parts.append(table_view(snap, prev))
@@ -90,8 +94,17 @@ def run(
                 msg = client.telemetry.get(timeout=0.05)
                 if msg["kind"] == "Status":
                     heard.status += 1
+                    errors = int(msg["errors"])
+                    new = 0 if errors_at is None else (errors - errors_at) % 256
+                    errors_at, heard.refused = errors, heard.refused + new
                     if plain:
                         console.print(f"status: steps {msg['steps']}, running {msg['running']}")
+                    if new:  # unsigned, badly signed, stale or of no CAN FD length: someone else's
+                        console.print(
+                            f"refused {new} frame{'s' * (new > 1)} since the last status "
+                            "(unsigned, badly signed, stale or malformed): another host, or an attack?",
+                            markup=False,
+                        )
                 if msg["kind"] == "Telemetry":
                     last = msg
                     shown += 1
