@@ -97,7 +97,10 @@ def lnp_cases() -> dict:
             bad_crc + ack,
             good,
         ),
-        ("a reply cut short, then a whole one", ping, pong[:-3] + ack, good),
+        # the whole one began inside the bytes the cut one claimed: dropped with
+        # them (a frame is never read out of a failed one's bytes; the host asks again)
+        ("a reply cut short, then a whole one", ping, pong[:-3] + ack, []),
+        ("a reply cut short, the bytes it claimed, then a whole one", ping, pong[:-3] + b"U" * 3 + ack, good),
         ("noise, then a reply", ping, b"\x55\xaa\xf0" + ack, good),
         # the brick spoke first: its F0 is not taken for the echo's
         (
