@@ -64,11 +64,15 @@ class EscapeTask:
         self.last_light = np.zeros(n, np.int64)
         self.have_last = np.zeros(n, bool)
         self.esc = np.zeros(n, np.int64)
+        self.best = np.zeros(n, np.int64)  # the stall codes' memory (cfg "stall")
+        self.stall = np.zeros(n, np.int64)
 
     def new_episode(self, which: npt.NDArray[np.bool_]) -> None:
         self.last_light[which] = 0
         self.have_last[which] = False
         self.esc[which] = 0
+        self.best[which] = 0
+        self.stall[which] = 0
 
     def observe(self, left: Ints, right: Ints, front: Ints, rear: Ints) -> tuple[Ints, Ints]:
         c = self.cfg
@@ -87,6 +91,12 @@ class EscapeTask:
             2,
             np.where(rear != 0, 3, np.where(self.esc > turn, 4, np.where(self.esc > 0, 5, lvl))),
         )
+        if c.get("stall"):  # the unused codes 6, 7: free, and the light has not risen for that many steps
+            up = light > self.best
+            self.best, self.stall = np.where(up, light, self.best), np.where(up, 0, self.stall + 1)
+            sub = np.where((self.stall > c["stall"]) & (sub < 2), sub + 6, sub)
+            old = self.stall > 2 * c["stall"]  # a stall is forgotten after as long again
+            self.best, self.stall = np.where(old, light, self.best), np.where(old, 0, self.stall)
         return rel * 8 + sub, np.clip(r, -128, 127)
 
     def act(self, a: Ints) -> None:
@@ -107,10 +117,19 @@ def hand_table(spin: int = BF) -> npt.NDArray[np.int8]:
     return q
 
 
-def train(cfg: Cfg, room: Room, seeds: list[int], steps: int = STEPS, every: int = 0) -> npt.NDArray[np.int8]:
+def train(
+    cfg: Cfg,
+    room: Room,
+    seeds: list[int],
+    steps: int = STEPS,
+    every: int = 0,
+    world_seed: int = 1,
+    finds: list[Ints] | None = None,
+) -> npt.NDArray[np.int8]:
     """Final tables (seeds, 24, 9), or with `every` the tables dumped every
     that many steps (seeds, dumps, 24, 9); the schedules move linearly from
-    the start value to the end value over the run."""
+    the start value to the end value over the run. `finds` receives how
+    often each learner reached the light."""
     n = len(seeds)
     e0, a0 = cfg.get("eps", 38), cfg.get("alpha", 115)
     e1, a1 = cfg.get("eps_end", e0), cfg.get("alpha_end", a0)
@@ -125,10 +144,11 @@ def train(cfg: Cfg, room: Room, seeds: list[int], steps: int = STEPS, every: int
         e0,
         seeds,
     )
-    task, world, tr = EscapeTask(n, cfg), World(room, n, 1), Tracker(n, episode_limit(room))
+    task, world, tr = EscapeTask(n, cfg), World(room, n, world_seed), Tracker(n, episode_limit(room))
     new = np.zeros(n, bool)
     goal = cfg.get("goal", 0)
     dumps = []
+    found = np.zeros(n, np.int64)
     for t in range(steps):
         f = t / steps
         core.epsilon[:] = round(e0 + (e1 - e0) * f)
@@ -139,12 +159,15 @@ def train(cfg: Cfg, room: Room, seeds: list[int], steps: int = STEPS, every: int
         st, r = task.observe(s.left, s.right, s.front, s.rear)
         a, _ = core.step(st, r)
         world.step(a // 3, a % 3)
+        found += world.found()
         if goal:  # the step that reached the light ends the episode: a terminal update
             m = world.found() & core.have_prev
             core.update(core.prev_s, core.prev_a, np.full(n, goal), core.prev_s, np.zeros(n, np.int64), m, m)
         new = tr.after_step(world)
         if every and (t + 1) % every == 0:
             dumps.append(core.q.copy())
+    if finds is not None:
+        finds.append(found)
     return np.stack(dumps, 1) if every else core.q.copy()
 
 
