@@ -15,7 +15,9 @@ test starts:
 4. Does a state that sees a stall help? The two unused contact codes
    mark "free, and the mean light has not risen for 2 s" (the loops of
    issue 26 net no light), on both draws of starts.
-5. Does the greedy tie-break matter? The lowest index (the brick's
+5. Do the int8 traces help (qtrace.c: SARSA(lambda), Watkins's Q(lambda),
+   replacing traces, the schedules changed between episodes)?
+6. Does the greedy tie-break matter? The lowest index (the brick's
    qc_greedy: a tie of untouched zeros drives forward) against a random
    choice among the best, or among those within one unit of it.
 
@@ -33,12 +35,15 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from brickrl.core import fixedpoint as fp
+from brickrl.core.mirror_trace import REPLACE, SARSA_LAMBDA, WATKINS, TraceParams
+from brickrl.core.tracelib import CTraceCore
 from brickrl.tasks.brains import GreedyBrain
-from brickrl.tasks.episodes import Sense
+from brickrl.tasks.episodes import Sense, Tracker, episode_limit
 from brickrl.training import evaluation as ev
-from brickrl_sim.lightroom import load_room
+from brickrl_sim.lightroom import Room, World, load_room
 
-from .light_settle import SEEDS, STEPS, Cfg, Ints, _spread, frozen, spec, train
+from .light_settle import SEEDS, STEPS, Cfg, EscapeTask, Ints, _spread, frozen, spec, train
 
 BEST: Cfg = {"scale": 2, "goal": 120, "eps_end": 0, "alpha_end": 20}  # light_settle's best row
 WHAT = [
@@ -48,6 +53,7 @@ WHAT = [
     "  of a long run as of a short one).",
     "- The figures move by 15-20 points of median with the draw of training starts alone; a change smaller",
     "  than that (the stall codes, schedules) cannot be told from noise on 16 seeds. Compare on two draws.",
+    "- Traces do not help here: int8 SARSA(lambda) and Watkins's Q(lambda) end no better than SARSA.",
     "- The lowest-index tie-break is worth 20 points: untouched ties drive forward, which is a good default;",
     "  a random tie-break (what exploration does) does not save a frozen table.",
     "- Not found here: a learner whose final table settles. What is left to try: values that separate",
@@ -74,6 +80,38 @@ class TieBrain(GreedyBrain):
         a = np.argmax(self.rng.random(row.shape) * top, axis=1).astype(np.int64)
         self.task.act(a)
         return a // 3, a % 3
+
+
+def _trace_params(cfg: Cfg, seed: int, eps: int, alpha: int) -> TraceParams:
+    mixed = (seed * 7919 + eps * 104729 + alpha * 31 + 1) & 0xFFFFFFFF  # set_params restarts the PRNG
+    algo, lam = cfg.get("algo", SARSA_LAMBDA), cfg.get("lam", 115)
+    return TraceParams(algo, fp.ROUND_STOCHASTIC, alpha, 128, eps, lam, REPLACE, 0, mixed)
+
+
+def train_traces(cfg: Cfg, room: Room, seeds: list[int]) -> npt.NDArray[np.int8]:
+    """BEST's task and schedules on the C trace core, one per seed; the
+    parameters change only between episodes (qt_set_params clears the traces)."""
+    n, e0, a0, e1, a1 = len(seeds), 38, 115, 0, 20
+    cores = [CTraceCore(24, 9, 32, _trace_params(cfg, s, e0, a0)) for s in seeds]
+    now = [(e0, a0)] * n
+    task, world, tr = EscapeTask(n, cfg), World(room, n, 1), Tracker(n, episode_limit(room))
+    new = np.ones(n, bool)
+    for t in range(STEPS):
+        want = (round(e0 + (e1 - e0) * t / STEPS), round(a0 + (a1 - a0) * t / STEPS))
+        s = world.sense()
+        task.new_episode(new)
+        for i in np.flatnonzero(new):
+            if now[i] != want:
+                now[i] = want
+                cores[i].set_params(_trace_params(cfg, seeds[i], *want))
+            cores[i].episode_start()
+        st, r = task.observe(s.left, s.right, s.front, s.rear)
+        a = np.array([cores[i].step(int(st[i]), int(r[i]))[0] for i in range(n)])  # type: ignore[index]
+        world.step(a // 3, a % 3)
+        for i in np.flatnonzero(world.found()):  # the reaching bonus, a terminal update
+            cores[i].step(int(st[i]), cfg["goal"], True)
+        new = tr.after_step(world)
+    return np.array([c.table() for c in cores])
 
 
 def _row(label: str, v: npt.NDArray[np.float64]) -> str:
@@ -114,7 +152,16 @@ def main() -> None:
             v = frozen(train(cfg, room, SEEDS, world_seed=ws), cfg, room)
             out.append(_row(f"{label}, starts drawn with seed {ws}", v))
             print(out[-1], flush=True)
-    out += ["", "## 5. The greedy tie-break (the 16 final tables of section 1, default room)", "", HEAD]
+    out += ["", "## 5. The int8 trace core in these states (default room, BEST's task, schedules)", "", HEAD]
+    traces: list[tuple[str, Cfg]] = [
+        ("SARSA(lambda), lambda 115/128", BEST),
+        ("SARSA(lambda), lambda 64/128", {**BEST, "lam": 64}),
+        ("Watkins's Q(lambda), lambda 115/128", {**BEST, "algo": WATKINS}),
+    ]
+    for label, cfg in traces:
+        out.append(_row(label, frozen(train_traces(cfg, room, SEEDS), cfg, room)))
+        print(out[-1], flush=True)
+    out += ["", "## 6. The greedy tie-break (the 16 final tables of section 1, default room)", "", HEAD]
     q = finals["default"]
     out.append(_row("lowest index (qc_greedy)", frozen(q, BEST, room)))
     for within, label in ((0, "random among the best"), (1, "random within 1 unit of the best")):
