@@ -13,6 +13,10 @@ PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/hunt.c proto/stream.c proto/ln
 # CAN, so no ISO-TP either (BRICK_NO_ISOTP: chunked transfers only)
 RCX_PROTO_SRC := proto/cobs.c proto/msg_bytes.c proto/lnp_frame.c
 LINK_SRC := app/store.c app/chunks.c app/auth.c core/mac.c app/brick_link.c
+# Pairing over the air (app/link_pair.c): every brick but the RCX, which
+# takes its key at flash time (BRICK_NO_PAIR); a host port brings the entropy.
+PAIR_SRC := core/sha256.c core/x25519.c
+HOST_PAIR_SRC := $(PAIR_SRC) port/host/entropy.c
 INC := -Icore -Ihal -Iapp -Iproto -I$(GEN)
 
 # The brick's codecs come from the protocol definition, never by hand.
@@ -34,15 +38,15 @@ H := $(BUILD)/host
 host: $(H)/libqcore.so $(H)/libbrick.so $(H)/vecrun $(H)/tony_trace $(H)/bench_core $(H)/protovec \
   $(H)/brick_emu $(H)/tracerun
 
-EMU_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c port/host/emu_main.c
+EMU_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(HOST_PAIR_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c port/host/emu_main.c
 $(H)/brick_emu: $(EMU_SRC) $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(EMU_SRC) -o $@
 
-PROTOVEC_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c tools/protovec.c
+PROTOVEC_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(HOST_PAIR_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c tools/protovec.c
 $(H)/protovec: $(PROTOVEC_SRC) $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) $(SAN) $(PROTOVEC_SRC) -o $@
 
-BRICK_LIB_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c port/host/brick_shim.c \
+BRICK_LIB_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(HOST_PAIR_SRC) $(PROTO_SRC) port/host/hal_mem.c hal/ram_store.c port/host/brick_shim.c \
   port/host/tony_batch.c
 $(H)/libbrick.so: $(BRICK_LIB_SRC) $(HDRS) | $(H)
 	$(HOST_CC) $(HOST_CFLAGS) -fPIC -shared -fsanitize=undefined \
@@ -111,7 +115,7 @@ $(A)/tasks.o: $(A)/core/tony.o $(A)/core/seek.o
 	arm-none-eabi-ld -r $^ -o $@
 
 # What a bare ARM brick would carry: every framing, ISO-TP, codecs, the link.
-$(A)/proto.o: $(patsubst %.c,$(A)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC))
+$(A)/proto.o: $(patsubst %.c,$(A)/%.o,$(filter proto/%,$(PROTO_SRC)) $(LINK_SRC) $(PAIR_SRC))
 	arm-none-eabi-ld -r $^ -o $@
 
 arm: $(A)/macvec.elf $(A)/core/mac.o
@@ -212,7 +216,11 @@ $(R)/tonyql.lx: $(RCXQL_OBJ) $(R)/lib/.stamp
 $(R)/traces.o: $(patsubst %.c,$(R)/%.o,$(TRACE_SRC))
 	h8300-hms-ld -r $^ -o $@
 
-rcx: $(R)/core/mac.o
+rcx: $(R)/core/mac.o $(R)/pairing.o
+# What pairing over the air would cost the RCX, which leaves it out (the
+# 64-bit multiply it calls from libgcc not counted).
+$(R)/pairing.o: $(patsubst %.c,$(R)/%.o,$(PAIR_SRC))
+	h8300-hms-ld -r $^ -o $@
 
 $(H) $(A) $(R):
 	mkdir -p $@
@@ -243,6 +251,7 @@ sizes: arm rcx
 	@arm-none-eabi-size $(A)/traces.o | $(call SIZE_ROW,arm traces (qtrace+qvalue))
 	@h8300-hms-size $(R)/core/mac.o | $(call SIZE_ROW,rcx mac (Chaskey-12))
 	@arm-none-eabi-size $(A)/core/mac.o | $(call SIZE_ROW,arm mac (Chaskey-12))
+	@h8300-hms-size $(R)/pairing.o | $(call SIZE_ROW,rcx pairing (not linked))
 	@$(PYTHON) -m brickrl.brick.brickos_memory $(R)/tonyql.lx
 
 all: host arm rcx sizes

@@ -11,12 +11,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "host"))
 
-from brickrl.protocol import auth, defs
+from brickrl.protocol import auth, defs, pairing
 from brickrl.protocol.client import pack_table
 from brickrl.protocol.framing import (
     LNP_INTEGRITY,
     cobs_encode,
     crc16,
+    fd_length,
     lnp_checksum,
     lnp_encode,
     lnp_payload,
@@ -181,10 +182,48 @@ def signed_cases() -> list[dict]:
         "Telemetry", {"node": 1, "step": 41, "state": 7, "action": 3, "reward": -1, "explored": 1}
     )
     case("an unasked Telemetry", auth.TO_HOST, "Telemetry", tele, 78)
-    pair = db.encode_message("Pair", {"node": 1, "seq": 5}) + key
-    case("Pair, signed with the key it offers", auth.TO_BRICK, "Pair", pair, 1)
     case("a table upload, signed whole", auth.TO_BRICK, "TableHeader", pack_table(bytes(216), 24, 9, 6), 1001)
     return out
+
+
+def pairing_case() -> dict:
+    """One pairing over the air, every random byte fixed: the brick's
+    entropy (code, secret, the top bit of its masked key) and the host's
+    secret and top bit; the frames both ways and the key both derive."""
+    from cryptography.hazmat.primitives.asymmetric.x25519 import X25519PrivateKey
+    from cryptography.hazmat.primitives.serialization import Encoding, PublicFormat
+
+    db, fid = defs.db(), defs.frame_id
+    raw_code = 0x12345678  # under 4294000000: taken, not redrawn
+    brick_secret = bytes(range(0x40, 0x60))
+    entropy = raw_code.to_bytes(4, "little") + brick_secret + b"\x80"  # the last: a top bit of 1
+    code = raw_code % pairing.CODES
+    host = pairing.HostPairing(code, secret=bytes(range(0x80, 0xA0)), top_bit=0)
+    brick_key = X25519PrivateKey.from_private_bytes(brick_secret)
+    brick_public = brick_key.public_key().public_bytes(Encoding.Raw, PublicFormat.Raw)
+    said = pairing.mask(brick_public[:31] + bytes([brick_public[31] | 0x80]), pairing.BRICK, code)
+    key = host.key_from(said)
+
+    def msg(name: str, seq: int, op: int, extra: bytes = b"") -> bytes:
+        body = db.encode_message(name, {"node": 1, "seq": seq, "op": op}) + extra
+        return body + bytes(fd_length(len(body)) - len(body))
+
+    confirm = auth.seal(MacKey(key), auth.TO_BRICK, fid("Pair"), msg("Pair", 7, 2), 1)
+    return {
+        "what": "a pairing over the air (protocol/README.md, Pairing)",
+        "brick_entropy": entropy.hex(),
+        "code": code,
+        "host_public": host.public.hex(),
+        "brick_public": brick_public.hex(),
+        "frames": [
+            {"what": "Pair code", "id": fid("Pair"), "frame": msg("Pair", 5, 0).hex()},
+            {"what": "PairReply code", "id": fid("PairReply"), "frame": msg("PairReply", 5, 0).hex()},
+            {"what": "Pair key", "id": fid("Pair"), "frame": msg("Pair", 6, 1, host.sent).hex()},
+            {"what": "PairReply key", "id": fid("PairReply"), "frame": msg("PairReply", 6, 1, said).hex()},
+            {"what": "Pair confirm, signed with the key", "id": fid("Pair"), "frame": confirm.hex()},
+        ],
+        "key": key.hex(),
+    }
 
 
 def main() -> None:
@@ -193,6 +232,7 @@ def main() -> None:
         "messages": [],
         "lnp": lnp_cases(),
         "signed": signed_cases(),
+        "pairing": pairing_case(),
     }
     for msg in defs.db().messages:
         for sig in samples(msg):

@@ -339,19 +339,26 @@ def test_an_unpaired_brick_answers_ping_and_pairing_only() -> None:
             with pytest.raises(ProtocolError, match="only frames signed with its key"):
                 plain.set_params(0, 0, 40, 100, 20)  # refused in silence, and counted
             assert brick.errors() == errors + 2  # both tries
-            new = auth.new_key()
+            shown: list[int | None] = []
+
+            def read_brick() -> int:  # the user reads the brick's display
+                shown.append(brick.pair_code())
+                assert shown[-1] is not None
+                return shown[-1]
+
             with pytest.raises(ProtocolError, match="pair_closed"):
-                plain.pair(new)  # no hand on the brick
-            assert not brick.paired()
+                plain.pair(read_brick)  # no hand on the brick
+            assert not brick.paired() and not shown
             brick.hand_on()
-            plain.pair(new)
+            new = plain.pair(read_brick)
             brick.hand_on(False)
-            assert brick.paired()
+            assert brick.paired() and brick.pair_code() is None  # the display cleared
+            assert len(new) == auth.KEY_BYTES and plain.auth is not None
             plain.set_params(0, 0, 41, 100, 20)  # now signed with the new key
             assert brick.params()[2] == 41
             other = BrickClient(room.make_bus(), node=3, fd=True, key=KEY_X, timeout=0.3, retries=1)
             with pytest.raises(ProtocolError):
-                other.pair(KEY_X)  # a paired brick, no hand on it: refused
+                other.pair(read_brick)  # a paired brick, no hand on it: refused
             with pytest.raises(ProtocolError, match=r"not paired with this key|did not answer"):
                 other.set_params(0, 0, 1, 1, 1)
             assert brick.params()[2] == 41

@@ -23,7 +23,6 @@ from .signing import KEY, raw_frames
 
 NODE = 1
 TABLE = 24 * 9
-NEW_KEY = bytes(range(0xA0, 0xB0))  # what a hidden Pair offers
 ACK, PAIR = defs.frame_id("Ack"), defs.frame_id("Pair")
 # the refusals of a frame the brick did not take as its host's: it did not run
 AUTH_REFUSALS = {defs.STATUS[n] for n in ("not_paired", "unsigned", "bad_tag", "stale")}
@@ -48,7 +47,8 @@ def _hidden() -> Iterator[tuple[str, int, bytes]]:
     begin = {"node": NODE, "seq": 9, "dir": dump, "chunk": 8, "size": 0, "copies": 1}
     yield "XferBegin", defs.frame_id("XferBegin"), db.encode_message("XferBegin", begin)
     yield "XferCheck", defs.frame_id("XferCheck"), db.encode_message("XferCheck", {"node": NODE, "seq": 9})
-    yield "Pair", PAIR, db.encode_message("Pair", {"node": NODE, "seq": 9}) + NEW_KEY
+    # a Pair code, unsigned as every Pair before the confirm: run, it shows a new code
+    yield "Pair", PAIR, db.encode_message("Pair", {"node": NODE, "seq": 9, "op": 0})
     # UpChunk and XferResend act only inside a transfer the host began with
     # XferBegin, which the brick answers: hidden alone they change nothing.
 
@@ -58,8 +58,8 @@ HIDDEN = list(_hidden())
 
 def _signed(host: HostAuth, can_id: int, data: bytes) -> bytes:
     """The frame as the brick's host signs it: with the pairing key and
-    host's next counter; a Pair with the key it offers."""
-    return (HostAuth(NEW_KEY) if can_id == PAIR else host).sign(can_id, data)
+    host's next counter; a Pair code as it goes, unsigned."""
+    return data if can_id == PAIR else host.sign(can_id, data)
 
 
 def _segments(payload: bytes) -> list[tuple[int, bytes]]:
@@ -76,13 +76,14 @@ def _segments(payload: bytes) -> list[tuple[int, bytes]]:
 def _brick() -> CBrick:
     """A new brick paired with KEY: it has taken no counter yet."""
     brick = CBrick(node=NODE, frame_len=64, seed=3, key=KEY)
-    brick.hand_on()  # a hidden Pair would be taken: nothing but framing stands in its way
+    brick.hand_on()  # a hidden Pair would run: nothing but framing stands in its way
     return brick
 
 
 def _snapshot(b: CBrick) -> tuple[object, ...]:
     store = b.store()  # less the counter floors and the CRC, which a landed upload moves on
     state = (b.table(), b.params(), b.so.bs_node(), b.so.bs_running(), b.task(), b.greedy(), b.paired())
+    state = (*state, b.pair_code())  # the code the brick shows
     return (*state, store[:31], store[39:-2])
 
 

@@ -20,17 +20,17 @@ from brickrl.protocol.mac import MacKey
 from brickrl.tasks.vectors import run_binary
 
 ALL = json.loads((ROOT / "protocol" / "vectors.json").read_text())
-VECTORS, LNP, SIGNED = ALL["messages"], ALL["lnp"], ALL["signed"]
+VECTORS, LNP, SIGNED, PAIRING = ALL["messages"], ALL["lnp"], ALL["signed"], ALL["pairing"]
 BRICK_RECEIVES = {"Ping", "Control", "SetParams", "SetSeed", "SetNode", "TableHeader"}
 BRICK_RECEIVES |= {"XferBegin", "UpChunk", "XferCheck", "XferResend", "Pair", "AuthTrailer"}
 BRICK_SENDS = {"Ack", "Pong", "Telemetry", "Status", "Sensors", "Error", "TableHeader"}
-BRICK_SENDS |= {"XferState", "DownChunk", "AuthTrailer"}
+BRICK_SENDS |= {"XferState", "DownChunk", "AuthTrailer", "PairReply"}
 
 
 def test_every_message_has_vectors() -> None:
     assert {v["name"] for v in VECTORS} == {m.name for m in defs.db().messages}
     assert {m.name for m in defs.db().messages} == BRICK_RECEIVES | BRICK_SENDS
-    assert ALL["protocol_version"] == defs.PROTOCOL_VERSION == 4
+    assert ALL["protocol_version"] == defs.PROTOCOL_VERSION == 5
     # signed vectors both ways, bound and unbound, and a signed table transfer
     assert {v["direction"] for v in SIGNED} == {auth.TO_BRICK, auth.TO_HOST}
     assert {v["bind"] != auth.UNBOUND.hex() for v in SIGNED} == {True, False}
@@ -97,25 +97,20 @@ def _isotp_to_brick(brick: CBrick, node: int, payload: bytes) -> None:
 
 
 def test_the_c_brick_takes_the_signed_vectors_and_signs_as_python_does() -> None:
-    pair_v = _signed("Pair, signed with the key it offers")
     params_v, ack_v = _signed("SetParams from the host"), _signed("its Ack, bound to its tag")
     ping_v, upload_v = _signed("a Ping, its counter a nonce"), _signed("a table upload, signed whole")
-    key = MacKey(bytes.fromhex(pair_v["key"]))
+    key = MacKey(bytes.fromhex(params_v["key"]))
     tag = {v["what"]: bytes.fromhex(v["frame"])[-auth.TAG :] for v in SIGNED}
     fid, status = defs.frame_id, defs.STATUS
-    b = CBrick(node=1, frame_len=64)  # not paired: the Pair vector pairs it
+    b = CBrick(node=1, frame_len=64)  # not paired: the vectors' key is built in below
     b.so.bs_set_time(0)
     b.tx_frames()
     assert not b.paired()
     b.rx_frame(params_v["id"], bytes.fromhex(params_v["frame"]))
     assert _brick_frames(b) == [] and b.errors() == 1  # not_paired, refused in silence
 
-    b.hand_on()
-    b.rx_frame(pair_v["id"], bytes.fromhex(pair_v["frame"]))
-    [(i, d)] = _brick_frames(b)
-    assert i == fid("Ack") and _opened(key, i, d, tag[pair_v["what"]])["status"] == status["ok"]
+    b.so.bs_builtin_key(bytes.fromhex(params_v["key"]))  # as a program built with the key
     assert b.paired()
-    b.hand_on(False)
 
     # the host's SetParams: the brick's tag over it is Python's, so it is applied
     before = b.params()
@@ -309,10 +304,35 @@ def test_shared_choice_tables_are_written_once() -> None:
     assert text.count('"bad_crc"') == 1 and text.count('"greedy"') == 2  # Control.op's and Pong.mode's
 
 
+def test_the_c_brick_pairs_as_the_pairing_vector_says() -> None:
+    """The brick's half of a pairing (C: SHA-256, X25519, the masks and the
+    key) gives the vector's bytes, which Python's half made."""
+    v = PAIRING
+    frames = {f["what"]: (f["id"], bytes.fromhex(f["frame"])) for f in v["frames"]}
+    key = MacKey(bytes.fromhex(v["key"]))
+    b = CBrick(node=1, frame_len=64)
+    b.tx_frames()
+    b.give_entropy(bytes.fromhex(v["brick_entropy"]))
+    b.hand_on()
+    b.rx_frame(*frames["Pair code"])
+    assert _brick_frames(b) == [frames["PairReply code"]]
+    assert b.pair_code() == v["code"]  # on the brick's display
+    b.rx_frame(*frames["Pair key"])
+    assert _brick_frames(b) == [frames["PairReply key"]]
+    assert not b.paired()
+    confirm_id, confirm = frames["Pair confirm, signed with the key"]
+    b.rx_frame(confirm_id, confirm)
+    [(i, d)] = _brick_frames(b)
+    assert i == defs.frame_id("Ack")
+    assert _opened(key, i, d, confirm[-auth.TAG :])["status"] == defs.STATUS["ok"]
+    assert b.paired() and b.pair_code() is None
+
+
 def test_every_frame_has_a_can_fd_length_signed_or_not() -> None:
     """A message alone, or with its 8-byte trailer, is a CAN FD frame (0-8,
     12, 16, 20, 24, 32, 48, 64): the DBC's lengths are chosen so (the bytes
-    after the last signal are padding); a Pair carries its key as well."""
+    after the last signal are padding); a Pair key and its PairReply carry
+    a masked public key, padded to 48."""
     from brickrl.protocol.framing import is_fd_length
 
     trailer = defs.db().get_message_by_name("AuthTrailer").length
@@ -320,9 +340,10 @@ def test_every_frame_has_a_can_fd_length_signed_or_not() -> None:
     for m in defs.db().messages:
         if m.name in variable:
             continue
-        extra = auth.KEY_BYTES if m.name == "Pair" else 0
-        assert is_fd_length(m.length + extra), m.name
-        assert is_fd_length(m.length + extra + trailer), f"{m.name}: {m.length} + {trailer}"
+        assert is_fd_length(m.length), m.name
+        assert is_fd_length(m.length + trailer), f"{m.name}: {m.length} + {trailer}"
+    for f in PAIRING["frames"]:
+        assert is_fd_length(len(bytes.fromhex(f["frame"]))), f["what"]
     for v in SIGNED:
         if "table" not in v["what"]:  # a signed table transfer travels in chunks
             assert is_fd_length(len(bytes.fromhex(v["frame"]))), v["what"]

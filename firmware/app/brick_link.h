@@ -93,6 +93,22 @@ typedef struct {
      * sets it: the emulator's --pair-open; the RCX takes no Pair), so Pair may set a key. */
     brick_auth auth;
     qu8 pair_open;
+#ifndef BRICK_NO_PAIR
+    /* Pairing over the air (link_pair.c): the port gives the entropy (no
+     * PRNG of the core's is fit to make a secret) and shows the code; with
+     * no entropy the brick refuses Pair (pair_closed). */
+    void (*entropy)(qu8 *out, qu16 n);
+    void (*show_code)(qu32 code); /* 0..999999, or PAIR_CODE_NONE: the code is gone */
+    struct {
+        qu8 stage; /* PAIR_* in link_pair.c */
+        qu8 fails; /* confirms with a bad tag since the hand went on */
+        qu32 code;
+        qu8 secret[32]; /* the brick's X25519 scalar for this code */
+        qu8 heard[32];  /* the host's masked key, as it came (a repeat is answered alike) */
+        qu8 said[32];   /* the brick's masked key, as it went */
+        qu8 key[16];    /* the key both derive, taken on a good confirm */
+    } pairing;
+#endif
 #ifndef BRICK_AIR_BOUNDS_GUESSES
     qu8 tag_hold;      /* 1: a tag failed, and no tag is checked before tag_hold_end */
     qu16 tag_hold_end; /* 16-bit ms: AuthHoldoffMs is far below the wrap */
@@ -110,6 +126,12 @@ void brick_rx(brick_link *b, const proto_frame *f);
 /* Pair with key (16 bytes): the key built into the program, or the one a
  * Pair brought. The same key again changes nothing; counters never go back. */
 void brick_pair(brick_link *b, const qu8 *key);
+#ifndef BRICK_NO_PAIR
+#define PAIR_CODE_NONE 0xFFFFFFFFul
+/* The port's hand on the brick: 1 opens pairing (the fails counted anew),
+ * 0 closes it and forgets any code and secret. */
+void brick_pair_open(brick_link *b, qu8 open);
+#endif
 /* Timers (ISO-TP, heartbeat) and, when running and due, one control step. */
 void brick_poll(brick_link *b);
 /* A Control op (BRICKRL_MSGS_CONTROL_OP_*) from the brick itself, its

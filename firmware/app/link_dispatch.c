@@ -44,26 +44,11 @@ int brick_control(brick_link *b, qu8 op, qu8 seq)
 }
 
 
-#ifndef BRICK_NO_PAIR
-/* Pair: node, seq, the key, signed with that key. Taken only with a hand
- * on the brick; the Ack is signed with the new key. (The RCX, built with
- * BRICK_NO_PAIR, has its key built in at flash time: no key on the air.) */
-static int pair(brick_link *b, const proto_frame *f)
-{
-    mac_key k;
-    const qu8 *key = f->data + LENGTH(PAIR);
-    if (f->len != LENGTH(PAIR) + MAC_KEY_BYTES + AUTH_TRAILER)
-        return ST(BAD_LENGTH);
-    if (!b->pair_open)
-        return ST(PAIR_CLOSED);
-    mac_key_setup(&k, key);
-    if (!auth_check(&k, f->id, f->data, f->len)) /* command() has made its tag the bind */
-        return ST(BAD_TAG); /* damaged on the way: the key is not taken */
-    brick_pair(b, key);
-    return QC_OK;
-}
+#ifdef BRICK_NO_PAIR
+/* The RCX has its key built in at flash time: no Pair, no key on the air. */
+#define pair(b, f, replied) ST(PAIR_CLOSED)
 #else
-#define pair(b, f) ST(PAIR_CLOSED)
+#include "link_pair.c"
 #endif
 
 /* The frame's trailer checked: QC_OK and the body's length in *len, or
@@ -144,8 +129,15 @@ static void command(brick_link *b, const proto_frame *f)
     int st;
     qc_params p;
     if (f->id == FRAME_ID(PAIR)) {
+#ifndef BRICK_NO_PAIR
+        qu8 replied;
+#endif
         memcpy(b->auth.bind, f->len >= AUTH_TRAILER ? d + f->len - AUTH_TAG : auth_unbound, AUTH_TAG);
-        st = pair(b, f);
+        st = pair(b, f, &replied);
+#ifndef BRICK_NO_PAIR
+        if (replied)
+            return; /* a PairReply went out */
+#endif
         goto answer;
     }
     if (authentic(b, f, &len)) {

@@ -1,10 +1,29 @@
 /* One emulated brick behind a flat C API, for the Python tests (ctypes):
  * frames in and out directly, or as byte streams in either framing. */
 #include "brick_link.h"
+#include <string.h>
+
+#include "entropy.h"
 #include "hal.h"
 #include "hal_mem.h"
 #include "lnp_frame.h"
 #include "stream.h"
+
+/* Pairing's entropy: the bytes a test gives first (shared vectors), then
+ * the kernel's; and the code the brick shows (PAIR_CODE_NONE: none). */
+static qu8 given[128];
+static unsigned given_n, given_at;
+static qu32 shown = PAIR_CODE_NONE;
+static void shim_entropy(qu8 *out, qu16 n)
+{
+    while (n && given_at < given_n) {
+        *out++ = given[given_at++];
+        n--;
+    }
+    if (n)
+        host_entropy(out, n);
+}
+static void shim_show(qu32 code) { shown = code; }
 
 static tony_app app;
 static brick_link link;
@@ -25,6 +44,10 @@ int bs_init(unsigned node, unsigned frame_len, unsigned pad, unsigned seed)
     if (tony_app_init(&app, &p, TONY_APP_TOLERANCE, TONY_APP_PERIOD_MS))
         return -1;
     brick_init(&link, &app, (qu8)node, (qu8)frame_len, (qu8)pad);
+    link.entropy = shim_entropy;
+    link.show_code = shim_show;
+    shown = PAIR_CODE_NONE;
+    given_n = given_at = 0;
     stream_rx_init(&srx, to_brick, 0);
     lnp_rx_init(&lrx, to_brick, 0);
     return link.store_ok;
@@ -156,7 +179,15 @@ void bs_builtin_key(const unsigned char *key)
         brick_pair(&link, key);
 }
 /* A hand on the brick: Pair is taken while open. */
-void bs_set_pair_open(unsigned open) { link.pair_open = (qu8)(open != 0); }
+void bs_set_pair_open(unsigned open) { brick_pair_open(&link, (qu8)(open != 0)); }
+
+void bs_give_entropy(const unsigned char *bytes, unsigned n)
+{
+    given_n = n < sizeof given ? n : (unsigned)sizeof given;
+    memcpy(given, bytes, given_n);
+    given_at = 0;
+}
+unsigned long bs_pair_code(void) { return shown; }
 unsigned bs_paired(void) { return link.auth.paired; }
 /* The highest host counter taken, and the brick's own last one. */
 unsigned long bs_rx_counter(void) { return link.auth.rx; }

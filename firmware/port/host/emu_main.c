@@ -56,6 +56,7 @@
 #include <unistd.h>
 
 #include "brick_link.h"
+#include "entropy.h"
 #include "hal.h"
 #include "hal_mem.h"
 #include "lnp_frame.h"
@@ -478,6 +479,17 @@ static int read_key_file(const char *path, qu8 *key)
     return parse_key(buf, key);
 }
 
+/* The brick's display for pairing: a line on stdout, which the host's
+ * Emulator reads (and `brickrl emulate` shows). */
+static void show_code(qu32 code)
+{
+    if (code == PAIR_CODE_NONE)
+        printf("pair-code none\n");
+    else
+        printf("pair-code %06lu\n", (unsigned long)code);
+    fflush(stdout);
+}
+
 int main(int argc, char **argv)
 {
     qc_params p;
@@ -547,7 +559,9 @@ int main(int argc, char **argv)
     brick_init(&blink, &app, (qu8)node, 64, 0);
     if (have_key && !blink.auth.paired)
         brick_pair(&blink, key);
-    blink.pair_open = (qu8)pair_open;
+    blink.entropy = host_entropy;
+    blink.show_code = show_code;
+    brick_pair_open(&blink, (qu8)pair_open);
     if (tele_every >= 0)
         blink.tele_every = (qu8)tele_every;
     stream_rx_init(&srx, to_brick, 0);

@@ -11,6 +11,7 @@ import subprocess
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -77,13 +78,16 @@ class Emulator:
         lnp: bool = False,
         key: bytes | None = None,
         pair_open: bool = False,
+        on_code: Callable[[int | None], None] | None = None,
         unpaired: bool = False,
         hold_every: int = 0,
     ) -> None:
         """key: the pairing key built into the emulated program (a new one
         when None, unless unpaired); emu.key is the one to give BrickClient.
         A store that holds a pairing of its own wins over it, as on a brick.
-        pair_open: a hand on the brick for the whole run (Pair is taken).
+        pair_open: a hand on the brick for the whole run (Pair is taken);
+        the code it shows is emu.pair_code, and on_code is told each one
+        (None: the display cleared).
         hold_every: the simulator stops the brick after every this many steps
         (as it stops it at `steps`) and sets `held`; the host looks at the
         brick (a dump is then the table of exactly that step), clears `held`
@@ -158,10 +162,31 @@ class Emulator:
                 f"brick_emu did not start: {self.proc.stderr.read() if self.proc.stderr else ''}"
             )
         self.link = first[1]
+        # The brick's display for pairing: brick_emu's "pair-code" lines,
+        # read as they come (the last line, its stats, is kept for close()).
+        self.pair_code: int | None = None
+        self.on_code = on_code
+        self._out: list[str] = []
+        self._lines: threading.Thread | None = None
+        if pair_open:
+            self._lines = threading.Thread(target=self._read_lines, daemon=True)
+            self._lines.start()
         self._req = os.fdopen(req_r, "rb", buffering=0)
         self._resp = os.fdopen(resp_w, "wb", buffering=0)
         self._thread = threading.Thread(target=self._serve, daemon=True)
         self._thread.start()
+
+    def _read_lines(self) -> None:
+        assert self.proc.stdout is not None
+        with contextlib.suppress(OSError, ValueError):
+            for line in self.proc.stdout:
+                words = line.split()
+                if words[:1] != ["pair-code"] or len(words) != 2:
+                    self._out.append(line)
+                    continue
+                self.pair_code = None if words[1] == "none" else int(words[1])
+                if self.on_code is not None:
+                    self.on_code(self.pair_code)
 
     @property
     def feeder_id(self) -> int | None:
@@ -231,6 +256,9 @@ class Emulator:
         if self._key_dir is not None:
             self._key_dir.cleanup()
             self._key_dir = None
+        if self._lines is not None:
+            self._lines.join(2)
+            self._stats = parse_stats("".join(self._out))
         if self._stats is None and self.proc.stdout is not None:
             with contextlib.suppress(OSError, ValueError):
                 self._stats = parse_stats(self.proc.stdout.read())

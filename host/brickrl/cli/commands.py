@@ -280,27 +280,42 @@ def cmd_flash(args: argparse.Namespace, console: Console) -> int:
 
 
 def cmd_pair(args: argparse.Namespace, console: Console) -> int:
-    """A new key for the brick, taken only while a hand is on it; the key
-    file changes only once the brick has taken the key (the old one stays
-    until then)."""
+    """A new key agreed with the brick over the air, taken only while a
+    hand is on it and the code it shows is typed here; the key file changes
+    only once the brick has taken the key (the old one stays until then)."""
     from brickrl.protocol import auth
     from brickrl.protocol.client import BrickClient
 
     path = Path(args.key_file) if args.key_file else default_key_file()
     old = auth.read_key(path) if path.exists() else None
-    key = auth.new_key()
     bus = _bus(args)
+
+    def ask() -> str:
+        print(f"the code node {args.node} shows: ", end="", file=sys.stderr, flush=True)
+        line = sys.stdin.readline()
+        if not line:
+            raise ValueError("no code typed (standard input ended)")
+        return line
+
     try:
         with BrickClient(bus, node=args.node, fd=args.fd, key=old) as brick:
             console.print(
-                f"offering node {args.node} a new key (an emulator started with --pair-open takes it)"
+                f"asking node {args.node} for a pairing code (an emulator started with --pair-open shows one)"
             )
-            brick.pair(key)
+            key = brick.pair(ask)
             auth.write_key(path, key)
     finally:
         bus.shutdown()
     console.print(f"node {args.node} paired; its key is in {path} (readable by you only)", markup=False)
     return 0
+
+
+def _show_code(code: int | None) -> None:
+    """The emulated brick's display, for pairing: the code to type at `brickrl pair`."""
+    if code is None:
+        print("the brick's display: no pairing code", flush=True)
+    else:
+        print(f"the brick's display: pairing code {code:06d} (type it at `brickrl pair`)", flush=True)
 
 
 def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
@@ -332,6 +347,7 @@ def cmd_emulate(args: argparse.Namespace, console: Console) -> int:
         lnp=args.lnp,
         key=key,
         pair_open=args.pair_open,
+        on_code=_show_code,
     )
     code = 0
     with emu:

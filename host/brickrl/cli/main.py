@@ -270,10 +270,17 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--store", help="keep the brick's persistent memory in this file")
     p.add_argument("--duration", type=ca.positive_float, help="stop after this many seconds")
     p.add_argument(
-        "--pair-open", action="store_true", help="a hand on the brick: it takes a Pair (`brickrl pair`)"
+        "--pair-open",
+        action="store_true",
+        help="a hand on the brick: it shows a code and pairs with the host that types it (`brickrl pair`)",
     )
     _key_arg(p)
-    p = _cmd(sub, "pair", "give an emulated brick (--pair-open) a new pairing key and keep it in --key-file")
+    p = _cmd(
+        sub,
+        "pair",
+        "agree a new key with a brick that has a hand on it (an emulator's --pair-open), typing the "
+        "code it shows; the key goes to --key-file and never over the air",
+    )
     _link_args(p)
     add_pour_parser(sub)
     return ap

@@ -64,6 +64,8 @@ def lib(copy: int = 0) -> ctypes.CDLL:
     so.bs_tx_spare.restype = c_uint
     so.bs_builtin_key.argtypes = [c_buf]
     so.bs_set_pair_open.argtypes = [c_uint]
+    so.bs_pair_code.restype = ctypes.c_ulong
+    so.bs_give_entropy.argtypes = [ctypes.c_char_p, c_uint]
     so.bs_rx_counter.restype = ctypes.c_ulong
     so.bs_tx_counter.restype = ctypes.c_ulong
     return so
@@ -110,6 +112,18 @@ class CBrick:
 
     def paired(self) -> bool:
         return bool(self.so.bs_paired())
+
+    def pair_code(self) -> int | None:
+        """The code the brick shows for pairing, None when it shows none."""
+        with self.lock:
+            code = int(self.so.bs_pair_code())
+        return None if code == 0xFFFFFFFF else code
+
+    def give_entropy(self, data: bytes) -> None:
+        """The brick's next random bytes for pairing (shared vectors); the
+        kernel's after them."""
+        with self.lock:
+            self.so.bs_give_entropy(data, len(data))
 
     def counters(self) -> tuple[int, int]:
         """The highest host counter the brick took, and its own last one."""

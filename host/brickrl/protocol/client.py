@@ -7,6 +7,7 @@ import queue
 import random
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,10 +15,16 @@ import can
 import isotp
 from cantools.database.errors import EncodeError
 
-from . import auth, chunked, defs
+from . import auth, chunked, defs, pairing
 from .airtime import LinkTiming, backoff
 from .errors import BrickSilent, ProtocolError
 from .framing import crc16, fd_length, is_fd_length
+
+# Pair's ops by name, from the DBC (code, key, confirm)
+PAIR_OPS = {
+    str(name): value
+    for value, name in defs.db().get_message_by_name("Pair").get_signal_by_name("op").choices.items()
+}
 
 
 @dataclass(frozen=True)
@@ -175,6 +182,7 @@ class BrickClient:
         self._replies: queue.Queue[can.Message] = queue.Queue()
         self._ids = {defs.frame_id(n) for n in ("Ack", "Pong", "XferState")}
         self._pong = defs.frame_id("Pong")
+        self._pair_reply = defs.frame_id("PairReply")
         self._pong_seq = defs.db().get_message_by_name("Pong").get_signal_by_name("seq").start // 8
         self._pong_len = defs.db().get_message_by_name("Pong").length
         self._ack_cmd = defs.db().get_message_by_name("Ack").get_signal_by_name("cmd").start // 8
@@ -262,6 +270,10 @@ class BrickClient:
             return
         if msg.arbitration_id == self._pong and len(msg.data) > self._pong_seq:
             self._check_twin(msg.data[self._pong_seq])  # signed or not: a brick with another key counts
+        if msg.arbitration_id == self._pair_reply:
+            if len(msg.data) in (self._lengths[self._pair_reply], pairing.KEY_FRAME):
+                self._replies.put(msg)  # never signed: what it carries is checked by the confirm
+            return
         if self.auth is not None or self._pairing is not None:
             body = self._authentic(msg.arbitration_id, bytes(msg.data))
             if body is None:
@@ -545,44 +557,82 @@ class BrickClient:
                 )
         raise ProtocolError(f"node {self.node} did not answer Ping: no brick, wrong node id or a dead link")
 
-    def pair(self, key: bytes) -> None:
-        """Offer the brick a new key (16 bytes): it takes it only while a
-        hand is on it (the emulator's --pair-open). Once it has, this host
-        signs with the key; the brick's Ack is signed with it too."""
-        if len(key) != auth.KEY_BYTES:
-            raise ValueError(f"a pairing key is {auth.KEY_BYTES} bytes, not {len(key)}")
+    def pair(self, ask_code: Callable[[], str | int]) -> bytes:
+        """Pair with the brick over the air and return the new key (16
+        bytes), which this host signs with from then on. The brick must
+        have a hand on it (the emulator's --pair-open); it shows a code,
+        which ask_code (called once the brick has drawn it) returns as the
+        user typed it. The key comes from an X25519 exchange masked with
+        the code (pairing.py): it never crosses the air."""
+        if not self.fd:
+            raise ValueError("pairing sends 48-byte frames: use a CAN FD bus or a byte link (--fd)")
+        self._exchange_pair("code", b"")
+        typed = ask_code()
+        code = typed if isinstance(typed, int) else pairing.parse_code(typed)
+        attempt = pairing.HostPairing(code)
+        key = attempt.key_from(self._exchange_pair("key", attempt.sent))
         offer = auth.HostAuth(key)
         pair_id = defs.frame_id("Pair")
         cmd = pair_id & 0xFF
-        ack_len = defs.db().get_message_by_name("Ack").length
-        wait = self._reply_wait(
-            defs.db().get_message_by_name("Pair").length + auth.KEY_BYTES + auth.TRAILER,
-            ack_len + auth.TRAILER,
-        )
+        ack_len = self._lengths[defs.frame_id("Ack")]
+        wait = self._reply_wait(self._lengths[pair_id] + auth.TRAILER, ack_len + auth.TRAILER)
         self._pairing = offer
         try:
-            for attempt in range(self.retries + 1):
-                self._pause(attempt)
+            for n in range(self.retries + 1):
+                self._pause(n)
                 seq = self._next_seq()
-                body = defs.db().encode_message("Pair", {"node": self.node, "seq": seq}) + key
-                data = offer.sign(pair_id, body)  # signed with the key it offers
-                self.bus.send(
-                    can.Message(arbitration_id=pair_id, data=data, is_extended_id=False, is_fd=len(data) > 8)
-                )
+                body = self._pair_body(seq, "confirm")
+                data = offer.sign(pair_id, body)  # with the new key: the brick checks it has the same
+                msg = can.Message(arbitration_id=pair_id, data=data, is_extended_id=False, is_fd=True)
+                self.bus.send(msg)
                 ack = self._wait("Ack", seq, cmd, wait)
                 if ack is None:
                     continue
+                if ack["status"] == defs.STATUS["bad_tag"]:
+                    raise ProtocolError(
+                        f"node {self.node} did not take the key: the code was mistyped, or someone is "
+                        "between this host and the brick. It shows a new code now: pair again"
+                    )
                 if ack["status"] != defs.STATUS["ok"]:
                     raise ProtocolError(self._refusal("the pairing", ack["status"]))
                 self.auth, offer.brick_counter = offer, None
                 self.auth.synced = False
                 self._sync()
-                return
+                return key
         finally:
             self._pairing = None
+        raise ProtocolError(f"node {self.node} did not answer the pairing's confirm")
+
+    def _pair_body(self, seq: int, op: str) -> bytes:
+        return defs.db().encode_message("Pair", {"node": self.node, "seq": seq, "op": PAIR_OPS[op]})
+
+    def _exchange_pair(self, op: str, extra: bytes) -> bytes:
+        """Pair op (code or key, unsigned: nothing is agreed yet) until its
+        PairReply comes; the bytes after the reply's message."""
+        pair_id, reply_id = defs.frame_id("Pair"), defs.frame_id("PairReply")
+        head = self._lengths[pair_id]
+        size = fd_length(head + len(extra))
+        wait = self._reply_wait(size, size)
+        for n in range(self.retries + 1):
+            self._pause(n)
+            seq = self._next_seq()
+            body = self._pair_body(seq, op) + extra
+            self.send_frame(pair_id, body, signed=False)
+            deadline = time.monotonic() + wait
+            self.check_link()
+            while (left := deadline - time.monotonic()) > 0:
+                if (msg := self._reply(left)) is None:
+                    break
+                sig = defs.db().decode_message(msg.arbitration_id, msg.data[:head], decode_choices=False)
+                if sig["seq"] != seq:
+                    continue
+                if msg.arbitration_id == reply_id and sig["op"] == PAIR_OPS[op]:
+                    return bytes(msg.data[head : head + len(extra)])
+                if msg.arbitration_id == defs.frame_id("Ack") and sig["cmd"] == pair_id & 0xFF:
+                    raise ProtocolError(self._refusal("the pairing", int(sig["status"])))
         raise ProtocolError(
-            f"node {self.node} did not take the key: is a hand on the brick (the emulator's --pair-open), "
-            "or is it paired with another key? (its refusal is signed with that key)"
+            f"node {self.node} did not answer the pairing: is a hand on the brick (the emulator's "
+            "--pair-open)? An RCX takes its key when `make flash` builds it in"
         )
 
     def control(self, op: str) -> None:
