@@ -5,7 +5,11 @@
  * code: a passive listener learns a bit or so of a code from the masked
  * keys (a wrong code unmasks to a point on the curve half the time), an
  * attacker in the middle must guess the code it never saw, once per code,
- * PairTries codes per hand on the brick. Included into brick_link.c. */
+ * PairTries codes per hand on the brick. One part of brick_link.c (through
+ * link_dispatch.c), which includes it. */
+#ifndef BRICK_LINK_UNIT
+#error "link_pair.c is part of brick_link.c: compile that"
+#endif
 #include "sha256.h"
 #include "x25519.h"
 
