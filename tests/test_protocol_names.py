@@ -11,6 +11,7 @@ and line, not at run time on a brick."""
 from __future__ import annotations
 
 import ast
+import re
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -161,7 +162,9 @@ def test_every_name_the_host_uses_is_in_the_dbc() -> None:
 
 def test_a_renamed_signal_is_found_where_the_host_uses_it() -> None:
     text = defs.DBC_PATH.read_text().replace(" SG_ reward :", " SG_ reward_units :")
-    text = text.replace("VAL_ 257 op ", "VAL_ 257 opcode ").replace(" SG_ op :", " SG_ opcode :")
+    text = re.sub(r"VAL_ (\d+) op ", r"VAL_ \1 opcode ", text).replace(" SG_ op :", " SG_ opcode :")
+    # Control's op, Pair's and PairReply's
+    text = text.replace('SG_ 388 op "Pair.op"', 'SG_ 388 opcode "Pair.opcode"')
     found = problems(load_text(text))
     assert any("brick/run.py" in p and "'reward'" in p for p in found), found
     assert any("monitor.py" in p and "'reward'" in p for p in found), found
