@@ -20,7 +20,7 @@ import can
 import pytest
 
 from brickrl.protocol import auth, defs, pairing
-from brickrl.protocol.cbrick import CBrick
+from brickrl.protocol.cbrick import CBrick, Faults
 from brickrl.protocol.client import BrickClient, ProtocolError
 from brickrl.protocol.loopback import open_link
 
@@ -64,6 +64,22 @@ def test_a_pairing_puts_no_key_on_the_air(kind: str) -> None:
         for secret, what in ((key, "the key"), (code, "the code, as it goes into the masks")):
             assert secret not in bytes(wire), f"{what} went over the air"
         assert f"{typed[0]:06d}".encode() not in bytes(wire)
+
+
+@pytest.mark.parametrize("kind", ["pty-fd", "lnp-fd"], ids=["stream", "lnp"])
+def test_a_pairing_completes_over_a_link_that_damages_bytes(kind: str) -> None:
+    """2% of the bytes both ways dropped, flipped or doubled: lost replies
+    are asked again (the same key bytes get the same answer, a repeated
+    confirm its Ack again), and host and brick end with one key."""
+    for seed in (1, 2, 3):
+        with open_link(kind, key=None, faults=Faults(0.02, seed), timeout=0.5, retries=16) as link:
+            brick, host = link.brick, link.client
+            brick.hand_on()
+            _, ask = _reader(brick)
+            host.pair(ask)  # type: ignore[arg-type]
+            assert brick.paired()
+            host.set_params(0, 0, 45, 100, 20)  # signed with the key the host kept
+            assert brick.params()[2] == 45
 
 
 def _room() -> Iterator[tuple[CBrick, BrickClient, str]]:

@@ -102,6 +102,7 @@ typedef struct {
     struct {
         qu8 stage; /* PAIR_* in link_pair.c */
         qu8 fails; /* confirms with a bad tag since the hand went on */
+        qu8 seq;   /* the Pair code that drew this code */
         qu32 code;
         qu8 secret[32]; /* the brick's X25519 scalar for this code */
         qu8 heard[32];  /* the host's masked key, as it came (a repeat is answered alike) */

@@ -139,7 +139,11 @@ static int pair(brick_link *b, const proto_frame *f, qu8 *replied)
     if (!b->pair_open || !b->entropy || FRAME_MAX(b) < PAIR_KEY_LEN)
         return ST(PAIR_CLOSED);
     if (op == PAIR_OP(CODE) && f->len == LENGTH(PAIR)) {
-        pair_new_code(b);
+        /* a copy of the one answered (the host sends copies on a bad
+         * link): the same code, answered again; anything else, a new one */
+        if (b->pairing.stage != PAIR_CODE || d[1] != b->pairing.seq)
+            pair_new_code(b);
+        b->pairing.seq = d[1];
         pair_reply(b, d[1], op);
         *replied = 1;
         return QC_OK;

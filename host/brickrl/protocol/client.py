@@ -582,10 +582,14 @@ class BrickClient:
                 self._pause(n)
                 seq = self._next_seq()
                 body = self._pair_body(seq, "confirm")
-                data = offer.sign(pair_id, body)  # with the new key: the brick checks it has the same
-                msg = can.Message(arbitration_id=pair_id, data=data, is_extended_id=False, is_fd=True)
-                self.bus.send(msg)
+                trip = 2 * (len(body) + auth.TRAILER + self._framing)
+                copies = self.chunk_sizer.copies(trip)
+                for _ in range(copies):  # each with its counter: the brick answers every good one
+                    data = offer.sign(pair_id, body)  # with the new key: the brick checks it has the same
+                    msg = can.Message(arbitration_id=pair_id, data=data, is_extended_id=False, is_fd=True)
+                    self.bus.send(msg)
                 ack = self._wait("Ack", seq, cmd, wait)
+                self.chunk_sizer.observe_frames(1, ack is None, trip, copies)
                 if ack is None:
                     continue
                 if ack["status"] == defs.STATUS["bad_tag"]:
@@ -617,23 +621,37 @@ class BrickClient:
             self._pause(n)
             seq = self._next_seq()
             body = self._pair_body(seq, op) + extra
-            self.send_frame(pair_id, body, signed=False)
-            deadline = time.monotonic() + wait
-            self.check_link()
-            while (left := deadline - time.monotonic()) > 0:
-                if (msg := self._reply(left)) is None:
-                    break
-                sig = defs.db().decode_message(msg.arbitration_id, msg.data[:head], decode_choices=False)
-                if sig["seq"] != seq:
-                    continue
-                if msg.arbitration_id == reply_id and sig["op"] == PAIR_OPS[op]:
-                    return bytes(msg.data[head : head + len(extra)])
-                if msg.arbitration_id == defs.frame_id("Ack") and sig["cmd"] == pair_id & 0xFF:
-                    raise ProtocolError(self._refusal("the pairing", int(sig["status"])))
+            # copies as the link's measured damage asks: the brick answers a
+            # copy as it answered the first (the same code, the same key)
+            copies = self.chunk_sizer.copies(2 * size + 2 * self._framing)
+            for _ in range(copies):
+                self.send_frame(pair_id, body, signed=False)
+            got = self._pair_answer(seq, op, head, len(extra), reply_id, wait)
+            self.chunk_sizer.observe_frames(1, got is None, 2 * size + 2 * self._framing, copies)
+            if got is not None:
+                return got
         raise ProtocolError(
             f"node {self.node} did not answer the pairing: is a hand on the brick (the emulator's "
             "--pair-open)? An RCX takes its key when `make flash` builds it in"
         )
+
+    def _pair_answer(self, seq: int, op: str, head: int, n: int, reply_id: int, wait: float) -> bytes | None:
+        """The n bytes after PairReply op's message for seq, None on silence;
+        ProtocolError when the brick refuses (an Ack)."""
+        pair_id = defs.frame_id("Pair")
+        deadline = time.monotonic() + wait
+        self.check_link()
+        while (left := deadline - time.monotonic()) > 0:
+            if (msg := self._reply(left)) is None:
+                break
+            sig = defs.db().decode_message(msg.arbitration_id, msg.data[:head], decode_choices=False)
+            if sig["seq"] != seq:
+                continue
+            if msg.arbitration_id == reply_id and sig["op"] == PAIR_OPS[op]:
+                return bytes(msg.data[head : head + n])
+            if msg.arbitration_id == defs.frame_id("Ack") and sig["cmd"] == pair_id & 0xFF:
+                raise ProtocolError(self._refusal("the pairing", int(sig["status"])))
+        return None
 
     def control(self, op: str) -> None:
         """One of the DBC's ops by name (defs.OPS): start, stop, greedy, ..."""
