@@ -13,7 +13,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import can
@@ -27,7 +27,7 @@ from brickrl.protocol.loopback import open_link
 PAIR_TRIES = defs.attr("PairTries")
 
 
-def _reader(brick: CBrick, wrong: int = 0) -> tuple[list[int], object]:
+def _reader(brick: CBrick, wrong: int = 0) -> tuple[list[int], Callable[[], int]]:
     """What the user types: the code on the brick's display (plus wrong)."""
     typed: list[int] = []
 
@@ -42,9 +42,8 @@ def _reader(brick: CBrick, wrong: int = 0) -> tuple[list[int], object]:
 
 @pytest.mark.parametrize("kind", ["pty-fd", "lnp-fd"], ids=["stream", "lnp"])
 def test_a_pairing_puts_no_key_on_the_air(kind: str) -> None:
-    """Every byte both ways recorded: neither the key, nor the shared
-    secret's public halves unmasked, nor the code ever travel; the brick
-    obeys the new key and nothing signed with another."""
+    """Every byte both ways recorded: neither the key nor the code (as it
+    goes into the masks, or as digits) travels; the brick obeys the new key."""
     wire = bytearray()
 
     def tap(data: bytes) -> bytes:
@@ -55,7 +54,7 @@ def test_a_pairing_puts_no_key_on_the_air(kind: str) -> None:
         brick, host = link.brick, link.client
         brick.hand_on()
         typed, ask = _reader(brick)
-        key = host.pair(ask)  # type: ignore[arg-type]
+        key = host.pair(ask)
         brick.hand_on(False)
         assert brick.paired() and len(key) == auth.KEY_BYTES
         host.set_params(0, 0, 42, 100, 20)
@@ -76,7 +75,7 @@ def test_a_pairing_completes_over_a_link_that_damages_bytes(kind: str) -> None:
             brick, host = link.brick, link.client
             brick.hand_on()
             _, ask = _reader(brick)
-            host.pair(ask)  # type: ignore[arg-type]
+            host.pair(ask)
             assert brick.paired()
             host.set_params(0, 0, 45, 100, 20)  # signed with the key the host kept
             assert brick.params()[2] == 45
@@ -102,16 +101,16 @@ def test_a_mistyped_code_pairs_nothing_and_the_brick_shows_a_new_one() -> None:
             shown = brick.pair_code()
             why = "did not take the key" if n < PAIR_TRIES - 1 else "pair_closed"
             with pytest.raises(ProtocolError, match=why):
-                host.pair(ask)  # type: ignore[arg-type]
+                host.pair(ask)
             assert not brick.paired()
             if n < PAIR_TRIES - 1:
                 assert brick.pair_code() not in (None, typed[-1] - 1, shown)  # a new code
         assert brick.pair_code() is None  # closed: the display cleared
         _, right = _reader(brick)
         with pytest.raises(ProtocolError, match="pair_closed"):
-            host.pair(right)  # type: ignore[arg-type]
+            host.pair(right)
         brick.hand_on()  # the hand on again: pairing opens anew
-        assert len(host.pair(right)) == auth.KEY_BYTES  # type: ignore[arg-type]
+        assert len(host.pair(right)) == auth.KEY_BYTES
         assert brick.paired()
 
 
@@ -131,7 +130,7 @@ def test_a_recorded_pairing_replayed_pairs_nobody() -> None:
         host.bus.send = record  # type: ignore[method-assign]
         brick.hand_on()
         _, ask = _reader(brick)
-        host.pair(ask)  # type: ignore[arg-type]
+        host.pair(ask)
         pair_frames = [(i, d) for i, d in heard if i == defs.frame_id("Pair")]
         assert len(pair_frames) >= 3
         brick.tx_frames()
@@ -154,12 +153,12 @@ def test_an_outsider_who_never_saw_the_code_gets_no_key() -> None:
         _, guess = _reader(brick, wrong=500_000)  # a wrong guess, as all but one in a million are
         for _ in range(PAIR_TRIES):
             with pytest.raises(ProtocolError):
-                stranger.pair(guess)  # type: ignore[arg-type]
+                stranger.pair(guess)
             assert not brick.paired()
         assert brick.pair_code() is None  # closed after PairTries bad confirms
         brick.hand_on()
         _, ask = _reader(brick)
-        owner.pair(ask)  # type: ignore[arg-type]
+        owner.pair(ask)
         assert brick.paired()
         with pytest.raises(ProtocolError):
             stranger.set_params(0, 0, 1, 1, 1)

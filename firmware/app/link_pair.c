@@ -17,7 +17,6 @@
 #define PAIR_CODE 1   /* a code shown, no key heard */
 #define PAIR_KEYED 2  /* keys exchanged, the confirm awaited */
 #define PAIR_TAKEN 3  /* confirmed: a repeat of the confirm is answered again */
-#define PAIR_CODES 1000000ul
 #define PAIR_KEY_AT LENGTH(PAIR)
 #define PAIR_KEY_LEN (LENGTH(PAIR) + X25519_BYTES + 8) /* padded to the CAN FD length 48 */
 #define PAIR_OP(name) BRICKRL_MSGS_PAIR_OP_##name##_CHOICE
@@ -63,9 +62,9 @@ static void pair_new_code(brick_link *b)
     do { /* uniform over the codes: draws in the last partial range are redrawn */
         b->entropy(r, 4);
         v = msg_get(r, 4);
-    } while (v >= 0xFFFFFFFFul - 0xFFFFFFFFul % PAIR_CODES);
+    } while (v >= 0xFFFFFFFFul - 0xFFFFFFFFul % PROTO_PAIR_CODES);
     b->entropy(b->pairing.secret, X25519_BYTES);
-    b->pairing.code = v % PAIR_CODES;
+    b->pairing.code = v % PROTO_PAIR_CODES;
     b->pairing.stage = PAIR_CODE;
     pair_show(b, b->pairing.code);
 }
@@ -85,7 +84,7 @@ void brick_pair_open(brick_link *b, qu8 open)
  * shared secret is 0 (RFC 7748: refuse it). */
 static int pair_exchange(brick_link *b)
 {
-    qu8 host[X25519_BYTES], mine[X25519_BYTES], shared[X25519_BYTES], out[SHA256_BYTES], code[4], any = 0, i;
+    qu8 host[X25519_BYTES], mine[X25519_BYTES], shared[X25519_BYTES], out[SHA256_BYTES], code[4], top, any = 0, i;
     sha256_ctx c;
     memcpy(host, b->pairing.heard, X25519_BYTES);
     pair_mask(host, 0, b->pairing.code);
@@ -104,8 +103,8 @@ static int pair_exchange(brick_link *b)
     sha256_update(&c, code, 4);
     sha256_final(&c, out);
     memcpy(b->pairing.key, out, MAC_KEY_BYTES);
-    b->entropy(code, 1);
-    mine[31] |= (qu8)(code[0] & 0x80); /* a random top bit: a masked key tells nothing by it */
+    b->entropy(&top, 1);
+    mine[31] |= (qu8)(top & 0x80); /* a random top bit: a masked key tells nothing by it */
     pair_mask(mine, 1, b->pairing.code);
     memcpy(b->pairing.said, mine, X25519_BYTES);
     memset(shared, 0, sizeof shared);

@@ -480,7 +480,8 @@ static int read_key_file(const char *path, qu8 *key)
 }
 
 /* The brick's display for pairing: a line on stdout, which the host's
- * Emulator reads (and `brickrl emulate` shows). */
+ * Emulator reads (and `brickrl emulate` shows), the code in all its digits. */
+typedef char pair_codes_have_six_digits[(PROTO_PAIR_CODES == 1000000L) ? 1 : -1];
 static void show_code(qu32 code)
 {
     if (code == PAIR_CODE_NONE)

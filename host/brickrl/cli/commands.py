@@ -315,7 +315,9 @@ def _show_code(code: int | None) -> None:
     if code is None:
         print("the brick's display: no pairing code", flush=True)
     else:
-        print(f"the brick's display: pairing code {code:06d} (type it at `brickrl pair`)", flush=True)
+        from brickrl.protocol.pairing import DIGITS
+
+        print(f"the brick's display: pairing code {code:0{DIGITS}d} (type it at `brickrl pair`)", flush=True)
 
 
 def cmd_emulate(args: argparse.Namespace, console: Console) -> int:

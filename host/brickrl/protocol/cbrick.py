@@ -65,7 +65,7 @@ def lib(copy: int = 0) -> ctypes.CDLL:
     so.bs_builtin_key.argtypes = [c_buf]
     so.bs_set_pair_open.argtypes = [c_uint]
     so.bs_pair_code.restype = ctypes.c_ulong
-    so.bs_give_entropy.argtypes = [ctypes.c_char_p, c_uint]
+    so.bs_give_entropy.argtypes = [c_buf, c_uint]
     so.bs_rx_counter.restype = ctypes.c_ulong
     so.bs_tx_counter.restype = ctypes.c_ulong
     return so

@@ -17,12 +17,16 @@ import secrets
 from cryptography.hazmat.primitives.asymmetric.x25519 import X25519PrivateKey, X25519PublicKey
 from cryptography.hazmat.primitives.serialization import Encoding, PublicFormat
 
+from . import defs
+from .framing import fd_length
 from .mac import KEY_BYTES
 
 KEY_LEN = 32  # an X25519 public key
-CODES = 1_000_000  # six digits
+CODES = defs.attr("PairCodes")
+DIGITS = len(str(CODES - 1))
 HOST, BRICK = 0, 1  # the mask's direction byte
-KEY_FRAME = 48  # Pair key and PairReply key: 8 bytes of message, the masked key, padding to a CAN FD length
+# Pair key and PairReply key: the message, the masked key, padding to a CAN FD length
+KEY_FRAME = fd_length(defs.db().get_message_by_name("Pair").length + KEY_LEN)
 
 
 def mask(public: bytes, direction: int, code: int) -> bytes:
@@ -40,10 +44,10 @@ def derive_key(shared: bytes, host_public: bytes, brick_public: bytes, code: int
 
 
 def parse_code(text: str) -> int:
-    """The code as the user typed it: six digits, spaces and dashes allowed."""
+    """The code as the user typed it: its DIGITS digits, spaces and dashes allowed."""
     digits = text.replace(" ", "").replace("-", "").strip()
-    if len(digits) != 6 or not digits.isdigit():
-        raise ValueError(f"pair code {text.strip()!r}: the brick shows six digits")
+    if len(digits) != DIGITS or not digits.isdigit():
+        raise ValueError(f"pair code {text.strip()!r}: the brick shows {DIGITS} digits")
     return int(digits)
 
 
@@ -53,7 +57,7 @@ class HostPairing:
     def __init__(self, code: int, secret: bytes | None = None, top_bit: int | None = None) -> None:
         """secret and top_bit: fixed for the shared vectors; random otherwise."""
         if not 0 <= code < CODES:
-            raise ValueError(f"pair code {code}: six digits")
+            raise ValueError(f"pair code {code}: 0 to {CODES - 1}")
         self.code = code
         self._key = X25519PrivateKey.from_private_bytes(secret) if secret else X25519PrivateKey.generate()
         self.public = self._key.public_key().public_bytes(Encoding.Raw, PublicFormat.Raw)
