@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import pytest
 
-from brickrl.protocol import auth, defs
+from brickrl.protocol import auth, chunked, defs
 from brickrl.protocol.cbrick import CBrick, Faults
 from brickrl.protocol.chunked import ChunkSizer
 from brickrl.protocol.client import pack_table
@@ -163,6 +163,89 @@ def test_chunks_that_do_not_belong_are_ignored() -> None:
     assert brick.bad_tags == 0
 
 
+def _dump_frames(brick: CBrick) -> tuple[list[dict], dict[int, bytes]]:
+    """The brick's Acks and its dump chunks (index: data) sent since last asked."""
+    acks, chunks = [], {}
+    for i, d in brick.tx_frames():
+        if i == defs.frame_id("Ack"):
+            acks.append(db.decode_message(i, d, decode_choices=False))
+        elif i == defs.frame_id("DownChunk"):
+            chunks[d[2]] = d[3:]
+    return acks, chunks
+
+
+def test_a_copy_of_a_dumps_xferbegin_is_acknowledged_and_keeps_the_dump() -> None:
+    """A host on a bad link sends XferBegin several times, each with its own
+    counter. The brick takes the first and acknowledges every copy, but the
+    dump stays the one it began: a fresh snapshot would carry a new trailer,
+    and the chunks already on their way would no longer match it."""
+    brick = _brick()
+    begin = _frame("XferBegin", seq=9, dir=1, chunk=20, size=0, copies=1)
+    brick.rx_frame(*begin)
+    acks, first = _dump_frames(brick)
+    assert [a["status"] for a in acks] == [defs.STATUS["ok"]] and len(first) == 12  # 236 bytes in 20s
+    brick.rx_frame(*begin)  # the copy
+    acks, again = _dump_frames(brick)
+    assert [a["status"] for a in acks] == [defs.STATUS["ok"]] and again == {}
+    brick.rx_frame(*_frame("XferResend", seq=9, first=0, bits=(1 << 11) - 1, copies=1))
+    _, resent = _dump_frames(brick)
+    assert resent == first  # the same snapshot, trailer and all
+    data = b"".join(first[i] for i in range(12))[:236]
+    assert brick.host is not None
+    first_copy = brick.host.asked(begin[0])[-1:]
+    assert brick.host.accept(defs.frame_id("TableHeader"), data, first_copy, ordered=False)
+    # a new transfer (another seq) is a new snapshot
+    brick.rx_frame(*_frame("XferBegin", seq=10, dir=1, chunk=20, size=0, copies=1))
+    acks, other = _dump_frames(brick)
+    assert acks[0]["status"] == defs.STATUS["ok"] and other[11] != first[11]
+    assert brick.bad_tags == 0
+
+
+def test_copies_double_while_a_round_trip_goes_unanswered() -> None:
+    sizer = ChunkSizer(max_chunk=61, overhead=11, most_copies=12)
+    assert [sizer.retry_copies(40, k) for k in range(6)] == [1, 2, 4, 8, 12, 12]
+    for _ in range(6):
+        sizer.observe_frames(10, 9, 40)  # nearly every 40-byte round trip lost
+    many = sizer.copies(40)
+    assert 1 < many <= 12 and sizer.retry_copies(40, 1) == min(12, 2 * many)
+    half = ChunkSizer(max_chunk=61, overhead=11)  # half duplex: every copy is air time
+    half.observe_frames(10, 9, 40)
+    assert half.retry_copies(40, 5) == 4
+
+
+@pytest.mark.parametrize("kind", ["pty-fd", "lnp-fd"])
+def test_a_full_duplex_link_waits_briefly_and_sends_more_copies(kind: str) -> None:
+    """On a full-duplex link a lost round trip costs a wait and a copy only
+    its bytes: a transfer waits its air time and a little, not a command's
+    timeout; a half-duplex one (IR) waits for the air as a command does."""
+    with open_link(kind) as link:
+        c = link.client
+        ack = db.get_message_by_name("Ack").length
+        if kind == "pty-fd":
+            assert c._transfer_wait(16, ack) < c._reply_wait(16, ack) and c.chunk_sizer.most_copies == 12
+        else:
+            assert c._transfer_wait(16, ack) == c._reply_wait(16, ack) and c.chunk_sizer.most_copies == 4
+
+
+def test_a_dump_is_opened_with_any_of_its_xferbegins_tags() -> None:
+    """A dump is bound to the first XferBegin copy the brick took, which on a
+    bad link may be older than the tags the host keeps per frame id: the
+    host opens it with the tags its own XferBegins carried."""
+    begin = defs.frame_id("XferBegin")
+    with open_link("pty-fd") as link:
+        c = link.client
+        assert c.auth is not None
+        c.ping()
+        data = chunked.dump(c, 10.0)
+        sent = list(c.dump_binds)
+        assert sent and c.auth.asked(begin)[0] == sent[-1]
+        for _ in range(auth.ASKED_KEPT):  # the kept tags move on
+            c.auth.sign(begin, bytes(8))
+        with pytest.raises(ValueError, match="not signed by this brick"):
+            c._open_transfer(data, begin)
+        assert c._open_transfer(data, begin, sent)[-216 - 2 : -2] == link.brick.table()
+
+
 def test_the_chunk_size_and_copies_follow_the_error_rate() -> None:
     sizer = ChunkSizer(max_chunk=61, overhead=11)
     assert sizer.chunk() == 61 and sizer.copies(30) == 1
@@ -178,13 +261,15 @@ def test_the_chunk_size_and_copies_follow_the_error_rate() -> None:
     assert sizer.chunk() == 61  # a link that got better is trusted again
 
 
-@pytest.mark.parametrize("kind, rate", [("pty-fd", 0.05), ("pty", 0.05), ("lnp-fd", 0.01), ("tcp-fd", 0.05)])
+@pytest.mark.parametrize(
+    "kind, rate", [("pty-fd", 0.05), ("pty", 0.05), ("lnp-fd", 0.01), ("tcp-fd", 0.05), ("pty-fd", 0.10)]
+)
 def test_transfers_complete_on_a_link_that_damages_bytes(kind: str, rate: float) -> None:
     faults = Faults(0.0, 5)
     with open_link(kind, faults=faults) as link:
         c, b = link.client, link.brick
         assert c.chunked
-        c.transfer_budget = 30
+        c.transfer_budget = 30 if rate < 0.1 else 90  # the bench holds the times (reliability.md)
         # the host learns the brick's counter (a Ping) while the link is clean:
         # its retries are a command's, the transfers' damage is what is tested
         c.ping()

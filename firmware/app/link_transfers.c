@@ -143,6 +143,12 @@ static int xfer_begin(brick_link *b, const qu8 *d, qu8 seq)
     if (dump) {
         if (TX_BUSY(b) || b->up.active)
             return ST(BUSY); /* an upload under way holds the RCX's one buffer */
+        /* A copy of the XferBegin of the dump under way (a host on a bad
+         * link sends several): acknowledged, the dump kept. A new snapshot
+         * would be signed anew, and the chunks already sent would belong to
+         * a transfer whose trailer no longer matches them. */
+        if (b->down.active && b->down.seq == seq)
+            return QC_OK;
         b->down_first = 0xFF;
         b->down_again = again(GET8(d, XFER_BEGIN, COPIES));
         return chunks_begin(&b->down, seq, snapshot(b, seq), chunk, 1) ? QC_OK : ST(BAD_LENGTH);

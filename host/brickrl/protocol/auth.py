@@ -137,6 +137,11 @@ def new_key() -> bytes:
     return secrets.token_bytes(KEY_BYTES)
 
 
+# Tags kept per frame id: a transfer's late answer may be bound to any copy
+# of its last few attempts (chunked.MOST_COPIES copies each).
+ASKED_KEPT = 48
+
+
 class HostAuth:
     """The host's side of one pairing: the key, the host's counter and the
     brick's, and the tags of what the host asked lately (what the brick's
@@ -169,7 +174,7 @@ class HostAuth:
         ctr = self.next_counter() if counter is None else counter
         data = seal(self.key, TO_BRICK, frame_id, body, ctr)
         with self._lock:
-            self._asked.setdefault(frame_id, deque(maxlen=16)).append(data[-TAG:])
+            self._asked.setdefault(frame_id, deque(maxlen=ASKED_KEPT)).append(data[-TAG:])
         return data
 
     def asked(self, *frame_ids: int) -> list[bytes]:

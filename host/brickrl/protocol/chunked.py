@@ -44,6 +44,7 @@ class BrickClient(Protocol):
     chunk_sizer: ChunkSizer
     dump_room: int
     last_transfer: dict[str, int]
+    dump_binds: list[bytes]
     _chunk_frames: queue.Queue[Any]
 
     def send_frame(
@@ -59,6 +60,7 @@ class BrickClient(Protocol):
     def check_link(self) -> None: ...
     def _drain_chunks(self) -> None: ...
     def _reply_wait(self, request: int, reply: int) -> float: ...
+    def _transfer_wait(self, request: int, reply: int) -> float: ...
     def _pause(self, attempt: int) -> None: ...
     def _refusal(self, what: str, status: int) -> str: ...
     @property
@@ -68,6 +70,13 @@ class BrickClient(Protocol):
 MIN_CHUNK = 4
 HEAD = defs.db().get_message_by_name("UpChunk").length  # a chunk frame's header (DownChunk's too)
 WINDOW = 32  # chunks after the first missing one that XferState and XferResend name
+# Copies of one frame at most: on a full-duplex link a copy costs only its
+# bytes and a round trip lost a wait, so a very bad link (10% of bytes
+# damaged: a signed handshake's two legs are whole together ~1% of the
+# time) gets many; on the shared half-duplex air every copy costs its air
+# time, and the brick's answers theirs.
+MOST_COPIES = 12
+MOST_COPIES_HALF = 4
 
 
 @dataclass
@@ -78,6 +87,7 @@ class ChunkSizer:
     max_chunk: int
     overhead: int  # bytes a chunk frame carries besides its data: header and framing
     frame_head: int = 0  # a chunk frame's data bytes besides the chunk: header and trailer (0: any length)
+    most_copies: int = MOST_COPIES_HALF
     weight: float = 0.0
     errors: float = 0.0
 
@@ -105,8 +115,9 @@ class ChunkSizer:
 
     def copies(self, nbytes: int, target: float = 0.75) -> int:
         """How many times to send a frame of nbytes (data and framing) so
-        that one copy gets through with probability target, at most 4: on a
-        bad link a round trip lost costs a timeout, a copy only its bytes."""
+        that one copy gets through with probability target, at most
+        most_copies: on a bad link a round trip lost costs a wait, a copy
+        only its bytes (and on half-duplex air, their time)."""
         e = self.byte_error
         if e <= 0:
             return 1
@@ -114,8 +125,15 @@ class ChunkSizer:
         if ok >= target:
             return 1
         if ok <= 0:
-            return 4
-        return min(4, max(1, math.ceil(math.log(1 - target) / math.log(1 - ok))))
+            return self.most_copies
+        return min(self.most_copies, max(1, math.ceil(math.log(1 - target) / math.log(1 - ok))))
+
+    def retry_copies(self, nbytes: int, failed: int) -> int:
+        """copies() for a frame whose last `failed` tries in a row went
+        unanswered: doubled for each (the estimate, mostly from one-way
+        chunks, was too good for a round trip that needs both legs whole),
+        up to most_copies."""
+        return min(self.most_copies, self.copies(nbytes) << min(failed, 4))
 
     def chunk(self, spare: int = 0, room: int = 0) -> int:
         """argmax over c of c (1 - e)^(c + h) / (c + h + 2): data delivered
@@ -137,6 +155,14 @@ class ChunkSizer:
             return c * math.exp(q * (c + h)) / (c + h + 2)
 
         return max(sizes, key=goodput)
+
+
+def _brick_copies(n: int) -> int:
+    """Copies the brick is asked to send of each dump chunk: as many as the
+    DBC lets XferBegin and XferResend ask (the brick's sends are on its own
+    air and in its two reply slots)."""
+    most = defs.db().get_message_by_name("XferResend").get_signal_by_name("copies").maximum
+    return min(n, int(most if most is not None else n))
 
 
 def _head(name: str, client: BrickClient, seq: int, **signals: int) -> bytes:
@@ -190,23 +216,34 @@ def _send(client: BrickClient, can_id: int, data: bytes) -> None:
 
 
 def _begin(
-    client: BrickClient, seq: int, direction: str, chunk: int, size: int, deadline: float, copies: int = 1
+    client: BrickClient,
+    seq: int,
+    direction: str,
+    chunk: int,
+    size: int,
+    deadline: float,
+    copies: int = 1,
+    tags: list[bytes] | None = None,
 ) -> None:
-    """XferBegin until the brick acknowledges it (or refuses: ProtocolError)."""
+    """XferBegin until the brick acknowledges it (or refuses: ProtocolError).
+    tags: receives the tag of every copy sent (a dump is bound to the first
+    copy the brick took, which may be older than the tags the host keeps)."""
     cmd = defs.frame_id("XferBegin") & 0xFF
     dirs = defs.choices("XferBegin", "dir")
     data = _head("XferBegin", client, seq, dir=dirs[direction], chunk=chunk, size=size, copies=copies)
-    wait = client._reply_wait(len(data), defs.db().get_message_by_name("Ack").length)
+    wait = client._transfer_wait(len(data), defs.db().get_message_by_name("Ack").length)
     attempt = 0
     resynced = False
     while time.monotonic() < deadline:
         client._pause(min(attempt, 3))  # a budget in time: the pauses stop growing
         attempt += 1
         trip = len(data) + defs.db().get_message_by_name("Ack").length + 2 * _framing(client)
-        sends = client.chunk_sizer.copies(trip)
+        sends = client.chunk_sizer.retry_copies(trip, attempt - 1)
         client.last_transfer["begins"] += 1
         for _ in range(sends):
             _send(client, defs.frame_id("XferBegin"), data)
+            if tags is not None and client.auth is not None:
+                tags.append(client.auth.asked(defs.frame_id("XferBegin"))[0])
         ack = client._wait("Ack", seq, cmd, wait)
         client.chunk_sizer.observe_frames(1, ack is None, trip, sends)
         if ack is None:
@@ -239,7 +276,7 @@ def upload(client: BrickClient, make_payload: Callable[[int], bytes], budget: fl
         _begin(client, seq, "upload", chunk, len(payload), deadline)
         pending = list(range(len(parts)))
         check = _head("XferCheck", client, seq)
-        wait = client._reply_wait(len(check), state_len)
+        wait = client._transfer_wait(len(check), state_len)
         first_round = True
         while time.monotonic() < deadline:
             copies = sizer.copies(chunk + sizer.overhead)
@@ -250,12 +287,14 @@ def upload(client: BrickClient, make_payload: Callable[[int], bytes], budget: fl
             _on_the_air(client, chunk + HEAD, copies * len(pending))
             reply = None
             trip = len(check) + state_len + 2 * _framing(client)
+            unanswered = 0
             while reply is None and time.monotonic() < deadline:
-                checks = sizer.copies(trip)
+                checks = sizer.retry_copies(trip, unanswered)
                 for _ in range(checks):
                     _send(client, defs.frame_id("XferCheck"), check)
                 reply = client._wait_transfer(seq, wait)
                 sizer.observe_frames(1, reply is None, trip, checks)
+                unanswered += 1
             if reply is None:
                 break
             if reply["kind"] == "Ack":
@@ -299,14 +338,16 @@ def dump(client: BrickClient, budget: float) -> bytes:
         seq = client._next_seq()
         chunk = sizer.chunk(spare, room)
         client._drain_chunks()
-        copies = sizer.copies(chunk + sizer.overhead - spare)
-        _begin(client, seq, "dump", chunk, 0, deadline, copies)
+        copies = _brick_copies(sizer.copies(chunk + sizer.overhead - spare))
+        client.dump_binds = []
+        _begin(client, seq, "dump", chunk, 0, deadline, copies, client.dump_binds)
         got: dict[int, bytes] = {}
         n: int | None = None
         size: int | None = None
         asked: set[int] | None = None  # what the last XferResend asked for (None: everything)
+        had, stuck = 0, 0  # chunks in at the last XferResend; XferResends in a row that brought none
         resend_len = defs.db().get_message_by_name("XferResend").length
-        gap = client._reply_wait(resend_len, chunk + HEAD)
+        gap = client._transfer_wait(resend_len, chunk + HEAD)
         first_round = True
         while time.monotonic() < deadline:
             client.check_link()
@@ -335,9 +376,11 @@ def dump(client: BrickClient, budget: float) -> bytes:
             first_round = False
             first, bits = _window(missing)
             asked = set(_named(first, bits))
-            copies = sizer.copies(chunk + sizer.overhead - spare)
+            copies = _brick_copies(sizer.copies(chunk + sizer.overhead - spare))
             client.last_transfer["rounds"] += 1
             resend = _head("XferResend", client, seq, first=first, bits=bits, copies=copies)
-            for _ in range(sizer.copies(len(resend) + _framing(client))):
+            stuck = stuck + 1 if len(got) == had else 0  # rounds in a row that brought nothing
+            had = len(got)
+            for _ in range(sizer.retry_copies(len(resend) + _framing(client), stuck)):
                 _send(client, defs.frame_id("XferResend"), resend)
     raise ProtocolError(f"table dump from node {client.node} did not complete within {budget:.0f} s")

@@ -110,6 +110,10 @@ class _Heard(can.Listener):
         self._on_error(exc)
 
 
+# A transfer's wait on a full-duplex link beyond the air time: the brick's
+# loop and the host's scheduling (a loaded machine included; a later answer
+# is still taken).
+TRANSFER_SLACK = 0.1
 _LINK_DOWN = can.Message(arbitration_id=0)  # wakes whoever waits for a reply: the link failed
 
 
@@ -167,12 +171,21 @@ class BrickClient:
         # a signed frame's body leaves room for the trailer in the 64 bytes a frame may have
         frame = 64 if fd else 8
         body = min(frame, 64 - auth.TRAILER)
-        self.chunk_sizer = chunked.ChunkSizer(body - head, head + framing + auth.TRAILER, head + auth.TRAILER)
+        self.chunk_sizer = chunked.ChunkSizer(
+            body - head,
+            head + framing + auth.TRAILER,
+            head + auth.TRAILER,
+            most_copies=chunked.MOST_COPIES_HALF
+            if self.timing and self.timing.half_duplex
+            else chunked.MOST_COPIES,
+        )
         # a dump's chunk frames carry no trailer: their data may take its room
         self.dump_room = (frame - body) if key is not None else 0
         self._chunk_frames: queue.Queue[tuple[int, int, bytes]] = queue.Queue()
         # the last chunked transfer's XferBegins sent and its rounds of chunks (benchmarks)
         self.last_transfer: dict[str, int] = {"begins": 0, "rounds": 0}
+        # the tags of the last chunked dump's XferBegins: the dump is bound to one of them
+        self.dump_binds: list[bytes] = []
         self._down_chunk = defs.frame_id("DownChunk")
         self._xfer_state = defs.frame_id("XferState")
         self._chunk_head = defs.db().get_message_by_name("DownChunk").length
@@ -444,6 +457,19 @@ class BrickClient:
             return self.timeout
         return max(self.timeout, t.quiet * 2 + t.longest_frame + t.air(request) + t.air(reply) + 0.2)
 
+    def _transfer_wait(self, request: int, reply: int) -> float:
+        """A transfer's wait for an answer. On a full-duplex link the brick
+        answers as soon as it has read the request, and an answer that comes
+        late is still taken by the next wait (the tags it may be bound to are
+        kept), so a retry costs only its copies' bytes: wait the air time
+        and TRANSFER_SLACK, not a command's timeout (at 10% byte damage most
+        round trips fail, and each failed one used to cost the timeout).
+        Half duplex: as _reply_wait (the air is shared: a copy costs time)."""
+        t = self.timing
+        if t is None or t.half_duplex:
+            return self._reply_wait(request, reply)
+        return min(self._reply_wait(request, reply), t.air(request) + t.air(reply) + TRANSFER_SLACK)
+
     def _pause(self, attempt: int) -> None:
         """Before a retry: a random part, so this host and the brick's own
         periodic traffic (or another host) do not stay in step."""
@@ -516,17 +542,27 @@ class BrickClient:
         on a byte link send as many copies (each its own seq and nonce) as
         its measured error rate asks for, as a transfer's frames are."""
         request = defs.db().get_message_by_name("Ping").length + self._trailer
-        wait = self._reply_wait(request, self._pong_len + self._trailer)
+        # with a budget (a transfer's), waited for as a transfer's frames:
+        # short waits, copies doubling while unanswered, a late Pong to an
+        # earlier try taken
+        waiting = self._reply_wait if budget is None else self._transfer_wait
+        wait = waiting(request, self._pong_len + self._trailer)
         trip = request + self._pong_len + self._trailer + 2 * self._framing
         deadline = None if budget is None else time.monotonic() + budget
         while not self._unsigned_pongs.empty():
             self._unsigned_pongs.get_nowait()
         attempt = 0
+        seqs: set[int] = set()
         while attempt <= self.retries if deadline is None else time.monotonic() < deadline:
             self._pause(min(attempt, 3))
             attempt += 1
-            copies = self.chunk_sizer.copies(trip) if self.timing else 1
-            seqs = set()
+            copies = 1
+            if self.timing and budget is None:
+                copies = self.chunk_sizer.copies(trip)
+            elif self.timing:
+                copies = self.chunk_sizer.retry_copies(trip, attempt - 1)
+            if budget is None:
+                seqs = set()
             for _ in range(copies):
                 head = {
                     "node": self.node,
@@ -743,7 +779,8 @@ class BrickClient:
         while (left := deadline - time.monotonic()) > 0:
             data = chunked.dump(self, left)
             try:
-                head, table = unpack_table(self._open_transfer(data, defs.frame_id("XferBegin")))
+                opened = self._open_transfer(data, defs.frame_id("XferBegin"), self.dump_binds)
+                head, table = unpack_table(opened)
             except ValueError as e:  # every chunk passed its frame's CRC: the brick's own fault
                 if str(e) not in problems:
                     problems.append(str(e))
@@ -753,12 +790,14 @@ class BrickClient:
             return TableDump(table, *shape, head["steps"], bool(flags & 1), bool(flags & 2))
         raise ProtocolError(f"table dump from node {self.node} failed: " + "; ".join(problems))
 
-    def _open_transfer(self, data: bytes, request: int) -> bytes:
+    def _open_transfer(self, data: bytes, request: int, sent: list[bytes] | None = None) -> bytes:
         """A dump's bytes without their trailer, once its tag (bound to the
-        request that asked for it) is this brick's; ValueError otherwise."""
+        request that asked for it: the tags kept for its id, or sent, those
+        of the requests this dump sent) is this brick's; ValueError otherwise."""
         if self.auth is None:
             return data
-        body = self.auth.accept(defs.frame_id("TableHeader"), data, self.auth.asked(request), ordered=False)
+        binds = sent if sent else self.auth.asked(request)
+        body = self.auth.accept(defs.frame_id("TableHeader"), data, binds, ordered=False)
         if body is None:
             raise ValueError("table transfer not signed by this brick for this request")
         return body
