@@ -21,6 +21,7 @@ import time
 from rich.console import Console
 
 from brickrl.protocol.cbrick import Faults
+from brickrl.protocol.chunked import MIN_CHUNK
 from brickrl.protocol.client import ProtocolError
 from brickrl.protocol.loopback import open_link
 
@@ -87,6 +88,23 @@ def cell(kind: str, rate: float, n: int, seed: int) -> dict[str, object]:
     }
 
 
+def upload_air_floor(kind: str, rate: float, size: int = 236) -> tuple[int, float]:
+    """The least air time a signed upload of `size` bytes can take on a
+    half-duplex link with this byte damage: every chunk frame sent until
+    one copy is whole, no frame wasted, no handshake counted, at the chunk
+    that carries the most data per wire byte (ChunkSizer's goodput, the
+    link's real overheads). (chunk, seconds)."""
+    with open_link(kind) as link:
+        sizer, timing = link.client.chunk_sizer, link.client.timing
+        assert timing is not None
+
+        def per_byte(c: int) -> float:
+            return c * (1 - rate) ** (c + sizer.overhead) / (c + sizer.overhead + 2)
+
+        best = max(range(MIN_CHUNK, sizer.max_chunk + 1), key=per_byte)
+        return best, size / per_byte(best) * timing.byte_time
+
+
 def main(quick: bool = False) -> None:
     t0 = time.time()
     rows = []
@@ -133,6 +151,14 @@ def main(quick: bool = False) -> None:
         "The LNP link is a pty with the IR tower's 2400-baud timing: every wait and the listen-before-talk "
         "are sized for IR, so it is the slowest.",
     ]
+    for rate in (0.05, 0.10):
+        chunk, floor = upload_air_floor("lnp-fd", rate)
+        notes.append(
+            f"The floor on IR at {rate:.0%}: a signed upload's chunk frames alone, each sent until one "
+            f"copy is whole and none wasted, take {floor:.0f} s of air at the best chunk ({chunk} bytes; "
+            "2400 baud 8O1, its header, trailer and LNP framing), before any handshake: no retry scheme "
+            "does better without forward error correction."
+        )
     title = "Reliability: table transfers over damaged byte links"
     sections = [("Uploads and dumps under byte damage", head, rows)]
     write(Console(), "reliability.md", title, sections, notes, t0)
