@@ -15,8 +15,14 @@ from brickrl.core.tracelib import CTraceCore
 from brickrl_sim.rltasks import cup
 
 SEEDS = list(range(16))  # reported; the constants were tuned on seeds 100-115
-EPISODES = 1000
-EPS0, EPS_OVER = 0.05, 600  # epsilon 0.05 down linearly to 0 at episode 600, then greedy
+EPISODES = 1500
+EPS0, EPS_OVER = 0.05, 900  # epsilon 0.05 down linearly to 0 at episode 900, then greedy
+# Optimistic initial values: every action starts worth a catch (+1000), so a
+# swing that has not caught wears its values down and the learner tries
+# another, long after epsilon is 0 (from 0, 10 of 16 int8 seeds and 12 of
+# 16 float64 seeds reached a stable swing-up in 1,000 episodes).
+FLOAT_Q0 = 1000.0
+INT8_Q0 = 125  # LSB: 1000 reward units at 8 a unit (REWARD_UNITS, SHIFT)
 REWARD_UNITS = 8  # the core gets the lecture's reward x 8 as int16 ...
 SHIFT = -6  # ... times 2^-6: 1 LSB = 8 reward units, +1000 = 125 LSB, -500 = -62.5 LSB
 CAP = 64
@@ -43,6 +49,8 @@ class Int8Runs:
         self.eps = [eps_byte(0)] * len(seeds)
         p = [int8_params(s, self.eps[0]) for s in seeds]
         self.cores = [CTraceCore(cup.N_STATES, cup.N_ACTIONS, CAP, q) for q in p]
+        for c in self.cores:
+            c.load_table(bytes([INT8_Q0]) * (cup.N_STATES * cup.N_ACTIONS))
         self.ep = [0] * len(seeds)
 
     def _ended(self, i: int) -> None:
@@ -73,6 +81,7 @@ class FloatRuns:
 
     def __init__(self, runs: int, seed: int) -> None:
         self.fl = cup.FloatQLambda(runs, 0.4, 0.99, 0.9, EPS0, seed=seed)
+        self.fl.q[:] = FLOAT_Q0
         self.ep = np.zeros(runs, dtype=np.int64)
         self.fl.eps = cup.epsilon_at(self.ep, EPS0, EPS_OVER)
 
@@ -218,7 +227,8 @@ def cup_traces(results: Path, episodes: int = EPISODES) -> tuple[list, list[str]
         f"episodes each (at most {CFG.max_steps} control steps of {CFG.dt * CFG.substeps:.2f} s), the ball "
         f"starting hanging at rest, caught in the box |theta - pi| < {CFG.target_width:.4f} rad, |theta'| < "
         f"{CFG.target_speed} rad/s; Watkins's Q(lambda), replacing traces, epsilon {EPS0} down linearly to 0 "
-        f"at episode {EPS_OVER} (int8: {eps_byte(0)}/256 .. 0 in steps of 1/256); int8: alpha "
+        f"at episode {EPS_OVER} (int8: {eps_byte(0)}/256 .. 0 in steps of 1/256), every value starting "
+        f"at a catch's worth (optimistic: float64 {FLOAT_Q0:.0f}, int8 {INT8_Q0} LSB); int8: alpha "
         f"102/256, gamma 127/128, lambda 115/128, the lecture's rewards x {REWARD_UNITS} as int16 at reward "
         f"shift {SHIFT} (1 LSB = 8 units), stochastic rounding, a trace list of {CAP}. "
         "Physics and constants: sim/rltasks/README.md.",
