@@ -1182,6 +1182,7 @@ def test_file_names_that_break_lines_get_one_line(tmp_path: Path, capsys, name: 
         ["train", "--task", "cliff", "--episodes", "5", "--mirror", "--seed", "4294967295", "--quiet"],
     ],
 )
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # a one-seed band once warned of an all-NaN slice
 def test_the_edges_of_the_ranges_run(tmp_path: Path, capsys, argv: list[str]) -> None:  # type: ignore[no-untyped-def]
     if argv[0] == "train":
         argv = [*argv, "--out", str(tmp_path / "out")]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import textwrap
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -232,7 +233,10 @@ def selection_curve(report: dict, out: Path) -> None:  # type: ignore[type-arg]
         what = band.get("what", "table kept so far")
         label = f"{what}, {len(band['seeds'])} other seeds: median, 10-90%"
         for a, v in ((ax, bs), (ax2, bt)):
-            with np.errstate(all="ignore"):
+            # a dump at which no other seed found the light has no median
+            # time: a gap in the band, not a warning
+            with np.errstate(all="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
                 lo, mid, hi = np.nanpercentile(v, [10, 50, 90], axis=0)
             a.fill_between(bm, lo, hi, color="tab:blue", alpha=0.2, label=label)
             a.plot(bm, mid, color="tab:blue", lw=1.5)
