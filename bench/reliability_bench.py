@@ -21,7 +21,7 @@ import time
 from rich.console import Console
 
 from brickrl.protocol.cbrick import Faults
-from brickrl.protocol.chunked import MIN_CHUNK
+from brickrl.protocol.chunked import MIN_CHUNK, goodput
 from brickrl.protocol.client import ProtocolError
 from brickrl.protocol.loopback import open_link
 
@@ -97,12 +97,8 @@ def upload_air_floor(kind: str, rate: float, size: int = 236) -> tuple[int, floa
     with open_link(kind) as link:
         sizer, timing = link.client.chunk_sizer, link.client.timing
         assert timing is not None
-
-        def per_byte(c: int) -> float:
-            return c * (1 - rate) ** (c + sizer.overhead) / (c + sizer.overhead + 2)
-
-        best = max(range(MIN_CHUNK, sizer.max_chunk + 1), key=per_byte)
-        return best, size / per_byte(best) * timing.byte_time
+        best = max(range(MIN_CHUNK, sizer.max_chunk + 1), key=lambda c: goodput(c, sizer.overhead, rate))
+        return best, size / goodput(best, sizer.overhead, rate) * timing.byte_time
 
 
 def main(quick: bool = False) -> None:

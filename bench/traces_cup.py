@@ -22,9 +22,9 @@ EPS0, EPS_OVER = 0.05, 900  # epsilon 0.05 down linearly to 0 at episode 900, th
 # another, long after epsilon is 0 (from 0, 10 of 16 int8 seeds and 12 of
 # 16 float64 seeds reached a stable swing-up in 1,000 episodes).
 FLOAT_Q0 = 1000.0
-INT8_Q0 = 125  # LSB: 1000 reward units at 8 a unit (REWARD_UNITS, SHIFT)
 REWARD_UNITS = 8  # the core gets the lecture's reward x 8 as int16 ...
 SHIFT = -6  # ... times 2^-6: 1 LSB = 8 reward units, +1000 = 125 LSB, -500 = -62.5 LSB
+INT8_Q0 = round(FLOAT_Q0 * REWARD_UNITS * 2.0**SHIFT)  # LSB: 125
 CAP = 64
 CFG = cup.CupConfig()
 

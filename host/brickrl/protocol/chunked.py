@@ -149,20 +149,24 @@ class ChunkSizer:
         sizes = [c for c in range(MIN_CHUNK, top + 1) if not self.frame_head or is_fd_length(head + c)]
         if e <= 0:
             return sizes[-1]
-        q = math.log1p(-e)
+        return max(sizes, key=lambda c: goodput(c, h, e))
 
-        def goodput(c: int) -> float:
-            return c * math.exp(q * (c + h)) / (c + h + 2)
 
-        return max(sizes, key=goodput)
+def goodput(c: int, h: int, e: float) -> float:
+    """Data delivered per byte sent for chunks of c bytes in frames of h
+    more, each byte damaged with probability e, two bytes of line time
+    between frames."""
+    return c * math.exp(math.log1p(-e) * (c + h)) / (c + h + 2)
+
+
+# Copies the brick may be asked to send of each dump chunk (XferBegin's and
+# XferResend's `copies`, the same range in the DBC): its sends are on its
+# own air and in its two reply slots.
+BRICK_COPIES = int(defs.db().get_message_by_name("XferResend").get_signal_by_name("copies").maximum)
 
 
 def _brick_copies(n: int) -> int:
-    """Copies the brick is asked to send of each dump chunk: as many as the
-    DBC lets XferBegin and XferResend ask (the brick's sends are on its own
-    air and in its two reply slots)."""
-    most = defs.db().get_message_by_name("XferResend").get_signal_by_name("copies").maximum
-    return min(n, int(most if most is not None else n))
+    return min(n, BRICK_COPIES)
 
 
 def _head(name: str, client: BrickClient, seq: int, **signals: int) -> bytes:

@@ -556,11 +556,8 @@ class BrickClient:
         while attempt <= self.retries if deadline is None else time.monotonic() < deadline:
             self._pause(min(attempt, 3))
             attempt += 1
-            copies = 1
-            if self.timing and budget is None:
-                copies = self.chunk_sizer.copies(trip)
-            elif self.timing:
-                copies = self.chunk_sizer.retry_copies(trip, attempt - 1)
+            unanswered = 0 if budget is None else attempt - 1
+            copies = self.chunk_sizer.retry_copies(trip, unanswered) if self.timing else 1
             if budget is None:
                 seqs = set()
             for _ in range(copies):
