@@ -3,7 +3,7 @@
 BUILD ?= ../build
 PYTHON ?= ../.venv/bin/python
 GEN := $(BUILD)/gen
-CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/seek.c core/crc16.c
+CORE_SRC := core/qrng.c core/qcore.c core/tony.c core/crc16.c
 APP_SRC := app/tony_app.c
 # The trace learners (SARSA(lambda), Q(lambda), TD, Monte Carlo): their own
 # units, which the Tony Tank program does not link.
@@ -111,7 +111,7 @@ $(A)/learner.o: $(A)/core/qrng.o $(A)/core/qcore.o
 $(A)/core.o: $(patsubst %.c,$(A)/%.o,$(CORE_SRC))
 	arm-none-eabi-ld -r $^ -o $@
 
-$(A)/tasks.o: $(A)/core/tony.o $(A)/core/seek.o
+$(A)/tasks.o: $(A)/core/tony.o
 	arm-none-eabi-ld -r $^ -o $@
 
 # What a bare ARM brick would carry: every framing, ISO-TP, codecs, the link.
@@ -137,9 +137,9 @@ RCX_KEY := $(if $(RCX_KEY_FILE),$(shell sed -n 's/^ *\([0-9a-fA-F]\{32\}\) *$$/\
 # is too little for the seeker's 72 x 9 table three times over (the live
 # table, the store, the transfer buffer): the RCX carries the Tony Tank's
 # 24 x 9 alone, and the queues and stacks are cut to what it needs.
-RCX_MEM := -DTONY_APP_CELLS=216 -DHAL_STORE_MAX=257 -DISOTP_MAX=236 -DBRICK_TXQ=2 -DBRICK_TX_SPARE=1
+RCX_MEM := -DTONY_APP_CELLS=216 -DRAM_STORE_IN_PLACE -DHAL_STORE_MAX=257 -DISOTP_MAX=236 -DBRICK_TXQ=2 -DBRICK_TX_SPARE=1
 # makelx's stack for main (hex): bench/rcx_stack.py measures what it needs.
-RCX_MAIN_STACK := 200
+RCX_MAIN_STACK := 1a0
 RCX_CFLAGS := -Os -fno-loop-optimize -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
   -DISOTP_NO_PAD -DBRICK_NO_ISOTP $(RCX_MEM) -DBRICK_NO_PAIR -DBRICK_AIR_BOUNDS_GUESSES -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \
@@ -176,8 +176,8 @@ $(R)/learner.o: $(R)/core/qrng.o $(R)/core/qcore.o
 $(R)/core.o: $(patsubst %.c,$(R)/%.o,$(CORE_SRC))
 	h8300-hms-ld -r $^ -o $@
 
-# tasks.o: both light-seeker tasks (the seeker shares tony.c's observe).
-$(R)/tasks.o: $(R)/core/tony.o $(R)/core/seek.o
+# tasks.o: the light-seeker tasks (one observe, tony.c, serves all three).
+$(R)/tasks.o: $(R)/core/tony.o
 	h8300-hms-ld -r $^ -o $@
 
 # The packaged archives have no index; link against indexed copies.
@@ -233,14 +233,14 @@ RCX_SENDER_STACK := $(shell sed -n 's/^\#define LINK_RCX_SENDER_STACK \([0-9]*\)
 sizes: arm rcx
 	@echo "target/part                    text  data   bss"
 	@h8300-hms-size $(R)/learner.o | $(call SIZE_ROW,rcx learner (qrng+qcore))
-	@h8300-hms-size $(R)/tasks.o | $(call SIZE_ROW,rcx tasks (tony+seek))
+	@h8300-hms-size $(R)/tasks.o | $(call SIZE_ROW,rcx tasks (tony.c))
 	@h8300-hms-size $(R)/core.o | $(call SIZE_ROW,rcx firmware/core)
 	@h8300-hms-size $(R)/proto.o | $(call SIZE_ROW,rcx protocol (codecs+link))
 	@h8300-hms-size $(R)/tools/ram_probe.o | $(call SIZE_ROW,rcx learner RAM (tony_app))
 	@h8300-hms-size $(R)/port/rcx/main.o | $(call SIZE_ROW,rcx app + link RAM)
 	@h8300-hms-size $(R)/tonyq.dc1 | $(call SIZE_ROW,rcx whole program)
 	@arm-none-eabi-size $(A)/learner.o | $(call SIZE_ROW,arm learner (qrng+qcore))
-	@arm-none-eabi-size $(A)/tasks.o | $(call SIZE_ROW,arm tasks (tony+seek))
+	@arm-none-eabi-size $(A)/tasks.o | $(call SIZE_ROW,arm tasks (tony.c))
 	@arm-none-eabi-size $(A)/core.o | $(call SIZE_ROW,arm firmware/core)
 	@arm-none-eabi-size $(A)/proto.o | $(call SIZE_ROW,arm protocol (codecs+link))
 	@$(PYTHON) -m brickrl.brick.brickos_memory $(R)/tonyq.lx $(RCX_SENDER_STACK)

@@ -239,7 +239,7 @@ def test_changing_the_task_empties_the_table_keeping_it_does_not() -> None:
     assert d.so.bs_table_tail_nonzero() == 0  # nothing of the seeker's table left behind
 
 
-@pytest.mark.parametrize("task", [2, 255])
+@pytest.mark.parametrize("task", [3, 255])
 def test_an_unknown_task_is_refused_whole(task: int) -> None:
     d = Drive()
     assert d.params(fp.Params(fp.SARSA, fp.ROUND_FLOOR, 10, 100, 5, 1), 1) == "ok"

@@ -9,11 +9,10 @@ typedef char tony_table_fits[(TONY_APP_CELLS >= TONY_STATES * TONY_ACTIONS) ? 1 
 
 void tony_app_default_params(qc_params *p, qu32 seed)
 {
-    p->algo = QC_QLEARN;
-    p->rounding = QC_ROUND_STOCHASTIC; /* unbiased; see bench/results */
-    p->alpha = TONY_APP_ALPHA;
-    p->gamma = QC_GAMMA_ONE;
-    p->epsilon = TONY_APP_EPSILON;
+    /* stochastic rounding: unbiased; see bench/results */
+    static const qc_params seed_task = {QC_QLEARN, QC_ROUND_STOCHASTIC, TONY_APP_ALPHA, QC_GAMMA_ONE,
+                                        TONY_APP_EPSILON, 0};
+    *p = seed_task;
     p->seed = seed;
 }
 
@@ -21,7 +20,12 @@ void tony_app_default_params(qc_params *p, qu32 seed)
  * memory restarted. */
 static int start_task(tony_app *app, const qc_params *p, qu8 task)
 {
-    int err = qc_init(&app->core, app->table, task ? SEEK_STATES : TONY_STATES, TONY_ACTIONS, p);
+#if TONY_APP_HAS_SEEK
+    int err = qc_init(&app->core, app->table, task == TONY_TASK_SEEK ? SEEK_STATES : TONY_STATES,
+                      TONY_ACTIONS, p);
+#else
+    int err = qc_init(&app->core, app->table, TONY_STATES, TONY_ACTIONS, p);
+#endif
     if (err)
         return err;
     app->task_id = task;
@@ -74,6 +78,22 @@ int tony_app_decide(tony_app *app, const tony_sense *in, qu8 *mode_a, qu8 *mode_
     qu8 state;
     int err;
     state = tony_task_observe(&app->task, in, &reward, app->task_id);
+    if (app->task_id == TONY_TASK_REFLEX) {
+        if (!app->greedy && !((qu8)app->steps & REFLEX_EVERY_MASK)) {
+            if (app->core.p.epsilon)
+                app->core.p.epsilon--;
+            if (app->core.p.alpha > REFLEX_ALPHA_END)
+                app->core.p.alpha--;
+        }
+        if (state & 7) { /* touched or escaping: the script drives, the core waits */
+            app->last_action = state & 4 ? TONY_BWD * 3 + TONY_BWD     /* front touch */
+                               : state & 2 ? TONY_FWD * 3 + TONY_FWD   /* rear touch */
+                               : app->task.escape > REFLEX_TURN ? TONY_BWD * 3 + TONY_BWD
+                                                                : TONY_BWD * 3 + TONY_FWD;
+            app->last_explored = 0;
+            goto act;
+        }
+    }
     /* The action and whether it explored go straight to where the last
      * step is kept: qc_step writes neither unless it succeeds. */
     if (app->greedy) {
@@ -84,6 +104,7 @@ int tony_app_decide(tony_app *app, const tony_sense *in, qu8 *mode_a, qu8 *mode_
         if (err)
             return err;
     }
+act:
     tony_act(&app->task, app->last_action);
     tony_motors(app->last_action, &app->motor_a, &app->motor_c);
     *mode_a = app->motor_a;

@@ -20,7 +20,7 @@ typedef struct {
     qu32 steps;
     qu32 next_ms;
     qu16 period_ms;
-    qu8 task_id; /* TONY_TASK_TONY or TONY_TASK_SEEK */
+    qu8 task_id; /* TONY_TASK_TONY, TONY_TASK_SEEK or TONY_TASK_REFLEX */
     qu8 greedy;  /* 1: act on the table, neither exploring nor learning */
     /* the last step, for telemetry */
     qu8 last_state, last_action; /* these four in Telemetry's order (brick_link.c) */
@@ -35,6 +35,13 @@ typedef struct {
 #define TONY_APP_EPSILON 38  /* 38/256 = 0.148 */
 #define TONY_APP_TOLERANCE 3 /* light units either way still count as equal */
 #define TONY_APP_PERIOD_MS 100
+
+/* The reflex task's schedule: at every 64th step (steps % 64 == 0) that
+ * learns, epsilon falls by 1/256 down to 0 and alpha by 1/256 down to
+ * 20/256, from what SetParams gave (from 38 and 115: epsilon 0 after 4
+ * robot-minutes of learning, alpha 20/256 after 10). */
+#define REFLEX_EVERY_MASK 63
+#define REFLEX_ALPHA_END 20
 
 void tony_app_default_params(qc_params *p, qu32 seed);
 /* The seed's task (TONY_TASK_TONY), learning, with an empty table. */

@@ -39,7 +39,7 @@ int qc_init(qc_core *c, qs8 *table, qu8 n_states, qu8 n_actions,
         return QC_E_NULL;
     if (n_states == 0 || n_actions == 0)
         return QC_E_SHAPE;
-    err = qc_check_params(p);
+    err = qc_set_params(c, p); /* checks p before it changes anything */
     if (err)
         return err;
     c->q = table;
@@ -48,7 +48,7 @@ int qc_init(qc_core *c, qs8 *table, qu8 n_states, qu8 n_actions,
     c->have_prev = 0;
     c->prev_s = 0;
     c->prev_a = 0;
-    return qc_set_params(c, p);
+    return QC_OK;
 }
 
 void qc_clear_table(qc_core *c)
@@ -182,7 +182,6 @@ int qc_step(qc_core *c, qu8 s, qs8 r, qu8 terminal, qu8 *action,
             qu8 *explored)
 {
     qu8 a = 0;
-    int err;
     if (!c || !action)
         return QC_E_NULL;
     if (s >= c->n_states)
@@ -195,17 +194,13 @@ int qc_step(qc_core *c, qu8 s, qs8 r, qu8 terminal, qu8 *action,
     }
     /* Textbook order: Q-learning learns before it chooses, SARSA must
      * choose a' first because its target depends on it. */
-    if (c->p.algo == QC_SARSA) {
-        err = qc_select(c, s, &a, explored);
-        if (!err && c->have_prev)
-            qc_update(c, c->prev_s, c->prev_a, r, s, a, 0);
-    } else {
-        if (c->have_prev)
-            qc_update(c, c->prev_s, c->prev_a, r, s, 0, 0);
-        err = qc_select(c, s, &a, explored);
-    }
-    if (err)
-        return err;
+    /* qc_select cannot fail here: c, action and s are checked above */
+    if (c->p.algo == QC_SARSA)
+        qc_select(c, s, &a, explored);
+    if (c->have_prev) /* Q-learning's a is 0 here, and unused */
+        qc_update(c, c->prev_s, c->prev_a, r, s, a, 0);
+    if (c->p.algo != QC_SARSA)
+        qc_select(c, s, &a, explored);
     c->prev_s = s;
     c->prev_a = a;
     c->have_prev = 1;

@@ -8,7 +8,9 @@
  *            -2 more while a touch sensor is closed, saturated to int8
  *   action = tony's: 9 motor actions, the same repeat counter.
  * It keeps its memory in a tony_task: tony_init, tony_act and tony_motors
- * serve it unchanged; its observe is tony_task_observe(TONY_TASK_SEEK). */
+ * serve it unchanged; its observe is tony_task_observe(TONY_TASK_SEEK):
+ * one function with a task switch is smaller on the H8/300 than a copy,
+ * and firmware/core has 2 KB. */
 #ifndef SEEK_H
 #define SEEK_H
 
@@ -24,6 +26,6 @@
 #define SEEK_REWARD_SCALE 4   /* the light change only */
 
 /* State of the robot now; *reward is what the previous action earned. */
-qu8 seek_observe(tony_task *t, const tony_sense *in, qs8 *reward);
+#define seek_observe(t, in, reward) tony_task_observe((t), (in), (reward), TONY_TASK_SEEK)
 
 #endif

@@ -7,6 +7,7 @@ void tony_init(tony_task *t, qu8 tolerance)
     t->have_last = 0;
     t->last_action = 0;
     t->run = 0;
+    t->escape = 0;
 }
 
 static qu8 light_relation(const tony_task *t, const tony_sense *in)
@@ -32,13 +33,31 @@ qu8 tony_task_observe(tony_task *t, const tony_sense *in, qs8 *reward, qu8 task)
     qu8 light = (qu8)(((qu16)in->light_left + in->light_right) >> 1);
     qu8 part = light_relation(t, in);
     qs16 r = 0;
-    if (t->have_last)
+    qu8 bit = t->run >= TONY_REPEAT_LIMIT; /* the seed's "same action 5 times" */
+    if (t->have_last) {
         r = (qs16)(((qs16)light - (qs16)t->last_light) * TONY_REWARD_SCALE);
+        if (task == TONY_TASK_REFLEX && !t->last_action && part == TONY_LIGHT_EQUAL)
+            r += REFLEX_R_FORWARD; /* drove straight on, both motors forward, and reads alike */
+    }
     if (in->front || in->rear)
         r += task ? SEEK_R_COLLISION : TONY_R_COLLISION * TONY_REWARD_SCALE;
-    if (task) { /* TONY_TASK_SEEK */
+    if (task) {
         r += SEEK_R_STEP;
-        part = (qu8)(part * SEEK_LEVELS + (light >= SEEK_LEVEL_MID) + (light >= SEEK_LEVEL_BRIGHT));
+        if (task == TONY_TASK_REFLEX) {
+            if (in->front)
+                t->escape = REFLEX_ESCAPE;
+            else if (t->escape)
+                t->escape--;
+            bit = t->escape != 0; /* the reflex task's last bit: escaping */
+        }
+#if !defined(TONY_APP_CELLS) || TONY_APP_CELLS >= SEEK_STATES * SEEK_ACTIONS
+        /* TONY_TASK_SEEK; a build whose table is the Tony Tank's alone (the
+         * RCX: firmware/Makefile's RCX_MEM) refuses the seeker, and has no
+         * code for it */
+        else {
+            part = (qu8)(part * SEEK_LEVELS + (light >= SEEK_LEVEL_MID) + (light >= SEEK_LEVEL_BRIGHT));
+        }
+#endif
     } else if (t->run > TONY_REPEAT_LIMIT) {
         r += TONY_R_REPEAT * TONY_REWARD_SCALE;
     }
@@ -46,13 +65,7 @@ qu8 tony_task_observe(tony_task *t, const tony_sense *in, qs8 *reward, qu8 task)
     t->have_last = 1;
     if (reward)
         *reward = (qs8)(r > 127 ? 127 : (r < -128 ? -128 : r));
-    return (qu8)(part * 8 + (in->front ? 4 : 0) + (in->rear ? 2 : 0) +
-                 (t->run >= TONY_REPEAT_LIMIT ? 1 : 0));
-}
-
-qu8 tony_observe(tony_task *t, const tony_sense *in, qs8 *reward)
-{
-    return tony_task_observe(t, in, reward, TONY_TASK_TONY);
+    return (qu8)(part * 8 + (in->front ? 4 : 0) + (in->rear ? 2 : 0) + bit);
 }
 
 void tony_act(tony_task *t, qu8 action)

@@ -15,7 +15,8 @@ typedef struct {
     qu16 cap;
 } ram_store;
 
-/* 0, or -1 when len is over cap (what was stored stays). */
+/* 0, or -1 when len is over cap (what was stored stays). Not in a build
+ * with RAM_STORE_IN_PLACE (the RCX's: begin and end alone). */
 int ram_store_write(const ram_store *s, const qu8 *data, qu16 len);
 /* 0, or -1 unless exactly len bytes are stored (data untouched). */
 int ram_store_read(const ram_store *s, qu8 *data, qu16 len);

@@ -23,6 +23,9 @@ typedef char keys_are_brickos_keys[(RCX_KEY_VIEW == KEY_VIEW && RCX_KEY_PRGM == 
 static tony_app app;
 static brick_link link;
 static rcx_buttons buttons;
+/* The frame in and out of the loop: here rather than on main's stack,
+ * which brickOS allocates four thirds of the deepest call path for. */
+static proto_frame f;
 
 /* What the host's Control could ask, asked by the buttons. */
 static void control(qu8 op)
@@ -63,7 +66,6 @@ static void on_buttons(void)
 int main(int argc, char **argv)
 {
     qc_params p;
-    proto_frame f;
     (void)argc;
     (void)argv;
     hal_init();

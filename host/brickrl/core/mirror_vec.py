@@ -110,9 +110,15 @@ class VecQCore:
         self.q[i[mask], s[mask], a[mask]] = new[mask]
 
     def step(
-        self, s: npt.ArrayLike, r: npt.ArrayLike, terminal: npt.ArrayLike | None = None
+        self,
+        s: npt.ArrayLike,
+        r: npt.ArrayLike,
+        terminal: npt.ArrayLike | None = None,
+        active: npt.ArrayLike | None = None,
     ) -> tuple[IntArray, npt.NDArray[np.bool_]]:
-        """One agent step for every learner; action -1 where terminal."""
+        """One agent step for every learner; action -1 where terminal. Where
+        `active` is False the learner is not stepped at all (no draw, no
+        update, its previous transition kept: the reflex task's script)."""
         s = np.asarray(s, dtype=np.int64)
         r = np.asarray(r, dtype=np.int64)
         term = np.zeros(self.n, dtype=bool) if terminal is None else np.asarray(terminal, dtype=bool)
@@ -120,8 +126,9 @@ class VecQCore:
             raise fp.CoreError(fp.E_STATE, f"states {s[(s < 0) | (s >= self.n_states)][:4]}")
         if np.any((r < fp.Q_MIN) | (r > fp.Q_MAX)):
             raise fp.CoreError(fp.E_PARAM, "reward outside int8")
-        live = ~term
-        learn = self.have_prev.copy()
+        act = np.ones(self.n, dtype=bool) if active is None else np.asarray(active, dtype=bool)
+        live = ~term & act
+        learn = self.have_prev & act
         if self.algo == fp.SARSA:
             a, explored = self.select(s, live)
             self.update(self.prev_s, self.prev_a, r, s, np.where(live, a, 0), term, learn)
@@ -130,5 +137,5 @@ class VecQCore:
             a, explored = self.select(s, live)
         self.prev_s = np.where(live, s, self.prev_s)
         self.prev_a = np.where(live, a, self.prev_a)
-        self.have_prev = live
+        self.have_prev = np.where(act, live, self.have_prev)
         return np.where(live, a, -1), explored & live

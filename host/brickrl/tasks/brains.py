@@ -12,8 +12,9 @@ import numpy.typing as npt
 from brickrl.core import fixedpoint as fp
 from brickrl.core.mirror_vec import VecQCore
 from brickrl.protocol.cbrick import lib as brick_lib
+from brickrl.tasks import reflex
 from brickrl.tasks.app_loop import APP_TOLERANCE
-from brickrl.tasks.registry import TASKS, TaskSpec
+from brickrl.tasks.registry import REFLEX_ID, TASKS, TaskSpec
 from brickrl.tasks.tony import ACTIONS, BWD, FWD, STOP
 from brickrl_sim.lightroom.world import Sense
 
@@ -49,13 +50,23 @@ class MirrorBrain:
         if tables is not None:
             self.core.q[:] = as_tables(tables, task)
         self.task = task.vec(n, APP_TOLERANCE)
+        self.steps = 0  # tony_app.steps: the reflex task's schedule counts them
+        self._all = np.ones(n, dtype=bool)
 
     def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
         self.task.new_episode(new_episode)
         self.core.have_prev[new_episode] = False
         state, reward = self.task.observe(s.left, s.right, s.front, s.rear)
-        a, _ = self.core.step(state, reward)
+        if self.spec.id == REFLEX_ID:
+            core = self.core
+            reflex.schedule_step(self.steps, core.epsilon, core.alpha, self._all)
+            free = (state & 7) == 0
+            a, _ = core.step(state, reward, active=free)
+            a = np.where(free, a, reflex.scripted_vec(s.front, s.rear, self.task.escape))
+        else:
+            a, _ = self.core.step(state, reward)
         self.task.act(a)
+        self.steps += 1
         return a // 3, a % 3
 
     def table(self, i: int) -> bytes:
@@ -143,11 +154,14 @@ class GreedyBrain:
         self.n = len(self.q)
         self._idx = np.arange(self.n)
         self.task = task.vec(self.n, APP_TOLERANCE)
+        self.reflex = task.id == REFLEX_ID
 
     def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
         self.task.new_episode(new_episode)
         state, _ = self.task.observe(s.left, s.right, s.front, s.rear)
         a = np.argmax(self.q[self._idx, state], axis=1).astype(np.int64)
+        if self.reflex:
+            a = np.where((state & 7) == 0, a, reflex.scripted_vec(s.front, s.rear, self.task.escape))
         self.task.act(a)
         return a // 3, a % 3
 

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from brickrl.core import fixedpoint as fp
-from brickrl.tasks import seek, tony
+from brickrl.tasks import reflex, seek, tony
 from brickrl.tasks.tony_vec import VecTonyTask
 
 # `brickrl train`'s light-room rates (cli/main.py): alpha 0.45, gamma 0.9, epsilon 0.15.
@@ -61,8 +61,23 @@ TASKS: dict[str, TaskSpec] = {
         "72 states (light relation x brightness level x touch x repeat), reward = light change - 2 a step",
     ),
 }
+TASKS["reflex"] = TaskSpec(
+    "reflex",
+    2,
+    reflex.STATES,
+    reflex.ACTIONS,
+    reflex.VecReflexTask,
+    reflex.state_name,
+    "24 states, 3 of them learned (the light relation), a scripted escape from bumps, reward = light change"
+    " - 2 a step + 3 driving straight on, epsilon and alpha falling on the brick",
+)
+REFLEX_ID = TASKS["reflex"].id
 TASKS_BY_ID = {t.id: t for t in TASKS.values()}
-TASKS_BY_SHAPE = {(t.n_states, t.n_actions): t for t in TASKS.values()}
+# A shape names a task only where no record or brick says which: the reflex
+# task's table has the seed's shape, and the seed's task is kept for it.
+TASKS_BY_SHAPE: dict[tuple[int, int], TaskSpec] = {}
+for _t in TASKS.values():
+    TASKS_BY_SHAPE.setdefault((_t.n_states, _t.n_actions), _t)
 
 
 def task_named(name: str) -> TaskSpec:

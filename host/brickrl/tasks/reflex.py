@@ -1,0 +1,129 @@
+"""The reflex task (firmware/core/tony.c with TONY_TASK_REFLEX, and its
+part of firmware/app/tony_app.c) in Python, bit for bit: learned light
+seeking over a scripted bump reflex, and the brick's own schedule.
+
+Why (experiments/light_reflex.py measures it): with every row learned,
+one-step updates cannot tell the actions of an escape apart (each moves the
+robot 100 ms; the table's values sit within a unit or two of each other),
+and far from the lamp nothing pays for driving on. Here
+- a front touch starts an escape the app drives itself: back off while
+  touching and for REFLEX_ESCAPE - REFLEX_TURN steps more, then turn on the
+  spot; a rear touch drives on. The core is not stepped in those steps;
+- the state is the seed's (light relation x 8 + front 4 + rear 2 + a bit),
+  the bit meaning "escaping": only the rows with none of the three
+  (0, 8, 16) are learned;
+- reward: the seeker's (light change x 4, -2 a step, -2 on a touch) and +3
+  when the robot drove straight on and both sensors read alike (far from
+  the lamp the light barely changes and only driving on finds it; where one
+  side is brighter, turning toward it must win on its own);
+- every 64 steps that learn, epsilon falls by one 256th to 0 and alpha to
+  20/256, from the SetParams rates: the table settles.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from brickrl.tasks.tony import LIGHT_EQUAL, LIGHT_LEFT, LIGHT_NAMES, LIGHT_RIGHT, Sense, TonyTask
+from brickrl.tasks.tony_vec import VecTonyTask
+
+STATES = 24
+ACTIONS = 9
+ESCAPE = 9  # steps of escape a front touch starts
+TURN = 6  # ... the last of them turning on the spot
+LIGHT_SCALE = 4
+R_STEP = -2
+R_TOUCH = -2
+R_FORWARD = 3
+FORWARD = 0  # both motors forward
+BACK_OFF = 4  # both backward
+SPIN = 3  # A backward, C forward: on the spot
+EVERY_MASK = 63  # tony_app.h REFLEX_EVERY_MASK
+ALPHA_END = 20
+LEARNED = (0, 8, 16)  # the rows the core learns: free, not escaping
+
+Ints = npt.NDArray[np.int64]
+B = npt.NDArray[np.bool_]
+
+
+def scripted(front: bool, rear: bool, escape: int) -> int:
+    """The escape script's action (tony_app_decide)."""
+    if front:
+        return BACK_OFF
+    if rear:
+        return FORWARD
+    return BACK_OFF if escape > TURN else SPIN
+
+
+def scripted_vec(front: Ints, rear: Ints, escape: Ints) -> Ints:
+    return np.where(
+        front != 0, BACK_OFF, np.where(rear != 0, FORWARD, np.where(escape > TURN, BACK_OFF, SPIN))
+    ).astype(np.int64)
+
+
+class ReflexTask(TonyTask):
+    def __init__(self, tolerance: int = 3) -> None:
+        super().__init__(tolerance)
+        self.escape = 0
+
+    def observe(self, s: Sense) -> tuple[int, int]:
+        """(state, reward for the previous action)."""
+        light = (s.light_left + s.light_right) >> 1
+        r = (light - self.last_light) * LIGHT_SCALE if self.have_last else 0
+        r += R_TOUCH if s.front or s.rear else 0
+        r += R_STEP
+        rel = self.relation(s)
+        if self.have_last and self.last_action == FORWARD and rel == LIGHT_EQUAL:
+            r += R_FORWARD
+        if s.front:
+            self.escape = ESCAPE
+        elif self.escape:
+            self.escape -= 1
+        self.last_light, self.have_last = light, True
+        state = rel * 8 + (4 if s.front else 0) + (2 if s.rear else 0) + (self.escape != 0)
+        return state, max(-128, min(127, r))
+
+
+class VecReflexTask(VecTonyTask):
+    def __init__(self, n: int, tolerance: int = 3) -> None:
+        super().__init__(n, tolerance)
+        self.escape = np.zeros(n, dtype=np.int64)
+
+    def new_episode(self, which: B) -> None:
+        super().new_episode(which)
+        self.escape[which] = 0
+
+    def observe(self, left: Ints, right: Ints, front: Ints, rear: Ints) -> tuple[Ints, Ints]:
+        light = (left + right) >> 1
+        touch = (front != 0) | (rear != 0)
+        r = np.where(self.have_last, (light - self.last_light) * LIGHT_SCALE, 0)
+        r = r + R_STEP + np.where(touch, R_TOUCH, 0)
+        d = left - right
+        rel = np.where(
+            d > self.tolerance, LIGHT_LEFT, np.where(-d > self.tolerance, LIGHT_RIGHT, LIGHT_EQUAL)
+        )
+        r = r + np.where(self.have_last & (self.last_action == FORWARD) & (rel == LIGHT_EQUAL), R_FORWARD, 0)
+        self.escape = np.where(front != 0, ESCAPE, np.maximum(self.escape - 1, 0))
+        self.last_light, self.have_last = light, np.ones_like(self.have_last)
+        state = rel * 8 + (front != 0) * 4 + (rear != 0) * 2 + (self.escape != 0)
+        return state.astype(np.int64), np.clip(r, -128, 127)
+
+
+def schedule_step(steps: int, epsilon: Ints, alpha: Ints, learning: B) -> None:
+    """tony_app_decide's schedule, in place on the rates: at a step whose
+    count so far (tony_app.steps, every step, greedy ones too) is a
+    multiple of 64, the learners that learn lose one 256th of epsilon (to
+    0) and of alpha (to ALPHA_END)."""
+    if steps & EVERY_MASK:
+        return
+    epsilon[:] = np.where(learning & (epsilon > 0), epsilon - 1, epsilon)
+    alpha[:] = np.where(learning & (alpha > ALPHA_END), alpha - 1, alpha)
+
+
+def state_name(state: int) -> str:
+    rel, rest = divmod(state, 8)
+    if rest == 0:
+        return f"{LIGHT_NAMES[rel]} free (learned)"
+    parts = ["front-hit" if rest & 4 else "", "rear-hit" if rest & 2 else "", "escaping" if rest & 1 else ""]
+    return f"{LIGHT_NAMES[rel]} " + " ".join(p for p in parts if p) + " (scripted)"
