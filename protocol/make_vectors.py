@@ -67,6 +67,7 @@ def lnp_cases() -> dict:
             "running": 0,
             "mode": 0,
             "paired": 1,
+            "task": 0,
             "host_version_seen": 1,
             "counter": 1234,
         },

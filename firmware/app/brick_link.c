@@ -23,7 +23,7 @@ typedef char largest_table_is_the_dbcs[(TONY_APP_CELLS == PROTO_MAX_TABLE_CELLS 
 MESSAGE_HAS(ACK, 5, 0);
 MESSAGE_HAS(ERROR, 3, 0);
 MESSAGE_HAS(PING, 3, 0);
-MESSAGE_HAS(PONG, 11, 0);
+MESSAGE_HAS(PONG, 12, 0);
 MESSAGE_HAS(CONTROL, 3, 0);
 MESSAGE_HAS(SET_PARAMS, 8, 0);
 MESSAGE_HAS(SET_SEED, 3, 0);
@@ -61,8 +61,9 @@ typedef char commands_node_and_seq_are_bytes[1 + NODE_SEQ_BYTES(PING) + NODE_SEQ
                                              NODE_SEQ_BYTES(SET_PARAMS) + NODE_SEQ_BYTES(SET_SEED) +
                                              NODE_SEQ_BYTES(SET_NODE)];
 
-/* Pong's paired flag is a bit of the same byte. */
-typedef char paired_beside_mode[(AT(PONG, PAIRED) == AT(PONG, RUNNING)) ? 1 : -1];
+/* Pong's paired flag and task are bits of the same byte. */
+typedef char paired_beside_mode[(AT(PONG, PAIRED) == AT(PONG, RUNNING) && AT(PONG, TASK) == AT(PONG, RUNNING)) ? 1
+                                                                                                          : -1];
 
 /* running and mode share a byte in Pong and Status, in the same places;
  * a dump's header flags carry them alike (bit 0 running, bit 1 greedy). */

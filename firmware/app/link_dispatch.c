@@ -110,7 +110,8 @@ static void pong(brick_link *b, const qu8 *d)
     PUT(buf, PONG, FIRMWARE_VERSION, PROTO_FIRMWARE_VERSION);
     PUT(buf, PONG, N_STATES, b->app->core.n_states);
     PUT(buf, PONG, N_ACTIONS, b->app->core.n_actions);
-    PUT(buf, PONG, RUNNING, (qu8)(mode_byte(b) | BITS(PONG, PAIRED, b->auth.paired))); /* and MODE */
+    PUT(buf, PONG, RUNNING, /* and MODE, PAIRED, TASK */
+        (qu8)(mode_byte(b) | BITS(PONG, PAIRED, b->auth.paired) | BITS(PONG, TASK, b->app->task_id)));
     PUT(buf, PONG, HOST_VERSION_SEEN, GET8(d, PING, HOST_VERSION));
     PUT_AT(buf, PONG, COUNTER, &b->auth.rx);
     answer(b, f, FRAME_ID(PONG), LENGTH(PONG));

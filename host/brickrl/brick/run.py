@@ -21,7 +21,7 @@ from brickrl.protocol.client import BrickClient, ProtocolError
 from brickrl.rundir import new_run_dir
 from brickrl.stops import Terminated, exit_code
 from brickrl.tables.tablelog import TableLog
-from brickrl.tasks.registry import task_for_shape
+from brickrl.tasks.registry import task_for
 
 # Nothing heard for this long: the brick is gone (dead, hung, out of range).
 # A learning brick sends Telemetry every TelemetryEverySteps steps (1 s);
@@ -72,7 +72,7 @@ def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) ->
     """0, or the exit code of the signal (Ctrl-C, SIGTERM) that stopped it:
     the brick is stopped and its table logged either way."""
     # the brick keeps the task it has (SetParams with another would empty its table)
-    task = task_for_shape(pong["n_states"], pong["n_actions"], f"node {args.node}")
+    task = task_for(pong["n_states"], pong["n_actions"], pong.get("task"), f"node {args.node}")
     console.print(
         f"node {args.node}: protocol {pong['protocol_version']}, firmware {pong['firmware_version']}, "
         f"table {pong['n_states']}x{pong['n_actions']} (task {task.name}"

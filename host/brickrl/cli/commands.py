@@ -123,10 +123,10 @@ def table_params(snap):  # type: ignore[no-untyped-def]
 def cmd_upload(args: argparse.Namespace, console: Console) -> int:
     from brickrl.protocol.client import BrickClient
     from brickrl.tables.snapshot import load
-    from brickrl.tasks.registry import task_for_shape
+    from brickrl.tasks.registry import task_for
 
     snap = load(args.file, args.step, args.salvage)
-    task = task_for_shape(snap.n_states, snap.n_actions, snap.label) if args.set_task else None
+    task = task_for(snap.n_states, snap.n_actions, snap.task_id, snap.label) if args.set_task else None
     bus = _bus(args)
     try:
         with BrickClient(bus, node=args.node, fd=args.fd, key=load_key(args.key_file)) as brick:
@@ -191,12 +191,12 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
     from rich.table import Table
 
     from brickrl.tables.snapshot import load
-    from brickrl.tasks.registry import task_for_shape
+    from brickrl.tasks.registry import task_for
     from brickrl.training import evaluation as ev
     from brickrl_sim.lightroom import load_room
 
     snap = load(args.file, args.step, args.salvage)
-    task = task_for_shape(snap.n_states, snap.n_actions, snap.label)
+    task = task_for(snap.n_states, snap.n_actions, snap.task_id, snap.label)
     room = load_room(args.room)
     if args.starts < 1:
         raise ValueError(f"--starts {args.starts}: at least one start")
@@ -204,7 +204,7 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
         console.print(
             f"[yellow]note:[/] start seed {args.seed} holds the validation starts that chose kept tables"
         )
-    params = table_params(snap)
+    params = ev.rates_at(task, table_params(snap), snap.step or 0)
     rows = [
         (
             f"{snap.label}, frozen (greedy)",

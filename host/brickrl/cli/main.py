@@ -100,7 +100,14 @@ def _json_arg(p: argparse.ArgumentParser) -> None:
 
 
 def _rate_args(p: argparse.ArgumentParser, light_only: bool) -> None:
-    p.add_argument("--algo", choices=list(ALGOS), default="qlearn", help="the update rule")
+    if light_only:
+        p.add_argument("--algo", choices=list(ALGOS), default="qlearn", help="the update rule")
+    else:
+        p.add_argument(
+            "--algo",
+            choices=list(ALGOS),
+            help="the update rule (default sarsa for the reflex task, else qlearn)",
+        )
     p.add_argument(
         "--rounding", choices=list(ROUNDINGS), default="stochastic", help="rounding of alpha * delta"
     )
@@ -122,8 +129,10 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument(
         "--task",
         choices=[*TASKS, "lightroom", "cliff"],
-        default="tony",
-        help="tony: the seed's task (24 states); seeker: the improved one (72 states); lightroom = tony",
+        default="reflex",
+        help="reflex: learned light seeking over a scripted bump escape, its rates falling on the brick "
+        "(24 states, 3 learned); tony: the seed's task as the paper gives it (24 states); seeker: the "
+        "first improved one (72 states); lightroom = tony",
     )
     t.add_argument("--room", default="default", help=ROOM_HELP)
     t.add_argument(
@@ -133,7 +142,10 @@ def _parser() -> argparse.ArgumentParser:
         help="the firmware as a process over a pty, the same C in-process, or the Python mirror (no C)",
     )
     t.add_argument(
-        "--steps", type=ca.positive_int, default=30000, help="control steps (10 per second of robot time)"
+        "--steps",
+        type=ca.positive_int,
+        default=12000,
+        help="control steps (10 per second of robot time: 12,000 is 20 robot-minutes)",
     )
     t.add_argument(
         "--dump-every",
@@ -329,6 +341,7 @@ def _main(argv: list[str] | None) -> int:
         if args.task == "lightroom":
             args.task = "tony"
         light = args.task != "cliff"
+        args.algo = args.algo or ("sarsa" if args.task == "reflex" else "qlearn")
         args.alpha = args.alpha if args.alpha is not None else (0.45 if light else 0.5)
         args.gamma = args.gamma if args.gamma is not None else (0.9 if light else 1.0)
         args.epsilon = args.epsilon if args.epsilon is not None else (0.15 if light else 0.1)

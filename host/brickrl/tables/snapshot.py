@@ -17,7 +17,7 @@ from brickrl.tables.tablefile import read_table_doc
 from brickrl.tables.tablelog import LogError, read_log
 from brickrl.tables.validate import MAX_SIDE, MAX_TABLE_FILE, InputError, one_line, read_regular
 from brickrl.tasks import cliff, tony
-from brickrl.tasks.registry import TASKS_BY_SHAPE
+from brickrl.tasks.registry import TASKS_BY_ID, TASKS_BY_SHAPE
 
 # one cell: ASCII digits, spaces around them ("1, 2, 3"); int() would also take "1_0" or "٣"
 _CELL = re.compile(r" *[+-]?[0-9]{1,4} *", re.ASCII)
@@ -41,8 +41,16 @@ class Snapshot:
         v = self.meta.get("visits")
         return [int(x) for x in v] if isinstance(v, list) and len(v) == self.n_states else None
 
+    @property
+    def task_id(self) -> object:
+        """The task its record names (params.task), or None."""
+        p = self.meta.get("params")
+        return p.get("task") if isinstance(p, dict) else None
+
     def state_name(self, s: int) -> str:
-        task = TASKS_BY_SHAPE.get((self.n_states, self.n_actions))
+        task = TASKS_BY_ID.get(self.task_id) if isinstance(self.task_id, int) else None
+        if task is None or (task.n_states, task.n_actions) != (self.n_states, self.n_actions):
+            task = TASKS_BY_SHAPE.get((self.n_states, self.n_actions))
         if task is not None:
             return task.state_name(s)
         if (self.n_states, self.n_actions) == (cliff.N_STATES, cliff.N_ACTIONS):

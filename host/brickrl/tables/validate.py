@@ -20,6 +20,7 @@ import unicodedata
 from pathlib import Path
 from typing import Any
 
+from brickrl.protocol.defs import TASKS
 from brickrl.tables.format import FORMAT, VERSION
 from brickrl_sim.lightroom.room_check import file_kind
 
@@ -41,7 +42,7 @@ PARAM_RANGES = {
     "gamma": (0, 128),
     "epsilon": (0, 255),
     "seed": (0, 0xFFFFFFFF),
-    "task": (0, 1),
+    "task": (0, max(TASKS.values())),
 }
 
 

@@ -22,9 +22,12 @@ and far from the lamp nothing pays for driving on. Here
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import numpy.typing as npt
 
+from brickrl.core import fixedpoint as fp
 from brickrl.tasks.tony import LIGHT_EQUAL, LIGHT_LEFT, LIGHT_NAMES, LIGHT_RIGHT, Sense, TonyTask
 from brickrl.tasks.tony_vec import VecTonyTask
 
@@ -119,6 +122,15 @@ def schedule_step(steps: int, epsilon: Ints, alpha: Ints, learning: B) -> None:
         return
     epsilon[:] = np.where(learning & (epsilon > 0), epsilon - 1, epsilon)
     alpha[:] = np.where(learning & (alpha > ALPHA_END), alpha - 1, alpha)
+
+
+def rates_after(params: fp.Params, steps: int) -> fp.Params:
+    """The rates a brick has after `steps` learning steps of this task from
+    SetParams (a fresh tony_app: its step count starts at 0): what a table
+    still learning at the schedule's end learns with."""
+    k = (steps - 1) // (EVERY_MASK + 1) + 1 if steps > 0 else 0
+    alpha = params.alpha if params.alpha <= ALPHA_END else max(ALPHA_END, params.alpha - k)
+    return replace(params, epsilon=max(0, params.epsilon - k), alpha=alpha)
 
 
 def state_name(state: int) -> str:

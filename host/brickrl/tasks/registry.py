@@ -87,6 +87,21 @@ def task_named(name: str) -> TaskSpec:
         raise ValueError(f"no task named {name!r}; tasks: {', '.join(TASKS)}") from None
 
 
+def task_for(n_states: int, n_actions: int, task_id: object, where: str = "table") -> TaskSpec:
+    """The task a table or brick says it has (a record's params, a Pong),
+    checked against its shape; by shape alone where it says none."""
+    if task_id is None:
+        return task_for_shape(n_states, n_actions, where)
+    spec = TASKS_BY_ID.get(task_id) if isinstance(task_id, int) else None
+    if spec is None:
+        known = ", ".join(f"{t.id} {t.name}" for t in TASKS.values())
+        raise ValueError(f"{where}: task {task_id!r} is none of {known}")
+    if (spec.n_states, spec.n_actions) != (n_states, n_actions):
+        shape = f"{spec.n_states}x{spec.n_actions}"
+        raise ValueError(f"{where}: a {n_states}x{n_actions} table is not the {spec.name} task's {shape}")
+    return spec
+
+
 def task_for_shape(n_states: int, n_actions: int, where: str = "table") -> TaskSpec:
     try:
         return TASKS_BY_SHAPE[(n_states, n_actions)]

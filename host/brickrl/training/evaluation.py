@@ -19,6 +19,7 @@ import numpy as np
 import numpy.typing as npt
 
 from brickrl.core import fixedpoint as fp
+from brickrl.tasks import reflex
 from brickrl.tasks.brains import (
     BraitenbergBrain,
     GreedyBrain,
@@ -28,7 +29,7 @@ from brickrl.tasks.brains import (
     as_tables,
 )
 from brickrl.tasks.episodes import Brain, episode_limit
-from brickrl.tasks.registry import TaskSpec
+from brickrl.tasks.registry import REFLEX_ID, TaskSpec
 from brickrl_sim.lightroom import Room
 from brickrl_sim.lightroom.tiled import TiledWorld
 
@@ -119,6 +120,12 @@ def learning_scores(
     seeds = np.tile((params.seed * 100_003 + np.arange(starts) + 1) & 0xFFFFFFFF, len(q))
     brain = MirrorBrain(len(seeds), params, seeds, task, np.repeat(q, starts, axis=0))
     return run_starts(brain, room, starts, seed, len(q))
+
+
+def rates_at(task: TaskSpec, params: fp.Params, steps: int) -> fp.Params:
+    """The rates a table learns with after `steps` steps of training: the
+    reflex task's fall on the brick (tony_app.h); the others' stay."""
+    return reflex.rates_after(params, steps) if task.id == REFLEX_ID else params
 
 
 def tabula_rasa(task: TaskSpec, params: fp.Params, room: Room, starts: int, seed: int) -> Score:

@@ -56,7 +56,7 @@ class LightSettings:
     steps: int
     dump_every: int
     out: Path
-    task: str = "tony"
+    task: str = "reflex"
     room: str = "default"
     backend: str = "emulator"  # "emulator", "in-process" or "mirror"
     eval_starts: int = 200
@@ -270,13 +270,14 @@ def _report(  # type: ignore[no-untyped-def]
     n_test = args.eval_starts
     curve = ev.greedy_scores(q, task, room, n_test, ev.TEST_SEED)
     final = curve[-1]
-    learning = ev.learning_scores(q[-1], task, params, room, n_test, ev.TEST_SEED)[0]
+    at_end = ev.rates_at(task, params, steps[-1])
+    learning = ev.learning_scores(q[-1], task, at_end, room, n_test, ev.TEST_SEED)[0]
     choice = choose(q, steps, task, room) if args.select else None
     rasa = ev.tabula_rasa(task, params, room, n_test, ev.TEST_SEED)
     base = ev.baseline_scores(room, n_test, ev.TEST_SEED)
     rows = [
         (f"final table (step {steps[-1]}), frozen", final),
-        ("final table, still learning", learning),
+        (f"final table, still learning ({at_end.describe()})", learning),
     ]
     if choice is not None:
         rows.append((f"kept table (step {choice.step}, chosen on validation), frozen", curve[choice.index]))
@@ -383,7 +384,8 @@ def _spread(  # type: ignore[no-untyped-def]
         select=args.select,
     )
     finals = np.stack([r.tables[-1] for r in runs])
-    learning = ev.learning_scores(finals, task, params, room, args.eval_starts, ev.TEST_SEED)
+    at_end = ev.rates_at(task, params, runs[0].steps[-1])
+    learning = ev.learning_scores(finals, task, at_end, room, args.eval_starts, ev.TEST_SEED)
     per_seed = [_kept(r) if args.select else r.curve for r in runs]
     band = {
         "seeds": seeds,
