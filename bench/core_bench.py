@@ -113,13 +113,25 @@ def protocol(console: Console) -> None:
 
 
 def lightroom(console: Console) -> None:
-    from .lightroom_bench import BUDGET_HEAD, LEARN_HEAD, SAME_HEAD, THROUGHPUT_HEAD, learning, throughput
+    from .lightroom_bench import (
+        BUDGET_HEAD,
+        HARD_HEAD,
+        LEARN_HEAD,
+        SAME_HEAD,
+        THROUGHPUT_HEAD,
+        hard_rooms,
+        learning,
+        throughput,
+    )
 
     t0 = time.time()
     rows, budgets, same, notes = learning()
+    hard, hard_notes = hard_rooms()
+    notes += hard_notes
     sections = [
         ("Training throughput, control steps per second (one run)", THROUGHPUT_HEAD, throughput()),
         ("What training leaves on the brick in the default room, on held-out test starts", LEARN_HEAD, rows),
+        ("The reflex task in the hard rooms: the table the brick ends with", HARD_HEAD, hard),
         (
             "Seeds (of 16) whose table at that step finds the light on 95% of test starts, frozen",
             BUDGET_HEAD,

@@ -99,7 +99,15 @@ def throughput() -> list[list[str]]:
 SETS = [(range(1, 17), 1), (range(101, 117), 2)]  # (learner seeds, room seed: training starts and noise)
 EVERY = 500  # brickrl train's --dump-every: a candidate table every 50 s of robot time
 BUDGETS = (3000, 6000, 12000, 20000, 30000)  # 12,000: 20 robot-minutes
-RULES = {"tony": [fp.QLEARN, fp.SARSA, fp.SEED], "seeker": [fp.QLEARN, fp.SARSA]}
+# The reflex task (brickrl train's default) first, trained for what train
+# runs by default: 20 robot-minutes.
+RULES = {
+    "reflex": [fp.SARSA, fp.QLEARN],
+    "tony": [fp.QLEARN, fp.SARSA, fp.SEED],
+    "seeker": [fp.QLEARN, fp.SARSA],
+}
+STEPS_OF = {"reflex": 12_000}  # else TRAIN_STEPS
+HARD_ROOMS = ("wall", "dim", "large", "corner")
 
 
 def _pct(v: np.ndarray) -> str:
@@ -137,17 +145,21 @@ def learning() -> tuple[list[list[str]], list[list[str]], list[list[str]], list[
             p = params(algo)
             rasa = ev.tabula_rasa(task, p, room, EVAL_STARTS, ev.TEST_SEED)
             rows.append(baseline(f"{task_name}, {fp.ALGO_NAMES[algo]}: empty table learning online", rasa))
+            steps = STEPS_OF.get(task_name, TRAIN_STEPS)
+            k = sum(b <= steps for b in BUDGETS)  # the budgets this training reaches
             for seeds, world in SETS:
                 label = f"{task_name}, {fp.ALGO_NAMES[algo]}, seeds {seeds[0]}-{seeds[-1]}, room seed {world}"
+                label += f", {steps:,} steps" if steps != TRAIN_STEPS else ""
                 runs = study(
-                    task, p, room, list(seeds), TRAIN_STEPS, EVERY, world_seed=world, test_starts=EVAL_STARTS
+                    task, p, room, list(seeds), steps, EVERY, world_seed=world, test_starts=EVAL_STARTS
                 )
                 final = np.array([r.final.success_rate for r in runs])
                 finals = np.stack([r.tables[-1] for r in runs])
+                at_end = ev.rates_at(task, p, steps)
                 still = np.array(
                     [
                         s.success_rate
-                        for s in ev.learning_scores(finals, task, p, room, EVAL_STARTS, ev.TEST_SEED)
+                        for s in ev.learning_scores(finals, task, at_end, room, EVAL_STARTS, ev.TEST_SEED)
                     ]
                 )
                 kept = np.array([r.chosen.success_rate for r in runs])
@@ -170,8 +182,13 @@ def learning() -> tuple[list[list[str]], list[list[str]], list[list[str]], list[
                         f"{val_hours:.0f} h",
                     ]
                 )
-                reach = [sum(r.curve[b // EVERY - 1].success_rate >= 0.95 for r in runs) for b in BUDGETS]
-                budget_rows.append([label, *[f"{n}" for n in reach]])
+                at95 = [
+                    sum(r.curve[b // EVERY - 1].success_rate >= 0.95 for r in runs)
+                    for b in BUDGETS
+                    if b <= steps
+                ]
+                reach = [str(n) for n in at95] + ["-"] * (len(BUDGETS) - k)
+                budget_rows.append([label, *reach])
     same_rows, same_note = same_bytes(room)
     notes = [
         f"Test starts: {EVAL_STARTS} (start seed {ev.TEST_SEED}), never used to choose anything; room "
@@ -187,10 +204,67 @@ def learning() -> tuple[list[list[str]], list[list[str]], list[list[str]], list[
         "Success columns: median over 16 seeds (10th-90th percentile, minimum). Median times: the "
         "median over seeds of each table's median time to the light, over all test starts (a miss "
         "counts as never) and over the starts that found it.",
-        "Rules use alpha 115/256, epsilon 38/256, gamma 115/128 (the seed rule: 1), stochastic rounding.",
+        "Rules use alpha 115/256, epsilon 38/256, gamma 115/128 (the seed rule: 1), stochastic rounding; "
+        "the reflex task's epsilon and alpha fall on the brick from there (every 64 steps, to 0 and "
+        "20/256: its rows still learning learn at those).",
         same_note,
     ]
     return rows, budget_rows, same_rows, notes
+
+
+def hard_rooms() -> tuple[list[list[str]], list[str]]:
+    """The reflex task in the rooms built to be hard, the final table frozen
+    and still learning, 16 seeds on two draws, beside the baselines there."""
+    task, p = TASKS["reflex"], params(fp.SARSA)
+    steps = STEPS_OF["reflex"]
+    rows = []
+    for name in HARD_ROOMS:
+        room = load_room(name)
+        base = ev.baseline_scores(room, EVAL_STARTS, ev.TEST_SEED)
+        rasa = ev.tabula_rasa(task, p, room, EVAL_STARTS, ev.TEST_SEED)
+        for seeds, world in SETS:
+            brain = MirrorBrain(len(seeds), p, list(seeds), task)
+            train(brain, room, len(seeds), steps, world)
+            q = brain.core.q.copy()
+            frozen = ev.greedy_scores(q, task, room, EVAL_STARTS, ev.TEST_SEED)
+            final = np.array([s.success_rate for s in frozen])
+            at_end = ev.rates_at(task, p, steps)
+            still = np.array(
+                [s.success_rate for s in ev.learning_scores(q, task, at_end, room, EVAL_STARTS, ev.TEST_SEED)]
+            )
+            med = float(np.median(final))
+            rows.append(
+                [
+                    f"{name}, seeds {seeds[0]}-{seeds[-1]}, room seed {world}",
+                    _pct(final),
+                    _pct(still),
+                    f"{(final >= 0.95).sum()} / {(final >= 0.8).sum()} of {len(seeds)}",
+                    f"{base['hand-written'].success_rate:.0%}",
+                    f"{base['Braitenberg'].success_rate:.0%}",
+                    f"{rasa.success_rate:.0%}",
+                    _ratio(med, rasa.success_rate),
+                ]
+            )
+    notes = [
+        f"The reflex task, SARSA, {steps:,} steps (20 robot-minutes) from an empty table, the final "
+        f"table on {EVAL_STARTS} test starts (seed {ev.TEST_SEED}); rooms: sim/lightroom/rooms "
+        "(wall: a box between the start area and the lamp; dim: a weaker lamp; large: 5 x 3.5 m; "
+        "corner: the lamp in a corner). The empty learner: an empty table learning online from each "
+        "start with the same rates.",
+    ]
+    return rows, notes
+
+
+HARD_HEAD = [
+    "room, learners",
+    "final table, frozen",
+    "final table, still learning",
+    "seeds at 95% / 80%",
+    "hand-written",
+    "Braitenberg",
+    "empty learner",
+    "final / empty learner",
+]
 
 
 def _ratio(v: float, of: float) -> str:

@@ -139,7 +139,7 @@ RCX_KEY := $(if $(RCX_KEY_FILE),$(shell sed -n 's/^ *\([0-9a-fA-F]\{32\}\) *$$/\
 # 24 x 9 alone, and the queues and stacks are cut to what it needs.
 RCX_MEM := -DTONY_APP_CELLS=216 -DRAM_STORE_IN_PLACE -DHAL_STORE_MAX=257 -DISOTP_MAX=236 -DBRICK_TXQ=2 -DBRICK_TX_SPARE=1
 # makelx's stack for main (hex): bench/rcx_stack.py measures what it needs.
-RCX_MAIN_STACK := 1a0
+RCX_MAIN_STACK := 1b0
 RCX_CFLAGS := -Os -fno-loop-optimize -fno-builtin -fomit-frame-pointer -Wall -Wextra -Werror \
   -DISOTP_NO_PAD -DBRICK_NO_ISOTP $(RCX_MEM) -DBRICK_NO_PAIR -DBRICK_AIR_BOUNDS_GUESSES -I/usr/include/brickos -I/usr/include/brickos/lnp $(INC) -Iport/rcx
 RCX_SRC := $(CORE_SRC) $(APP_SRC) $(LINK_SRC) $(RCX_PROTO_SRC) hal/ram_store.c port/rcx/rcx_sense.c port/rcx/rcx_buttons.c port/rcx/hal_rcx.c \

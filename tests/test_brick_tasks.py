@@ -317,7 +317,8 @@ def test_the_dbcs_tasks_are_the_host_registrys() -> None:
     assert {defs.OPS["greedy"], defs.OPS["learn"]} == {6, 7}
 
 
-def test_the_emulator_in_process_and_mirror_learn_the_same_seeker_bytes() -> None:
+@pytest.mark.parametrize("name", ["seeker", "reflex"])
+def test_the_emulator_in_process_and_mirror_learn_the_same_bytes(name: str) -> None:
     import can
 
     from brickrl.brick.emulator import Emulator, start_learning
@@ -326,12 +327,13 @@ def test_the_emulator_in_process_and_mirror_learn_the_same_seeker_bytes() -> Non
     from brickrl.tasks.episodes import train
     from brickrl_sim.lightroom import load_room
 
-    room, steps, spec = load_room("default"), 2000, TASKS["seeker"]
+    room, steps, spec = load_room("default"), 2000, TASKS[name]
     mirror = MirrorBrain(1, PARAMS, [PARAMS.seed], task=spec)
     train(mirror, room, 1, steps, PARAMS.seed)
     c = CBrain(1, PARAMS, [PARAMS.seed], task=spec)
     train(c, room, 1, steps, PARAMS.seed)
-    assert c.table(0) == mirror.table(0) and len(c.table(0)) == 648 and any(c.table(0))
+    cells = spec.n_states * spec.n_actions
+    assert c.table(0) == mirror.table(0) and len(c.table(0)) == cells and any(c.table(0))
     with Emulator(room, steps, seed=PARAMS.seed) as emu:
         bus = can.Bus(interface="brickrl-stream", channel=emu.link)
         try:
@@ -342,5 +344,60 @@ def test_the_emulator_in_process_and_mirror_learn_the_same_seeker_bytes() -> Non
                 dump = brick.dump_table()
         finally:
             bus.shutdown()
-    assert (dump.n_states, dump.n_actions, dump.steps) == (72, 9, steps)
+    assert (dump.n_states, dump.n_actions, dump.steps) == (spec.n_states, spec.n_actions, steps)
     assert dump.table == mirror.table(0)
+
+
+def _sense(reading: tuple[int, int, bool, bool]):  # type: ignore[no-untyped-def]
+    import numpy as np
+
+    from brickrl_sim.lightroom.world import Sense
+
+    return Sense(*(np.array([int(x)], dtype=np.int64) for x in reading))
+
+
+def test_the_reflex_brick_scripts_its_escapes_learns_three_rows_and_lowers_its_rates() -> None:
+    """tony_app with task 2 against the mirror's MirrorBrain, step for step:
+    in a touched or escaping state the action is the script's and nothing
+    is learned there; epsilon and alpha fall by one every 64 steps."""
+    import numpy as np
+
+    from brickrl.tasks import reflex
+    from brickrl.tasks.brains import GreedyBrain, MirrorBrain
+
+    p = fp.Params(fp.SARSA, fp.ROUND_STOCHASTIC, 115, 115, 38, 5)
+    d = Drive()
+    assert d.params(p, defs.TASKS["reflex"]) == "ok"
+    assert d.send("SetSeed", seed=p.seed) == "ok"
+    assert d.ping()["task"] == defs.TASKS["reflex"] == TASKS["reflex"].id
+    assert d.send("Control", op=defs.OPS["start"]) == "ok"
+    twin = MirrorBrain(1, p, [p.seed], TASKS["reflex"])
+    no = np.zeros(1, dtype=bool)
+    rng, scripted, steps = random.Random(3), 0, 0
+    for reading in _readings(rng, 3000):
+        tele = d.step(*reading)
+        a, c = twin.decide(_sense(reading), no)
+        assert tele["action"] == int(a[0] * 3 + c[0])
+        if tele["state"] & 7:
+            scripted += 1
+            assert tele["action"] == reflex.scripted(reading[2], reading[3], int(twin.task.escape[0]))
+            assert tele["explored"] == 0
+        steps += 1
+    assert 300 < scripted < 2700  # both kinds of step were taken often
+    table = np.frombuffer(d.b.table(), dtype=np.int8).reshape(24, 9)
+    assert table.tobytes() == twin.table(0)
+    assert not table[[s for s in range(24) if s & 7]].any(), "a scripted row was learned"
+    assert table[list(reflex.LEARNED)].any()
+    at = reflex.rates_after(p, steps)  # 3000 steps: 47 falls; epsilon stops at 0, alpha goes on
+    assert (at.epsilon, at.alpha) == (0, 115 - 47) == (d.b.params()[4], d.b.params()[2])
+    assert reflex.rates_after(p, 64 * 10 + 1) == fp.Params(p.algo, p.rounding, 115 - 11, 115, 38 - 11, 5)
+
+    # greedy mode: the script still drives the escapes, the rows act as they are
+    assert d.send("Control", op=defs.OPS["greedy"]) == "ok"
+    frozen = GreedyBrain(d.b.table(), 1, TASKS["reflex"])
+    for reading in _readings(rng, 1000):
+        tele = d.step(*reading)
+        a, c = frozen.decide(_sense(reading), no)
+        assert tele["action"] == int(a[0] * 3 + c[0]) and tele["explored"] == 0
+    assert d.b.table() == table.tobytes()
+    assert d.b.params()[4] == 0  # greedy steps change no rate either

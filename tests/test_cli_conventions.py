@@ -59,7 +59,7 @@ def test_every_option_and_argument_has_help_and_shows_its_default() -> None:
             if a.default not in (None, False, argparse.SUPPRESS) and a.help:
                 shown = " ".join(f"(default: {a.default})".split())
                 assert shown in text, f"{p.prog} {a.dest}: default not shown"
-    assert "(default: 30000)" in " ".join(_parsers(ap)[1].format_help().split())
+    assert "(default: 12000)" in " ".join(_parsers(ap)[1].format_help().split())
 
 
 @pytest.mark.parametrize(

@@ -16,7 +16,7 @@
 static qs8 table[MAX_CELLS];
 static qc_core core;
 static tony_task task;
-static qu8 task_id; /* TONY_TASK_TONY after `tony TOL`, TONY_TASK_SEEK after `seek TOL` */
+static qu8 task_id; /* TONY_TASK_TONY after `tony TOL`, _SEEK after `seek TOL`, _REFLEX after `reflex TOL` */
 static char line[LINE_MAX_LEN];
 
 static long arg(char **cursor)
@@ -134,8 +134,8 @@ static void command(char *cur)
             printf("greedy 0 %u\n", (unsigned)qc_greedy(&core, (qu8)s));
     } else if (!strcmp(name, "dump")) {
         dump();
-    } else if (!strcmp(name, "tony") || !strcmp(name, "seek")) {
-        task_id = name[0] == 's' ? TONY_TASK_SEEK : TONY_TASK_TONY;
+    } else if (!strcmp(name, "tony") || !strcmp(name, "seek") || !strcmp(name, "reflex")) {
+        task_id = name[0] == 's' ? TONY_TASK_SEEK : name[0] == 'r' ? TONY_TASK_REFLEX : TONY_TASK_TONY;
         tony_init(&task, (qu8)arg(&cur));
         printf("%s\n", name);
     } else if (!strcmp(name, "observe")) {
@@ -146,7 +146,7 @@ static void command(char *cur)
         in.light_right = (qu8)arg(&cur);
         in.front = (qu8)arg(&cur);
         in.rear = (qu8)arg(&cur);
-        s = task_id == TONY_TASK_SEEK ? seek_observe(&task, &in, &r) : tony_observe(&task, &in, &r);
+        s = tony_task_observe(&task, &in, &r, task_id);
         printf("observe %u %d\n", (unsigned)s, (int)r);
     } else if (!strcmp(name, "act")) {
         qu8 ma, mc;

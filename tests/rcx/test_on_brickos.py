@@ -235,6 +235,60 @@ def test_h8_learns_the_mirrors_bytes(rig: Rig) -> None:
     c.control("start")
 
 
+def test_h8_runs_the_reflex_task_as_the_mirror_does(rig: Rig) -> None:
+    """The reflex task on the H8/300 (task 2: the escape script, three
+    learned rows, the rates falling every 64 steps): from SetParams, which
+    empties the table and restarts the task's memory, the same seed and
+    sensor stream give the mirror's table and rates, byte for byte."""
+    from brickrl.tasks.brains import MirrorBrain
+    from brickrl.tasks.registry import TASKS
+    from brickrl_sim.lightroom.world import Sense as Senses
+
+    c = rig.client
+    assert c is not None
+    rig.sense(50, 50)
+    time.sleep(1.0)
+    c.control("stop")
+    p = Params(1, 1, 115, 115, 38, 0)  # SARSA, as brickrl train runs the reflex task
+    try:
+        c.set_params(p.algo, p.rounding, p.alpha, p.gamma, p.epsilon, task=TASKS["reflex"].id)
+        seed = 0xBEEF
+        c.set_seed(seed)
+        assert c.ping()["task"] == TASKS["reflex"].id
+        steps = first = c.dump_table().steps
+        done = []
+        for left, right, front, rear in SEGMENTS * 2:
+            rig.sense(left, right, front, rear)
+            time.sleep(0.3)
+            c.control("start")
+            time.sleep(2.0)
+            c.control("stop")
+            now = c.dump_table()
+            done.append(((left, right, front, rear), now.steps - steps))
+            steps = now.steps
+        brick = c.dump_table()
+        twin = MirrorBrain(1, Params(1, 1, 115, 115, 38, seed), [seed], TASKS["reflex"])
+        twin.steps = first  # the schedule counts the app's steps since it started
+        no = np.zeros(1, dtype=bool)
+        seen_left = seen_right = 50  # hal_rcx.c: a pressed touch keeps its side's last light
+        for (left, right, front, rear), n in done:
+            seen_left = seen_left if front else left
+            seen_right = seen_right if rear else right
+            reading = Senses(*(np.array([v], dtype=np.int64) for v in (seen_left, seen_right, front, rear)))
+            for _ in range(n):
+                twin.decide(reading, no)
+        assert sum(n for _, n in done) >= 2 * 64, done  # the rates fell at least twice
+        assert brick.table == twin.table(0), (done, brick.table.hex())
+        assert any(brick.table)
+        # the rates fell in the mirror, so the same bytes mean they fell alike on the brick
+        assert int(twin.core.epsilon[0]) < p.epsilon and int(twin.core.alpha[0]) < p.alpha
+        assert (brick.n_states, brick.n_actions) == (24, 9)
+    finally:
+        q = app_params(0)
+        c.set_params(q.algo, q.rounding, q.alpha, q.gamma, q.epsilon, task=0)
+        c.control("start")
+
+
 def test_table_survives_run_stop_start_and_power(rig: Rig) -> None:
     c = rig.client
     assert c is not None

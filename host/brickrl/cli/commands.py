@@ -204,15 +204,16 @@ def cmd_evaluate(args: argparse.Namespace, console: Console) -> int:
         console.print(
             f"[yellow]note:[/] start seed {args.seed} holds the validation starts that chose kept tables"
         )
-    params = ev.rates_at(task, table_params(snap), snap.step or 0)
+    params = table_params(snap)
+    at_end = ev.rates_at(task, params, snap.step or 0)  # the reflex task's rates fall as it trains
     rows = [
         (
             f"{snap.label}, frozen (greedy)",
             ev.greedy_scores(snap.table, task, room, args.starts, args.seed)[0],
         ),
         (
-            f"{snap.label}, still learning ({params.describe()})",
-            ev.learning_scores(snap.table, task, params, room, args.starts, args.seed)[0],
+            f"{snap.label}, still learning ({at_end.describe()})",
+            ev.learning_scores(snap.table, task, at_end, room, args.starts, args.seed)[0],
         ),
         (
             "tabula rasa: an empty table learning online",

@@ -4,7 +4,7 @@ on the host or under qemu-arm) and the mirror; outputs are diffed.
 Commands, one per line (firmware/SPEC.md lists them with their replies):
 init NS NA ALGO ROUNDING ALPHA GAMMA EPS SEED | params ALGO ROUNDING ALPHA
 GAMMA EPS SEED | table HEX | step S R T | select S | update S A R S2 A2 T |
-episode | greedy S | dump | tony TOL | seek TOL | observe L R F B | act A
+episode | greedy S | dump | tony TOL | seek TOL | reflex TOL | observe L R F B | act A
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ from pathlib import Path
 
 from brickrl.core import fixedpoint as fp
 from brickrl.core.mirror import QCore
+from brickrl.tasks.reflex import ReflexTask
 from brickrl.tasks.seek import SeekTask
 from brickrl.tasks.tony import Sense, TonyTask, motors
 
@@ -27,7 +28,7 @@ def _params(v: list[int]) -> fp.Params:
 class MirrorRunner:
     def __init__(self) -> None:
         self.core: QCore | None = None
-        self.task: TonyTask | SeekTask = TonyTask()
+        self.task: TonyTask | SeekTask | ReflexTask = TonyTask()
 
     def _rc(self, fn) -> int:  # type: ignore[no-untyped-def]
         try:
@@ -80,8 +81,8 @@ class MirrorRunner:
             if core is not None:
                 core.episode_start()
             return "episode"
-        if name in ("tony", "seek"):
-            self.task = TonyTask(v[0]) if name == "tony" else SeekTask(v[0])
+        if name in ("tony", "seek", "reflex"):
+            self.task = {"tony": TonyTask, "seek": SeekTask, "reflex": ReflexTask}[name](v[0])
             return name
         if name == "observe":
             s, r = self.task.observe(Sense(v[0], v[1], bool(v[2]), bool(v[3])))

@@ -277,7 +277,7 @@ def _report(  # type: ignore[no-untyped-def]
     base = ev.baseline_scores(room, n_test, ev.TEST_SEED)
     rows = [
         (f"final table (step {steps[-1]}), frozen", final),
-        (f"final table, still learning ({at_end.describe()})", learning),
+        ("final table, still learning", learning),
     ]
     if choice is not None:
         rows.append((f"kept table (step {choice.step}, chosen on validation), frozen", curve[choice.index]))
@@ -293,6 +293,8 @@ def _report(  # type: ignore[no-untyped-def]
     )
     fill_scores(t, rows, room)
     console.print(t)
+    if at_end != params:
+        console.print(f"still learning: at the rates the brick's schedule has reached, {at_end.describe()}")
     cost = selection_cost(len(steps), room, choice)
     console.print(cost["line"])
     ratios = {
