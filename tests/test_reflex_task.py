@@ -22,6 +22,7 @@ from brickrl.tasks.registry import TASKS
 from brickrl.tasks.vectors import run_binary, run_mirror
 from brickrl.training import evaluation as ev
 from brickrl_sim.lightroom import load_room
+from tests.test_seek_task import READINGS
 
 TASK = TASKS["reflex"].id
 
@@ -42,14 +43,7 @@ class _CReflex:
 
 
 @settings(max_examples=200, deadline=None)
-@given(
-    tol=st.integers(0, 20),
-    seq=st.lists(
-        st.tuples(st.integers(0, 100), st.integers(0, 100), st.booleans(), st.booleans(), st.integers(0, 8)),
-        min_size=1,
-        max_size=80,
-    ),
-)
+@given(tol=st.integers(0, 20), seq=READINGS)
 def test_c_reflex_matches_python_on_any_readings(tol: int, seq: list) -> None:
     c, py = _CReflex(tol), reflex.ReflexTask(tol)
     vec = reflex.VecReflexTask(1, tol)

@@ -78,15 +78,16 @@ def test_c_seeker_matches_python_step_for_step(tol: int, seed: int, steps: int) 
         py.act(last)
 
 
-@settings(max_examples=200, deadline=None)
-@given(
-    tol=st.integers(0, 20),
-    seq=st.lists(
-        st.tuples(st.integers(0, 100), st.integers(0, 100), st.booleans(), st.booleans(), st.integers(0, 8)),
-        min_size=1,
-        max_size=80,
-    ),
+# Any readings with the action taken after each: (left, right, front, rear, action).
+READINGS = st.lists(
+    st.tuples(st.integers(0, 100), st.integers(0, 100), st.booleans(), st.booleans(), st.integers(0, 8)),
+    min_size=1,
+    max_size=80,
 )
+
+
+@settings(max_examples=200, deadline=None)
+@given(tol=st.integers(0, 20), seq=READINGS)
 def test_c_seeker_matches_python_on_any_readings(tol: int, seq: list) -> None:
     c, py = _CSeek(tol), seek.SeekTask(tol)
     for left, right, f, b, action in seq:

@@ -196,6 +196,26 @@ def _mirror(
     return core.table_bytes()
 
 
+def _segments(rig: Rig, segments: list[tuple[int, int, bool, bool]]) -> list:  # type: ignore[type-arg]
+    """Each reading set while the brick is stopped, then about 2 s of steps:
+    the readings with the steps each got (a dump's header counts them,
+    asked for and answered now: a Status may have waited in its slot)."""
+    c = rig.client
+    assert c is not None
+    steps, done = c.dump_table().steps, []
+    for left, right, front, rear in segments:
+        rig.sense(left, right, front, rear)
+        time.sleep(0.3)
+        c.control("start")
+        time.sleep(2.0)
+        c.control("stop")
+        now = c.dump_table()
+        assert not now.running
+        done.append(((left, right, front, rear), now.steps - steps))
+        steps = now.steps
+    return done
+
+
 def test_h8_learns_the_mirrors_bytes(rig: Rig) -> None:
     """Same seed, same sensor stream: the table the H8/300 learned is the
     one the host's mirror learns. Sensors change only while the brick is
@@ -213,20 +233,7 @@ def test_h8_learns_the_mirrors_bytes(rig: Rig) -> None:
     c.set_seed(seed)
     c.control("reset_table")
     assert c.ping()["mode"] == 0  # learning
-    # a dump's header counts the steps, asked for and answered now (a
-    # Status may have waited in its slot since before the last start)
-    steps = c.dump_table().steps
-    done = []
-    for left, right, front, rear in SEGMENTS:
-        rig.sense(left, right, front, rear)
-        time.sleep(0.3)
-        c.control("start")
-        time.sleep(2.0)
-        c.control("stop")
-        now = c.dump_table()
-        assert not now.running
-        done.append(((left, right, front, rear), now.steps - steps))
-        steps = now.steps
+    done = _segments(rig, SEGMENTS)
     brick = c.dump_table().table
     assert sum(n for _, n in done) >= 5 * 10, done
     candidates = {(a, r): _mirror(done, seed, 50, a, r) for a in range(ACTIONS) for r in range(1, 7)}
@@ -255,17 +262,8 @@ def test_h8_runs_the_reflex_task_as_the_mirror_does(rig: Rig) -> None:
         seed = 0xBEEF
         c.set_seed(seed)
         assert c.ping()["task"] == TASKS["reflex"].id
-        steps = first = c.dump_table().steps
-        done = []
-        for left, right, front, rear in SEGMENTS * 2:
-            rig.sense(left, right, front, rear)
-            time.sleep(0.3)
-            c.control("start")
-            time.sleep(2.0)
-            c.control("stop")
-            now = c.dump_table()
-            done.append(((left, right, front, rear), now.steps - steps))
-            steps = now.steps
+        first = c.dump_table().steps
+        done = _segments(rig, SEGMENTS * 2)
         brick = c.dump_table()
         twin = MirrorBrain(1, Params(1, 1, 115, 115, 38, seed), [seed], TASKS["reflex"])
         twin.steps = first  # the schedule counts the app's steps since it started

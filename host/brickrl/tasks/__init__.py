@@ -2,7 +2,9 @@
 a simulated robot.
 
 - `tony`, `tony_vec` (the Tony Tank, firmware/core/tony.c), `seek` (the
-  improved seeker, seek.c), `registry` (the tasks by name and by DBC id),
+  first improved seeker), `reflex` (learned seeking over a scripted bump
+  escape, `brickrl train`'s default), `registry` (the tasks by name and by
+  DBC id),
   `cliff` (cliff walking, vectorised);
 - `brains`: the light seeker's deciders (greedy table, mirror learner, the C
   brick in-process, Braitenberg, random); `app_loop`: tony_app.c's loop

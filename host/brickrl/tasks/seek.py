@@ -1,4 +1,4 @@
-"""The improved light seeker (firmware/core/seek.c) in Python, bit for bit:
+"""The improved light seeker (firmware/core/seek.h, tony.c) in Python, bit for bit:
 one robot (SeekTask) and many at once (VecSeekTask).
 
 Why it differs from the seed's task (measured, bench/results/lightroom.md):
