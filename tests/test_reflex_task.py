@@ -6,7 +6,6 @@ with finds the light (bench/results/lightroom.md has the 16-seed figures)."""
 
 from __future__ import annotations
 
-import ctypes
 import random
 
 import numpy as np
@@ -14,7 +13,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from brickrl.core import fixedpoint as fp
-from brickrl.core.corelib import CTonySense, lib
 from brickrl.tasks import reflex, tony
 from brickrl.tasks.brains import MirrorBrain
 from brickrl.tasks.episodes import train
@@ -22,24 +20,13 @@ from brickrl.tasks.registry import TASKS
 from brickrl.tasks.vectors import run_binary, run_mirror
 from brickrl.training import evaluation as ev
 from brickrl_sim.lightroom import load_room
-from tests.test_seek_task import READINGS
+from tests.test_seek_task import READINGS, CTask
 
 TASK = TASKS["reflex"].id
 
 
-class _CReflex:
-    def __init__(self, tol: int) -> None:
-        self.so = lib()
-        self.task = ctypes.create_string_buffer(self.so.tony_task_size())
-        self.so.tony_init(self.task, tol)
-        self.r = ctypes.c_int8()
-
-    def observe(self, left: int, right: int, front: bool, rear: bool) -> tuple[int, int]:
-        s = self.so.tony_task_observe(self.task, CTonySense(left, right, front, rear), self.r, TASK)
-        return s, self.r.value
-
-    def act(self, a: int) -> None:
-        self.so.tony_act(self.task, a)
+def _CReflex(tol: int) -> CTask:
+    return CTask(tol, TASK)
 
 
 @settings(max_examples=200, deadline=None)

@@ -44,19 +44,25 @@ def _actions(rng: random.Random) -> int:
     return rng.randrange(9) if rng.random() < 0.4 else -1  # -1: the last action again
 
 
-class _CSeek:
-    def __init__(self, tol: int) -> None:
-        self.so = lib()
+class CTask:
+    """A C tony_task observed for one task (tony_task_observe's task id)."""
+
+    def __init__(self, tol: int, task: int) -> None:
+        self.so, self.id = lib(), task
         self.task = ctypes.create_string_buffer(self.so.tony_task_size())
         self.so.tony_init(self.task, tol)
         self.r = ctypes.c_int8()
 
     def observe(self, left: int, right: int, front: bool, rear: bool) -> tuple[int, int]:
-        s = self.so.seek_observe(self.task, CTonySense(left, right, front, rear), self.r)
+        s = self.so.tony_task_observe(self.task, CTonySense(left, right, front, rear), self.r, self.id)
         return s, self.r.value
 
     def act(self, a: int) -> None:
         self.so.tony_act(self.task, a)
+
+
+def _CSeek(tol: int) -> CTask:
+    return CTask(tol, TASKS["seeker"].id)
 
 
 @settings(max_examples=60, deadline=None)
