@@ -80,6 +80,25 @@ def test_brickrl_emulate_prints_the_channel_run_and_monitor_use(tmp_path: Path, 
         )
         (log,) = out.glob("brick-*/tables.qlog")
         assert read_log(log).records, "the run logged the emulated brick's tables"
+        assert {r.meta["params"]["task"] for r in read_log(log).records} == {0}  # the brick's own: tony
+        # --task switches the brick (its table starts empty); a run after that keeps the brick's task
+        for k, extra in enumerate((["--task", "reflex"], [])):
+            more = tmp_path / f"runs{k}"
+            argv = [
+                "run",
+                "--channel",
+                channel,
+                "--fd",
+                "--steps",
+                "60",
+                "--dump-every",
+                "1",
+                "--out",
+                str(more),
+            ]
+            assert main(argv + extra) == 0
+            (log,) = more.glob("brick-*/tables.qlog")
+            assert {r.meta["params"]["task"] for r in read_log(log).records} == {2}, extra
         capsys.readouterr()
         assert main(["monitor", "--channel", channel, "--fd", "--duration", "2.5", "--plain"]) == 0
         assert "status" in capsys.readouterr().out

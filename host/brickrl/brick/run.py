@@ -21,7 +21,7 @@ from brickrl.protocol.client import BrickClient, ProtocolError
 from brickrl.rundir import new_run_dir
 from brickrl.stops import Terminated, exit_code
 from brickrl.tables.tablelog import TableLog
-from brickrl.tasks.registry import task_for
+from brickrl.tasks.registry import task_for, task_named
 
 # Nothing heard for this long: the brick is gone (dead, hung, out of range).
 # A learning brick sends Telemetry every TelemetryEverySteps steps (1 s);
@@ -45,6 +45,7 @@ class RunSettings:
     key_file: Path | None = None
     reset: bool = False
     quiet: bool = False
+    task: str | None = None  # None: the task the brick has (its Pong says)
 
 
 def run_brick(args: RunSettings, console: Console, bus: can.BusABC) -> int:
@@ -71,8 +72,14 @@ def run_brick(args: RunSettings, console: Console, bus: can.BusABC) -> int:
 def _run(args: RunSettings, console, brick, log, pong, params, pdict, source) -> int:  # type: ignore[no-untyped-def]
     """0, or the exit code of the signal (Ctrl-C, SIGTERM) that stopped it:
     the brick is stopped and its table logged either way."""
-    # the brick keeps the task it has (SetParams with another would empty its table)
+    # the brick keeps the task it has unless asked (SetParams with another empties its table)
     task = task_for(pong["n_states"], pong["n_actions"], pong.get("task"), f"node {args.node}")
+    if args.task is not None and args.task != task.name:
+        console.print(
+            f"node {args.node}: switching from the {task.name} task to {args.task}: its table starts empty"
+        )
+        task = task_named(args.task)
+    pdict["task"] = task.id  # the log's records name the task their tables are for
     console.print(
         f"node {args.node}: protocol {pong['protocol_version']}, firmware {pong['firmware_version']}, "
         f"table {pong['n_states']}x{pong['n_actions']} (task {task.name}"

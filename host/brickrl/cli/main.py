@@ -225,6 +225,11 @@ def _parser() -> argparse.ArgumentParser:
     _rate_args(p, light_only=True)
     p.add_argument("--seed", type=ca.seed, default=1, help="the brick's PRNG seed")
     p.add_argument("--reset", action="store_true", help="start from an empty table")
+    p.add_argument(
+        "--task",
+        choices=list(TASKS),
+        help="the task to learn (default: the one the brick has; another empties its table)",
+    )
     p.add_argument("--timeout", type=ca.positive_float, default=2.0, help="seconds to wait for each answer")
     p.add_argument("--out", default="runs", help="folder in which the run's own folder is made")
     p.add_argument("--quiet", action="store_true", help="no live view")
