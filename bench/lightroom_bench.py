@@ -248,9 +248,10 @@ def hard_rooms() -> tuple[list[list[str]], list[str]]:
     notes = [
         f"The reflex task, SARSA, {steps:,} steps (20 robot-minutes) from an empty table, the final "
         f"table on {EVAL_STARTS} test starts (seed {ev.TEST_SEED}); rooms: sim/lightroom/rooms "
-        "(wall: a box between the start area and the lamp; dim: a weaker lamp; large: 5 x 3.5 m; "
-        "corner: the lamp in a corner). The empty learner: an empty table learning online from each "
-        "start with the same rates.",
+        "(wall: 4 x 2.5 m, a wall open 0.5 m at each end between the starts and the lamp; dim: the "
+        "default room with a lamp of 30 sensor units at the bulb instead of 80; large: 6 x 4 m, two "
+        "boxes, starts at least 2.5 m from the lamp, two minutes to find it; corner: the lamp in a "
+        "corner). The empty learner: an empty table learning online from each start with the same rates.",
     ]
     return rows, notes
 
