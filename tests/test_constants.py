@@ -84,3 +84,24 @@ def test_seeker_constants_match_seek_h() -> None:
         "TONY_TASK_COUNT": len(TASKS),
     }
     assert {k: d[k] for k in expected} == expected
+
+
+def test_reflex_constants_match_tony_h_and_tony_app_h() -> None:
+    from brickrl.tasks import reflex, seek
+    from brickrl.tasks.registry import TASKS
+
+    d = defines("core/tony.h") | defines("core/seek.h") | defines("app/tony_app.h")
+    expected = {
+        "TONY_TASK_REFLEX": TASKS["reflex"].id,
+        "REFLEX_ESCAPE": reflex.ESCAPE,
+        "REFLEX_TURN": reflex.TURN,
+        "REFLEX_R_FORWARD": reflex.R_FORWARD,
+        "REFLEX_EVERY_MASK": reflex.EVERY_MASK,
+        "REFLEX_ALPHA_END": reflex.ALPHA_END,
+        # the C task reuses the seeker's step and touch terms and the seed's light scale
+        "SEEK_R_STEP": reflex.R_STEP,
+        "SEEK_R_COLLISION": reflex.R_TOUCH,
+        "TONY_REWARD_SCALE": reflex.LIGHT_SCALE,
+    }
+    assert {k: d[k] for k in expected} == expected
+    assert seek.R_STEP == reflex.R_STEP
