@@ -211,8 +211,10 @@ def test_output_to_a_file_carries_no_progress_bar(tmp_path: Path, capsys: pytest
 def test_inspect_marks_rows_never_updated_and_says_when_there_are_no_visits(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    assert main(["train", "--steps", "500", "--dump-every", "500", *FAST, "--out", str(tmp_path)]) == 0
-    (log,) = tmp_path.glob("*/tables.qlog")
+    tony = tmp_path / "tony"
+    argv = ["train", "--steps", "500", "--dump-every", "500", *FAST, "--out", str(tony), "--task", "tony"]
+    assert main(argv) == 0
+    (log,) = tony.glob("*/tables.qlog")
     capsys.readouterr()
     assert main(["inspect", str(log)]) == 0
     out = capsys.readouterr().out
@@ -220,6 +222,15 @@ def test_inspect_marks_rows_never_updated_and_says_when_there_are_no_visits(
     zero = int((~q.any(axis=1)).sum())
     assert zero > 0 and out.count("- (never)") == zero + 1  # each such row, and the note
     assert f"{zero} rows still all 0, never updated" in out and "no visit counts" in out
+    assert "(script)" not in out
     assert main(["inspect", str(log), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert sum(st["never_updated"] for st in doc["states"]) == zero
+    # the reflex task's escape rows are the script's, said so, not "never updated"
+    reflex = tmp_path / "reflex"
+    assert main(["train", "--steps", "500", "--dump-every", "500", *FAST, "--out", str(reflex)]) == 0
+    (log,) = reflex.glob("*/tables.qlog")
+    capsys.readouterr()
+    assert main(["inspect", str(log)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("- (script)") == 21 + 1 and "- (never)" not in out

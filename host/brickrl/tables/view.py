@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from brickrl.tables.snapshot import Snapshot
+from brickrl.tasks.registry import REFLEX_ID
 
 
 def _head(s: Snapshot) -> list[str]:
@@ -53,9 +54,11 @@ def inspect(s: Snapshot) -> str:
     cols = "".join(f"{a:>5}" for a in range(s.n_actions))
     vis_head = f"{'visits':>8}" if visits else ""
     lines.append(f"{'state':<{width}}{vis_head}  {'greedy':<14}{cols}")
-    untouched = 0
+    untouched, scripted = 0, s.task_id == REFLEX_ID
     for i in range(s.n_states):
-        if not q[i].any() and not (visits and visits[i]):
+        if scripted and i & 7:
+            g = "- (script)"  # the reflex task's escape: the app drives, the row is never learned
+        elif not q[i].any() and not (visits and visits[i]):
             g = "- (never)"  # an all-zero row: no update ever reached it, not a nine-way tie
             untouched += 1
         else:
@@ -69,6 +72,8 @@ def inspect(s: Snapshot) -> str:
             f"- (never): {untouched} rows still all 0, never updated (most likely never visited); "
             "the brick's greedy mode takes action 0 there"
         )
+    if scripted:
+        lines.append("- (script): the reflex task's escape drives in these states; only 0, 8 and 16 learn")
     if not visits:
         lines.append("(no visit counts: this log's records carry none)")
     return "\n".join(lines) + "\n"
