@@ -83,7 +83,7 @@ class _Unscripted(MirrorBrain):
         self.task.new_episode(new_episode)
         self.core.have_prev[new_episode] = False
         state, reward = self.task.observe(s.left, s.right, s.front, s.rear)
-        reflex.schedule_step(self.steps, self.core.epsilon, self.core.alpha, self._all)
+        reflex.schedule_step(self.steps, self.core.epsilon, self.core.alpha)
         a, _ = self.core.step(state, reward)
         self.task.act(a)
         self.steps += 1

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from brickrl.tables.snapshot import Snapshot
+from brickrl.tasks import reflex
 from brickrl.tasks.registry import REFLEX_ID
 
 
@@ -56,7 +57,7 @@ def inspect(s: Snapshot) -> str:
     lines.append(f"{'state':<{width}}{vis_head}  {'greedy':<14}{cols}")
     untouched, scripted = 0, s.task_id == REFLEX_ID
     for i in range(s.n_states):
-        if scripted and i & 7:
+        if scripted and i & reflex.SCRIPTED:
             g = "- (script)"  # the reflex task's escape: the app drives, the row is never learned
         elif not q[i].any() and not (visits and visits[i]):
             g = "- (never)"  # an all-zero row: no update ever reached it, not a nine-way tie
@@ -73,7 +74,8 @@ def inspect(s: Snapshot) -> str:
             "the brick's greedy mode takes action 0 there"
         )
     if scripted:
-        lines.append("- (script): the reflex task's escape drives in these states; only 0, 8 and 16 learn")
+        learned = ", ".join(map(str, reflex.LEARNED))
+        lines.append(f"- (script): the reflex task's escape drives in these states; only {learned} learn")
     if not visits:
         lines.append("(no visit counts: this log's records carry none)")
     return "\n".join(lines) + "\n"

@@ -51,7 +51,6 @@ class MirrorBrain:
             self.core.q[:] = as_tables(tables, task)
         self.task = task.vec(n, APP_TOLERANCE)
         self.steps = 0  # tony_app.steps: the reflex task's schedule counts them
-        self._all = np.ones(n, dtype=bool)
 
     def decide(self, s: Sense, new_episode: B) -> tuple[Ints, Ints]:
         self.task.new_episode(new_episode)
@@ -59,10 +58,9 @@ class MirrorBrain:
         state, reward = self.task.observe(s.left, s.right, s.front, s.rear)
         if self.spec.id == REFLEX_ID:
             core = self.core
-            reflex.schedule_step(self.steps, core.epsilon, core.alpha, self._all)
-            free = (state & 7) == 0
-            a, _ = core.step(state, reward, active=free)
-            a = np.where(free, a, reflex.scripted_vec(s.front, s.rear, self.task.escape))
+            reflex.schedule_step(self.steps, core.epsilon, core.alpha)
+            a, _ = core.step(state, reward, active=(state & reflex.SCRIPTED) == 0)
+            a = reflex.drive(state, a, s.front, s.rear, self.task.escape)
         else:
             a, _ = self.core.step(state, reward)
         self.task.act(a)
@@ -161,7 +159,7 @@ class GreedyBrain:
         state, _ = self.task.observe(s.left, s.right, s.front, s.rear)
         a = np.argmax(self.q[self._idx, state], axis=1).astype(np.int64)
         if self.reflex:
-            a = np.where((state & 7) == 0, a, reflex.scripted_vec(s.front, s.rear, self.task.escape))
+            a = reflex.drive(state, a, s.front, s.rear, self.task.escape)
         self.task.act(a)
         return a // 3, a % 3
 

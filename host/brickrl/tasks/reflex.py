@@ -28,23 +28,25 @@ import numpy as np
 import numpy.typing as npt
 
 from brickrl.core import fixedpoint as fp
-from brickrl.tasks.tony import LIGHT_EQUAL, LIGHT_LEFT, LIGHT_NAMES, LIGHT_RIGHT, Sense, TonyTask
+from brickrl.tasks import seek, tony
+from brickrl.tasks.tony import BWD, FWD, LIGHT_EQUAL, LIGHT_NAMES, Sense, TonyTask
 from brickrl.tasks.tony_vec import VecTonyTask
 
-STATES = 24
-ACTIONS = 9
+STATES, ACTIONS = tony.STATES, tony.ACTIONS  # the seed's layout
 ESCAPE = 9  # steps of escape a front touch starts
 TURN = 6  # ... the last of them turning on the spot
-LIGHT_SCALE = 4
-R_STEP = -2
-R_TOUCH = -2
+# the C task takes these terms from the seeker's (tony.c): one definition
+LIGHT_SCALE = seek.REWARD_SCALE
+R_STEP = seek.R_STEP
+R_TOUCH = seek.R_COLLISION
 R_FORWARD = 3
-FORWARD = 0  # both motors forward
-BACK_OFF = 4  # both backward
-SPIN = 3  # A backward, C forward: on the spot
+FORWARD = FWD * 3 + FWD  # both motors forward
+BACK_OFF = BWD * 3 + BWD  # both backward
+SPIN = BWD * 3 + FWD  # A backward, C forward: on the spot
+SCRIPTED = 7  # a state with any of these bits (front, rear, escaping) is the script's
 EVERY_MASK = 63  # tony_app.h REFLEX_EVERY_MASK
 ALPHA_END = 20
-LEARNED = (0, 8, 16)  # the rows the core learns: free, not escaping
+LEARNED = tuple(s for s in range(STATES) if not s & SCRIPTED)  # 0, 8, 16: the rows the core learns
 
 Ints = npt.NDArray[np.int64]
 B = npt.NDArray[np.bool_]
@@ -63,6 +65,12 @@ def scripted_vec(front: Ints, rear: Ints, escape: Ints) -> Ints:
     return np.where(
         front != 0, BACK_OFF, np.where(rear != 0, FORWARD, np.where(escape > TURN, BACK_OFF, SPIN))
     ).astype(np.int64)
+
+
+def drive(state: Ints, chosen: Ints, front: Ints, rear: Ints, escape: Ints) -> Ints:
+    """The action taken: the core's choice in a learned state, the script's
+    in the others (tony_app_decide)."""
+    return np.where(state & SCRIPTED, scripted_vec(front, rear, escape), chosen)
 
 
 class ReflexTask(TonyTask):
@@ -102,10 +110,7 @@ class VecReflexTask(VecTonyTask):
         touch = (front != 0) | (rear != 0)
         r = np.where(self.have_last, (light - self.last_light) * LIGHT_SCALE, 0)
         r = r + R_STEP + np.where(touch, R_TOUCH, 0)
-        d = left - right
-        rel = np.where(
-            d > self.tolerance, LIGHT_LEFT, np.where(-d > self.tolerance, LIGHT_RIGHT, LIGHT_EQUAL)
-        )
+        rel = self.relation(left, right)
         r = r + np.where(self.have_last & (self.last_action == FORWARD) & (rel == LIGHT_EQUAL), R_FORWARD, 0)
         self.escape = np.where(front != 0, ESCAPE, np.maximum(self.escape - 1, 0))
         self.last_light, self.have_last = light, np.ones_like(self.have_last)
@@ -113,15 +118,15 @@ class VecReflexTask(VecTonyTask):
         return state.astype(np.int64), np.clip(r, -128, 127)
 
 
-def schedule_step(steps: int, epsilon: Ints, alpha: Ints, learning: B) -> None:
-    """tony_app_decide's schedule, in place on the rates: at a step whose
-    count so far (tony_app.steps, every step, greedy ones too) is a
-    multiple of 64, the learners that learn lose one 256th of epsilon (to
-    0) and of alpha (to ALPHA_END)."""
+def schedule_step(steps: int, epsilon: Ints, alpha: Ints) -> None:
+    """tony_app_decide's schedule for learners that learn this step, in
+    place on their rates: at a step whose count so far (tony_app.steps,
+    greedy steps too) is a multiple of 64, epsilon loses one 256th (to 0)
+    and alpha one (to ALPHA_END)."""
     if steps & EVERY_MASK:
         return
-    epsilon[:] = np.where(learning & (epsilon > 0), epsilon - 1, epsilon)
-    alpha[:] = np.where(learning & (alpha > ALPHA_END), alpha - 1, alpha)
+    epsilon[:] = np.where(epsilon > 0, epsilon - 1, epsilon)
+    alpha[:] = np.where(alpha > ALPHA_END, alpha - 1, alpha)
 
 
 def rates_after(params: fp.Params, steps: int) -> fp.Params:
@@ -135,7 +140,7 @@ def rates_after(params: fp.Params, steps: int) -> fp.Params:
 
 def state_name(state: int) -> str:
     rel, rest = divmod(state, 8)
-    if rest == 0:
+    if not rest & SCRIPTED:
         return f"{LIGHT_NAMES[rel]} free (learned)"
     parts = ["front-hit" if rest & 4 else "", "rear-hit" if rest & 2 else "", "escaping" if rest & 1 else ""]
     return f"{LIGHT_NAMES[rel]} " + " ".join(p for p in parts if p) + " (scripted)"

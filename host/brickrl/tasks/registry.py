@@ -25,6 +25,9 @@ class TaskSpec:
     vec: Callable[[int, int], Any]  # (robots, tolerance) -> a vectorised task
     state_name: Callable[[int], str]
     summary: str
+    # the rates after so many training steps: the brick's own schedule (the
+    # reflex task's; the others keep what SetParams gave)
+    rates_after: Callable[[fp.Params, int], fp.Params] = lambda p, _steps: p
 
 
 def _seek_state_name(state: int) -> str:
@@ -60,17 +63,18 @@ TASKS: dict[str, TaskSpec] = {
         _seek_state_name,
         "72 states (light relation x brightness level x touch x repeat), reward = light change - 2 a step",
     ),
+    "reflex": TaskSpec(
+        "reflex",
+        2,
+        reflex.STATES,
+        reflex.ACTIONS,
+        reflex.VecReflexTask,
+        reflex.state_name,
+        "24 states, 3 of them learned (the light relation), a scripted escape from bumps, reward = light "
+        "change - 2 a step + 3 driving straight on, epsilon and alpha falling on the brick",
+        reflex.rates_after,
+    ),
 }
-TASKS["reflex"] = TaskSpec(
-    "reflex",
-    2,
-    reflex.STATES,
-    reflex.ACTIONS,
-    reflex.VecReflexTask,
-    reflex.state_name,
-    "24 states, 3 of them learned (the light relation), a scripted escape from bumps, reward = light change"
-    " - 2 a step + 3 driving straight on, epsilon and alpha falling on the brick",
-)
 REFLEX_ID = TASKS["reflex"].id
 TASKS_BY_ID = {t.id: t for t in TASKS.values()}
 # A shape names a task only where no record or brick says which: the reflex

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from brickrl.tasks.tony import LIGHT_EQUAL, LIGHT_LEFT, LIGHT_RIGHT, REPEAT_LIMIT, Sense, TonyTask
+from brickrl.tasks.tony import REPEAT_LIMIT, Sense, TonyTask
 from brickrl.tasks.tony_vec import VecTonyTask
 
 STATES = 72
@@ -56,10 +56,7 @@ class VecSeekTask(VecTonyTask):
         r = np.where(self.have_last, (light - self.last_light) * REWARD_SCALE, 0)
         r = r + R_STEP + np.where(touch, R_COLLISION, 0)
         self.last_light, self.have_last = light, np.ones_like(self.have_last)
-        d = left - right
-        rel = np.where(
-            d > self.tolerance, LIGHT_LEFT, np.where(-d > self.tolerance, LIGHT_RIGHT, LIGHT_EQUAL)
-        )
+        rel = self.relation(left, right)
         lvl = (light >= LEVELS[0]).astype(np.int64) + (light >= LEVELS[1])
         state = (rel * 3 + lvl) * 8 + (front != 0) * 4 + (rear != 0) * 2 + (self.run >= REPEAT_LIMIT)
         return state.astype(np.int64), np.clip(r, -128, 127)

@@ -38,12 +38,16 @@ class VecTonyTask:
         r = r + np.where((front != 0) | (rear != 0), R_COLLISION, 0)
         r = r + np.where(self.run > REPEAT_LIMIT, R_REPEAT, 0)
         self.last_light, self.have_last = light, np.ones_like(self.have_last)
-        d = left - right
-        rel = np.where(
-            d > self.tolerance, LIGHT_LEFT, np.where(-d > self.tolerance, LIGHT_RIGHT, LIGHT_EQUAL)
-        )
+        rel = self.relation(left, right)
         state = rel * 8 + (front != 0) * 4 + (rear != 0) * 2 + (self.run >= REPEAT_LIMIT)
         return state.astype(np.int64), np.clip(r * REWARD_SCALE, -128, 127)
+
+    def relation(self, left: Ints, right: Ints) -> Ints:
+        """tony.c's light_relation for every robot."""
+        d = left - right
+        return np.where(
+            d > self.tolerance, LIGHT_LEFT, np.where(-d > self.tolerance, LIGHT_RIGHT, LIGHT_EQUAL)
+        )
 
     def act(self, action: Ints) -> None:
         same = (self.run > 0) & (action == self.last_action)

@@ -19,7 +19,6 @@ import numpy as np
 import numpy.typing as npt
 
 from brickrl.core import fixedpoint as fp
-from brickrl.tasks import reflex
 from brickrl.tasks.brains import (
     BraitenbergBrain,
     GreedyBrain,
@@ -29,7 +28,7 @@ from brickrl.tasks.brains import (
     as_tables,
 )
 from brickrl.tasks.episodes import Brain, episode_limit
-from brickrl.tasks.registry import REFLEX_ID, TaskSpec
+from brickrl.tasks.registry import TaskSpec
 from brickrl_sim.lightroom import Room
 from brickrl_sim.lightroom.tiled import TiledWorld
 
@@ -125,7 +124,7 @@ def learning_scores(
 def rates_at(task: TaskSpec, params: fp.Params, steps: int) -> fp.Params:
     """The rates a table learns with after `steps` steps of training: the
     reflex task's fall on the brick (tony_app.h); the others' stay."""
-    return reflex.rates_after(params, steps) if task.id == REFLEX_ID else params
+    return task.rates_after(params, steps)
 
 
 def tabula_rasa(task: TaskSpec, params: fp.Params, room: Room, starts: int, seed: int) -> Score:
